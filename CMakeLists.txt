@@ -1,0 +1,27 @@
+cmake_minimum_required(VERSION 3.18)
+project(hydra_rt VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HYDRA_WERROR "Treat warnings as errors" ON)
+option(HYDRA_BUILD_TESTS "Build the ctest suite" ON)
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
+if(HYDRA_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(Threads REQUIRED)
+
+add_subdirectory(runtime)
+if(HYDRA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
