@@ -4,3 +4,45 @@ add_library(hydra_util STATIC
   util/json.cc
 )
 target_include_directories(hydra_util PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+
+# hydra_rt: the policy runtime (blob, arena, kernels, network, preprocessing).
+set(HYDRA_FAST_KERNELS
+  kernels/fast/gemm_f32.cc
+  kernels/fast/conv2d_im2col.cc
+  kernels/fast/linear_fast.cc
+)
+set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi")
+add_library(hydra_rt STATIC
+  util/crc32.cc
+  blob/blob_reader.cc
+  config/model_config.cc
+  arena/arena_planner.cc
+  kernels/reference/conv2d_reference.cc
+  kernels/reference/maxpool2d_reference.cc
+  kernels/reference/spatial_softmax_reference.cc
+  kernels/reference/linear_reference.cc
+  kernels/reference/lstm_cell_reference.cc
+  kernels/reference/relu_reference.cc
+  kernels/reference/tanh_reference.cc
+  ${HYDRA_FAST_KERNELS}
+  net/program_builder.cc
+  preprocess/frame_preprocess.cc
+  policy.cc
+)
+target_include_directories(hydra_rt PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(hydra_rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hydra_rt PUBLIC hydra_util PRIVATE opencv_core)
+
+# hydra-rt: the command-line tool.
+add_library(hydra_tools STATIC
+  tools/reference_inputs.cc
+  tools/parity.cc
+)
+target_link_libraries(hydra_tools PUBLIC hydra_rt)
+add_executable(hydra-rt
+  tools/main.cc
+  tools/check_command.cc
+  tools/bench_command.cc
+)
+target_link_libraries(hydra-rt PRIVATE hydra_tools)
+set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,80 @@
+"""Export a HYDRA policy to a hydra-rt blob (+ a parity reference file).
+
+  python3 -m exporter.export --preset authors_84 --seed 0 --out m.hblob --reference m.href
+  python3 -m exporter.export --checkpoint policy.pt --out m.hblob --reference m.href
+"""
+import argparse
+import sys
+
+import numpy as np
+import torch
+
+from exporter.blob_format import Tensor, write_blob
+from exporter.fold import policy_tensors
+from exporter.reference import random_inputs, write_reference
+from models.config import ModelConfig
+from models.policy import HydraPolicy, random_policy
+
+
+def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
+                  ticks=24, seed=0):
+    """Write the blob; with reference_path also record a reference over
+    `observations` ({input: [T, ...] numpy}) or over `ticks` seeded random ticks."""
+    policy = policy.eval()
+    tensors = policy_tensors(policy)
+    for name, arr in tensors.items():
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
+    size = write_blob(blob_path, policy.cfg.to_dict(),
+                      [Tensor(n, a) for n, a in tensors.items()])
+    ref = None
+    if reference_path is not None:
+        source = "observations" if observations is not None else f"random inputs, seed {seed}"
+        if observations is None:
+            observations = random_inputs(policy.cfg, ticks, seed)
+        ref = write_reference(reference_path, policy, observations, source)
+    return size, ref
+
+
+def save_checkpoint(policy: HydraPolicy, path):
+    """The exporter's own checkpoint: config + state_dict."""
+    torch.save({"config": policy.cfg.to_dict(), "state_dict": policy.state_dict()}, path)
+
+
+def load_checkpoint(path):
+    ckpt = torch.load(path, map_location="cpu")
+    policy = HydraPolicy(ModelConfig.from_dict(ckpt["config"]))
+    policy.load_state_dict(ckpt["state_dict"])
+    return policy.eval()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--preset", help="seeded random policy of a preset layout: "
+                     "authors_84, authors_128, authors_real, robomimic_bc_rnn, low_dim")
+    src.add_argument("--config", help="model config JSON -> seeded random policy")
+    src.add_argument("--checkpoint", help="checkpoint written by save_checkpoint / training")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, help="blob path")
+    ap.add_argument("--reference", help="also record a parity reference file here")
+    ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    if args.checkpoint:
+        policy = load_checkpoint(args.checkpoint)
+    else:
+        cfg = ModelConfig.preset(args.preset) if args.preset else \
+            ModelConfig.from_json(open(args.config).read())
+        policy = random_policy(cfg, seed=args.seed)
+    if args.ticks < 1:
+        ap.error("--ticks must be >= 1")
+    size, ref = export_policy(policy, args.out, args.reference, ticks=args.ticks, seed=args.seed)
+    print(f"wrote {args.out}: {size} bytes")
+    if ref:
+        print(f"wrote {args.reference}: {ref['ticks']} ticks, resets at {ref['resets']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+// Blob: a validated, read-only view of a hydra-rt blob file (see
+// exporter/blob_format.py for the byte layout). Open() memory-maps the file
+// and checks every header field, table entry and data range against the real
+// file length with overflow-safe arithmetic, plus the CRC-32 of everything
+// after the header. Any failure is a Status naming the field or tensor;
+// nothing is read out of bounds. The same container carries policies
+// (config "format": "hydra-policy") and parity references ("hydra-reference").
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hydra/status.h"
+
+namespace hydra {
+
+enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4 };
+
+const char* DTypeName(DType dtype);
+size_t DTypeSize(DType dtype);
+
+struct TensorView {
+  std::string name;
+  DType dtype = DType::kF32;
+  int rank = 0;
+  std::array<int64_t, 4> dims{};  // dims[i] for i < rank
+  const void* data = nullptr;     // 64-byte aligned, inside the mapping
+  size_t bytes = 0;
+  const float* scales = nullptr;  // i8 only: one scale per index along quant_axis
+  size_t scale_count = 0;
+  int quant_axis = 0;
+
+  int64_t numel() const;
+  const float* f32() const { return static_cast<const float*>(data); }
+  const uint8_t* u8() const { return static_cast<const uint8_t*>(data); }
+  std::string ShapeString() const;  // e.g. "[64, 3, 7, 7]"
+};
+
+class Blob {
+ public:
+  // Maps and validates the file at `path`.
+  static Status Open(const std::string& path, std::unique_ptr<Blob>* out);
+  // Validates `size` bytes the caller keeps alive for the Blob's lifetime.
+  static Status FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out);
+
+  ~Blob();
+  Blob(const Blob&) = delete;
+  Blob& operator=(const Blob&) = delete;
+
+  std::string_view config_json() const { return config_; }
+  const std::vector<TensorView>& tensors() const { return tensors_; }
+  const TensorView* Find(std::string_view name) const;  // nullptr when absent
+  size_t size() const { return size_; }
+  uint32_t version() const { return version_; }
+
+ private:
+  Blob() = default;
+  Status Parse(const uint8_t* data, size_t size);
+
+  void* mapping_ = nullptr;  // owned mmap, or nullptr for FromMemory
+  size_t size_ = 0;
+  uint32_t version_ = 0;
+  std::string_view config_;
+  std::vector<TensorView> tensors_;
+};
+
+}  // namespace hydra

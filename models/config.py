@@ -1,0 +1,179 @@
+"""The model config: one JSON document that fixes a HYDRA / BC-RNN policy.
+
+The same document is stored inside the blob and read by the C++ runtime
+(runtime/config/model_config.cc), so every field here has a C++ twin and a
+validation rule there. Quaternions are xyzw; mode index 1 = dense.
+"""
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+FORMAT = "hydra-policy"
+CHANNEL_ORDERS = ("rgb", "bgr")
+ACTION_HEADS = ("deterministic", "gmm")
+
+
+@dataclass
+class CameraSpec:
+    """One camera: raw frames arrive as uint8 HxWx3 at (height, width)."""
+    name: str
+    height: int
+    width: int
+    crop_height: int  # center crop at eval (== height for no crop)
+    crop_width: int
+    frame_channels: str = "rgb"  # channel order of the frames the robot delivers
+    model_channels: str = "rgb"  # channel order the network was trained on
+
+    @property
+    def crop_offset(self):
+        """Top-left of the eval center crop: int((H - h) / 2) as robomimic."""
+        return ((self.height - self.crop_height) // 2, (self.width - self.crop_width) // 2)
+
+
+@dataclass
+class LowDimSpec:
+    name: str
+    dim: int
+
+
+@dataclass
+class ModelConfig:
+    cameras: List[CameraSpec] = field(default_factory=list)
+    low_dim: List[LowDimSpec] = field(default_factory=list)
+    # Concatenation order of the step input x_t: camera and low-dim names.
+    feature_order: List[str] = field(default_factory=list)
+    shared_trunk: bool = True        # one ResNet-18 for all cameras
+    image_scale: float = 1.0         # 1.0 (authors: raw 0..255) or 1/255 (robomimic)
+    num_keypoints: int = 32          # SpatialSoftmax keypoints per camera
+    keypoint_temperature: float = 1.0
+    keypoint_feature_dim: int = 0    # >0: Linear(2K -> dim) + ReLU after SpatialSoftmax
+    lstm_layers: int = 2
+    lstm_hidden: int = 1000
+    post_lstm_dim: int = 0           # >0: Linear(hidden -> dim), no activation
+    action_dim: int = 7
+    action_hidden: List[int] = field(default_factory=list)
+    action_head: str = "deterministic"
+    gmm_modes: int = 5
+    mode_hidden: Optional[List[int]] = None    # None: no mode head (BC-RNN)
+    sparse_hidden: Optional[List[int]] = None  # None: no SparseNet
+    waypoint_gripper: bool = False   # SparseNet also predicts a gripper value
+    reset_every: int = 10            # LSTM state -> zeros when tick % reset_every == 0
+    train_random_crop: bool = True   # training-time crop augmentation (eval: center)
+
+    # ----- derived sizes -----
+    @property
+    def camera_feature_dim(self):
+        return self.keypoint_feature_dim or 2 * self.num_keypoints
+
+    @property
+    def input_dim(self):
+        return len(self.cameras) * self.camera_feature_dim + sum(d.dim for d in self.low_dim)
+
+    @property
+    def embed_dim(self):
+        return self.post_lstm_dim or self.lstm_hidden
+
+    @property
+    def waypoint_dim(self):
+        return 7 + (1 if self.waypoint_gripper else 0)
+
+    @property
+    def num_trunks(self):
+        if not self.cameras:
+            return 0
+        return 1 if self.shared_trunk else len(self.cameras)
+
+    def validate(self):
+        names = [c.name for c in self.cameras] + [d.name for d in self.low_dim]
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate input names: {names}")
+        if sorted(self.feature_order) != sorted(names):
+            raise ValueError(f"feature_order {self.feature_order} must list exactly {names}")
+        for c in self.cameras:
+            if not (0 < c.crop_height <= c.height and 0 < c.crop_width <= c.width):
+                raise ValueError(f"camera {c.name}: crop {c.crop_height}x{c.crop_width} "
+                                 f"does not fit {c.height}x{c.width}")
+            if c.frame_channels not in CHANNEL_ORDERS or c.model_channels not in CHANNEL_ORDERS:
+                raise ValueError(f"camera {c.name}: channel order must be one of {CHANNEL_ORDERS}")
+        if self.action_head not in ACTION_HEADS:
+            raise ValueError(f"action_head must be one of {ACTION_HEADS}")
+        if self.input_dim <= 0 or self.lstm_layers <= 0 or self.lstm_hidden <= 0:
+            raise ValueError("input, LSTM layers and hidden size must be positive")
+        if self.reset_every <= 0:
+            raise ValueError("reset_every must be positive")
+        return self
+
+    # ----- JSON -----
+    def to_dict(self):
+        d = dataclasses.asdict(self)
+        d["format"] = FORMAT
+        return d
+
+    def to_json(self):
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @staticmethod
+    def from_dict(d):
+        d = dict(d)
+        fmt = d.pop("format", FORMAT)
+        if fmt != FORMAT:
+            raise ValueError(f"not a {FORMAT} config: format={fmt!r}")
+        d["cameras"] = [CameraSpec(**c) for c in d.get("cameras", [])]
+        d["low_dim"] = [LowDimSpec(**x) for x in d.get("low_dim", [])]
+        return ModelConfig(**d).validate()
+
+    @staticmethod
+    def from_json(text):
+        return ModelConfig.from_dict(json.loads(text))
+
+    @staticmethod
+    def preset(name):
+        return PRESETS[name]().validate()
+
+
+PROPRIO = [LowDimSpec("ee_position", 3), LowDimSpec("ee_orientation", 4), LowDimSpec("gripper_pos", 1)]
+
+
+def _authors(size, crop, hidden=1000, head=1000):
+    """The HYDRA authors' layout: two cameras through one shared trunk, raw 0..255."""
+    cams = [CameraSpec(n, size[0], size[1], crop[0], crop[1], "rgb", "bgr")
+            for n in ("image", "ego_image")]
+    return ModelConfig(
+        cameras=cams, low_dim=list(PROPRIO),
+        feature_order=[d.name for d in PROPRIO] + ["image", "ego_image"],
+        shared_trunk=True, image_scale=1.0, num_keypoints=32,
+        lstm_layers=2, lstm_hidden=hidden, post_lstm_dim=head,
+        action_dim=7, action_hidden=[head, head], mode_hidden=[head, head],
+        sparse_hidden=[head, head, head])
+
+
+def _robomimic_bc_rnn():
+    """robomimic BC-RNN image policy: own trunk per camera, /255, crop 76, sorted keys."""
+    cam = CameraSpec("agentview_image", 84, 84, 76, 76, "rgb", "rgb")
+    low = [LowDimSpec("robot0_eef_pos", 3), LowDimSpec("robot0_eef_quat", 4),
+           LowDimSpec("robot0_gripper_qpos", 2)]
+    return ModelConfig(
+        cameras=[cam], low_dim=low,
+        feature_order=sorted([cam.name] + [d.name for d in low]),
+        shared_trunk=False, image_scale=1.0 / 255.0, num_keypoints=32, keypoint_feature_dim=64,
+        lstm_layers=2, lstm_hidden=400, post_lstm_dim=0, action_dim=7, action_hidden=[],
+        mode_hidden=None, sparse_hidden=None)
+
+
+def _low_dim():
+    """Low-dim HYDRA (sim square): proprio + object state, LSTM 2x400, heads 200."""
+    low = list(PROPRIO) + [LowDimSpec("object", 14)]
+    return ModelConfig(
+        cameras=[], low_dim=low, feature_order=[d.name for d in low],
+        lstm_layers=2, lstm_hidden=400, post_lstm_dim=400, action_dim=7,
+        action_hidden=[200, 200], mode_hidden=[200, 200], sparse_hidden=[200, 200, 200])
+
+
+PRESETS = {
+    "authors_84": lambda: _authors((84, 84), (84, 84)),
+    "authors_128": lambda: _authors((128, 128), (128, 128)),
+    "authors_real": lambda: _authors((240, 320), (216, 288)),
+    "robomimic_bc_rnn": _robomimic_bc_rnn,
+    "low_dim": _low_dim,
+}

@@ -1,0 +1,282 @@
+// Blob validation. Rule: every offset and size read from the file is checked
+// against the real length before it is used, with overflow-safe arithmetic.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <unordered_set>
+
+#include "blob/blob_format.h"
+#include "hydra/blob.h"
+#include "util/crc32.h"
+
+namespace hydra {
+namespace {
+
+using namespace blob;
+
+template <typename T>
+T Load(const uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+
+Status Corrupt(const std::string& what) { return Status(StatusCode::kCorrupt, "blob: " + what); }
+
+// a + b <= limit without overflow.
+bool RangeFits(uint64_t offset, uint64_t length, uint64_t limit) {
+  return offset <= limit && length <= limit - offset;
+}
+
+bool MulOverflows(uint64_t a, uint64_t b, uint64_t* out) {
+  return __builtin_mul_overflow(a, b, out);
+}
+
+std::string U64(uint64_t v) { return std::to_string(v); }
+
+}  // namespace
+
+const char* DTypeName(DType dtype) {
+  switch (dtype) {
+    case DType::kF32:
+      return "f32";
+    case DType::kF16:
+      return "f16";
+    case DType::kI8:
+      return "i8";
+    case DType::kU8:
+      return "u8";
+  }
+  return "?";
+}
+
+size_t DTypeSize(DType dtype) {
+  switch (dtype) {
+    case DType::kF32:
+      return 4;
+    case DType::kF16:
+      return 2;
+    case DType::kI8:
+    case DType::kU8:
+      return 1;
+  }
+  return 0;
+}
+
+int64_t TensorView::numel() const {
+  int64_t n = 1;
+  for (int i = 0; i < rank; ++i) n *= dims[i];
+  return n;
+}
+
+std::string TensorView::ShapeString() const {
+  std::string s = "[";
+  for (int i = 0; i < rank; ++i) s += (i ? ", " : "") + std::to_string(dims[i]);
+  return s + "]";
+}
+
+Blob::~Blob() {
+  if (mapping_ != nullptr) munmap(mapping_, size_);
+}
+
+const TensorView* Blob::Find(std::string_view name) const {
+  for (const auto& t : tensors_)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+Status Blob::Open(const std::string& path, std::unique_ptr<Blob>* out) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0)
+    return Status(errno == ENOENT ? StatusCode::kNotFound : StatusCode::kIoError,
+                  "cannot open " + path + ": " + std::strerror(errno));
+  struct stat st {};
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return Status(StatusCode::kIoError, path + " is not a regular file");
+  }
+  const size_t size = static_cast<size_t>(st.st_size);
+  if (size < kHeaderSize) {
+    ::close(fd);
+    return Corrupt(path + " is " + U64(size) + " bytes, shorter than the " + U64(kHeaderSize) +
+                   "-byte header");
+  }
+  void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED)
+    return Status(StatusCode::kIoError, "cannot mmap " + path + ": " + std::strerror(errno));
+  std::unique_ptr<Blob> b(new Blob());
+  b->mapping_ = map;
+  b->size_ = size;
+  Status s = b->Parse(static_cast<const uint8_t*>(map), size);
+  if (!s.ok()) return Status(s.code(), s.message() + " (file " + path + ")");
+  *out = std::move(b);
+  return Status::Ok();
+}
+
+Status Blob::FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out) {
+  std::unique_ptr<Blob> b(new Blob());
+  b->size_ = size;
+  Status s = b->Parse(static_cast<const uint8_t*>(data), size);
+  if (!s.ok()) return s;
+  *out = std::move(b);
+  return Status::Ok();
+}
+
+Status Blob::Parse(const uint8_t* p, size_t size) {
+  if (p == nullptr || size < kHeaderSize)
+    return Corrupt("file is " + U64(size) + " bytes, shorter than the " + U64(kHeaderSize) +
+                   "-byte header");
+  if (std::memcmp(p + kOffMagic, kMagic, sizeof(kMagic)) != 0)
+    return Corrupt("bad magic (not a hydra-rt blob)");
+  if (Load<uint32_t>(p + kOffEndian) != kEndianTag)
+    return Corrupt("endian tag mismatch (file or host is not little-endian)");
+  version_ = Load<uint32_t>(p + kOffVersion);
+  if (version_ != kVersion)
+    return Status(StatusCode::kUnsupported, "blob: format version " + U64(version_) +
+                                                " is not supported (this build reads version " +
+                                                U64(kVersion) + ")");
+  if (Load<uint32_t>(p + kOffHeaderSize) != kHeaderSize)
+    return Corrupt("header_size is " + U64(Load<uint32_t>(p + kOffHeaderSize)) + ", expected " +
+                   U64(kHeaderSize));
+  const uint64_t file_size = Load<uint64_t>(p + kOffFileSize);
+  if (file_size != size)
+    return Corrupt("header file_size is " + U64(file_size) + " but the file has " + U64(size) +
+                   " bytes (truncated or appended)");
+  if (Load<uint32_t>(p + kOffFlags) != 0)
+    return Status(StatusCode::kUnsupported,
+                  "blob: unknown flags " + U64(Load<uint32_t>(p + kOffFlags)));
+  if (Load<uint32_t>(p + kOffAlignment) != kAlignment)
+    return Corrupt("alignment is " + U64(Load<uint32_t>(p + kOffAlignment)) + ", expected 64");
+  if (Load<uint32_t>(p + kOffChecksumKind) != kChecksumCrc32)
+    return Status(StatusCode::kUnsupported,
+                  "blob: unknown checksum kind " + U64(Load<uint32_t>(p + kOffChecksumKind)));
+  for (size_t i = kOffReserved; i < kHeaderSize; ++i)
+    if (p[i] != 0) return Corrupt("reserved header byte " + U64(i) + " is not zero");
+
+  const uint64_t config_offset = Load<uint64_t>(p + kOffConfigOffset);
+  const uint64_t config_size = Load<uint64_t>(p + kOffConfigSize);
+  if (config_offset < kHeaderSize || !RangeFits(config_offset, config_size, size))
+    return Corrupt("config range [" + U64(config_offset) + ", +" + U64(config_size) +
+                   ") is outside the file (" + U64(size) + " bytes)");
+  if (config_size == 0 || config_size > kMaxConfigBytes)
+    return Corrupt("config_size " + U64(config_size) + " is outside 1.." + U64(kMaxConfigBytes));
+
+  const uint64_t table_offset = Load<uint64_t>(p + kOffTableOffset);
+  const uint32_t count = Load<uint32_t>(p + kOffTensorCount);
+  if (Load<uint32_t>(p + kOffEntrySize) != kEntrySize)
+    return Corrupt("table_entry_size is " + U64(Load<uint32_t>(p + kOffEntrySize)) + ", expected " +
+                   U64(kEntrySize));
+  if (count > kMaxTensors) return Corrupt("tensor_count " + U64(count) + " exceeds 65536");
+  uint64_t table_bytes = 0;
+  MulOverflows(count, kEntrySize, &table_bytes);  // cannot overflow: count <= 65536
+  if (table_offset < config_offset + config_size || table_offset % 8 != 0 ||
+      !RangeFits(table_offset, table_bytes, size))
+    return Corrupt("tensor table [" + U64(table_offset) + ", +" + U64(table_bytes) +
+                   ") is misplaced or outside the file (" + U64(size) + " bytes)");
+
+  const uint64_t data_offset = Load<uint64_t>(p + kOffDataOffset);
+  const uint64_t data_size = Load<uint64_t>(p + kOffDataSize);
+  if (data_offset % kAlignment != 0 || data_offset < table_offset + table_bytes ||
+      !RangeFits(data_offset, data_size, size) || data_offset + data_size != size)
+    return Corrupt("data section [" + U64(data_offset) + ", +" + U64(data_size) +
+                   ") must be 64-aligned, follow the table and end at the file end (" + U64(size) +
+                   ")");
+
+  const uint32_t crc = Crc32(p + kHeaderSize, size - kHeaderSize);
+  if (crc != Load<uint32_t>(p + kOffChecksum))
+    return Corrupt("checksum mismatch (stored " + U64(Load<uint32_t>(p + kOffChecksum)) +
+                   ", computed " + U64(crc) + "): the file is damaged");
+
+  config_ = std::string_view(reinterpret_cast<const char*>(p + config_offset), config_size);
+
+  struct Range {
+    uint64_t begin, end;
+    size_t tensor;
+  };
+  std::vector<Range> ranges;
+  std::unordered_set<std::string> names;
+  tensors_.clear();
+  tensors_.reserve(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint8_t* e = p + table_offset + uint64_t{i} * kEntrySize;
+    const std::string where = "tensor entry " + U64(i);
+    const char* raw_name = reinterpret_cast<const char*>(e + kEntName);
+    const size_t name_len = strnlen(raw_name, kNameBytes);
+    if (name_len == 0 || name_len == kNameBytes)
+      return Corrupt(where + ": name is empty or not NUL-terminated within 64 bytes");
+    for (size_t k = name_len; k < kNameBytes; ++k)
+      if (raw_name[k] != 0) return Corrupt(where + ": name padding is not zero");
+    TensorView t;
+    t.name.assign(raw_name, name_len);
+    for (char c : t.name)
+      if (c < 0x21 || c > 0x7E) return Corrupt(where + ": name has a non-printable byte");
+    const std::string tw = "tensor '" + t.name + "'";
+    if (!names.insert(t.name).second) return Corrupt(tw + " appears twice in the table");
+    const uint32_t dtype = Load<uint32_t>(e + kEntDtype);
+    if (dtype < 1 || dtype > 4) return Corrupt(tw + ": unknown dtype " + U64(dtype));
+    t.dtype = static_cast<DType>(dtype);
+    const uint32_t rank = Load<uint32_t>(e + kEntRank);
+    if (rank > 4) return Corrupt(tw + ": rank " + U64(rank) + " > 4");
+    t.rank = static_cast<int>(rank);
+    uint64_t numel = 1;
+    for (uint32_t d = 0; d < 4; ++d) {
+      const uint32_t dim = Load<uint32_t>(e + kEntDims + 4 * d);
+      if (d < rank && dim == 0) return Corrupt(tw + ": dimension " + U64(d) + " is zero");
+      if (d >= rank && dim != 0) return Corrupt(tw + ": unused dimension " + U64(d) + " set");
+      if (d < rank) {
+        t.dims[d] = dim;
+        if (MulOverflows(numel, dim, &numel)) return Corrupt(tw + ": element count overflows");
+      }
+    }
+    uint64_t want_bytes = 0;
+    if (MulOverflows(numel, DTypeSize(t.dtype), &want_bytes))
+      return Corrupt(tw + ": byte size overflows");
+    const uint64_t off = Load<uint64_t>(e + kEntDataOffset);
+    const uint64_t bytes = Load<uint64_t>(e + kEntDataBytes);
+    if (bytes != want_bytes)
+      return Corrupt(tw + ": data_bytes " + U64(bytes) + " disagrees with shape " +
+                     t.ShapeString() + " " + DTypeName(t.dtype) + " (" + U64(want_bytes) + ")");
+    if (off % kAlignment != 0) return Corrupt(tw + ": data offset " + U64(off) + " not 64-aligned");
+    if (!RangeFits(off, bytes, data_size))
+      return Corrupt(tw + ": data [" + U64(off) + ", +" + U64(bytes) +
+                     ") is out of bounds of the data section (" + U64(data_size) + " bytes)");
+    t.data = p + data_offset + off;
+    t.bytes = bytes;
+    ranges.push_back({off, off + bytes, i});
+    const uint64_t scale_off = Load<uint64_t>(e + kEntScaleOffset);
+    const uint32_t scale_count = Load<uint32_t>(e + kEntScaleCount);
+    const uint32_t axis = Load<uint32_t>(e + kEntQuantAxis);
+    if (t.dtype == DType::kI8) {
+      if (axis >= rank) return Corrupt(tw + ": quantization axis " + U64(axis) + " >= rank");
+      if (scale_count != t.dims[axis])
+        return Corrupt(tw + ": " + U64(scale_count) + " scales for " + U64(t.dims[axis]) +
+                       " channels");
+      if (scale_off % kAlignment != 0 ||
+          !RangeFits(scale_off, uint64_t{scale_count} * 4, data_size))
+        return Corrupt(tw + ": scales out of bounds or misaligned");
+      t.scales = reinterpret_cast<const float*>(p + data_offset + scale_off);
+      t.scale_count = scale_count;
+      t.quant_axis = static_cast<int>(axis);
+      ranges.push_back({scale_off, scale_off + uint64_t{scale_count} * 4, i});
+    } else if (scale_off != 0 || scale_count != 0 || axis != 0) {
+      return Corrupt(tw + ": scale fields set on a " + DTypeName(t.dtype) + " tensor");
+    }
+    if (Load<uint64_t>(e + kEntReserved) != 0) return Corrupt(tw + ": reserved field not zero");
+    tensors_.push_back(std::move(t));
+  }
+  std::sort(ranges.begin(), ranges.end(),
+            [](const Range& a, const Range& b) { return a.begin < b.begin; });
+  for (size_t i = 1; i < ranges.size(); ++i)
+    if (ranges[i].begin < ranges[i - 1].end)
+      return Corrupt("tensors '" + tensors_[ranges[i - 1].tensor].name + "' and '" +
+                     tensors_[ranges[i].tensor].name + "' overlap in the data section");
+  return Status::Ok();
+}
+
+}  // namespace hydra

@@ -1,0 +1,205 @@
+#include "hydra/model_config.h"
+
+#include <cmath>
+#include <set>
+
+#include "util/json.h"
+#include "util/status_macros.h"
+
+namespace hydra {
+namespace {
+
+Status FieldError(const std::string& field, const std::string& what) {
+  return Status(StatusCode::kInvalidArgument, "config field '" + field + "' " + what);
+}
+
+// Reads the members of one JSON object, each at most once, and reports unknown ones.
+class Fields {
+ public:
+  Fields(const json::Value& obj, std::string prefix) : obj_(obj), prefix_(std::move(prefix)) {}
+
+  const json::Value* Get(const std::string& key) {
+    used_.insert(key);
+    return obj_.Find(key);
+  }
+  std::string Name(const std::string& key) const { return prefix_ + key; }
+
+  Status Int(const std::string& key, int lo, int hi, int* out) {
+    const json::Value* v = Get(key);
+    if (v == nullptr) return FieldError(Name(key), "is missing");
+    if (!v->is_number() || v->as_number() != std::floor(v->as_number()) || v->as_number() < lo ||
+        v->as_number() > hi)
+      return FieldError(Name(key), "must be an integer in [" + std::to_string(lo) + ", " +
+                                       std::to_string(hi) + "]");
+    *out = static_cast<int>(v->as_number());
+    return Status::Ok();
+  }
+  Status Float(const std::string& key, double lo, double hi, float* out) {
+    const json::Value* v = Get(key);
+    if (v == nullptr) return FieldError(Name(key), "is missing");
+    if (!v->is_number() || !(v->as_number() > lo) || v->as_number() > hi)
+      return FieldError(Name(key), "must be a number in (" + std::to_string(lo) + ", " +
+                                       std::to_string(hi) + "]");
+    *out = static_cast<float>(v->as_number());
+    return Status::Ok();
+  }
+  Status Bool(const std::string& key, bool* out) {
+    const json::Value* v = Get(key);
+    if (v == nullptr) return FieldError(Name(key), "is missing");
+    if (!v->is_bool()) return FieldError(Name(key), "must be true or false");
+    *out = v->as_bool();
+    return Status::Ok();
+  }
+  Status String(const std::string& key, std::string* out) {
+    const json::Value* v = Get(key);
+    if (v == nullptr) return FieldError(Name(key), "is missing");
+    if (!v->is_string() || v->as_string().empty() || v->as_string().size() > 48)
+      return FieldError(Name(key), "must be a string of 1..48 characters");
+    *out = v->as_string();
+    return Status::Ok();
+  }
+  // A list of widths, or null when `nullable` (sets *present = false).
+  Status Widths(const std::string& key, bool nullable, std::vector<int>* out, bool* present) {
+    const json::Value* v = Get(key);
+    if (v == nullptr) return FieldError(Name(key), "is missing");
+    if (present != nullptr) *present = !v->is_null();
+    if (v->is_null() && nullable) return Status::Ok();
+    if (!v->is_array() || v->items().size() > 8)
+      return FieldError(Name(key), nullable ? "must be null or a list of at most 8 widths"
+                                            : "must be a list of at most 8 widths");
+    out->clear();
+    for (const auto& w : v->items()) {
+      if (!w.is_number() || w.as_number() != std::floor(w.as_number()) || w.as_number() < 1 ||
+          w.as_number() > 16384)
+        return FieldError(Name(key), "widths must be integers in [1, 16384]");
+      out->push_back(static_cast<int>(w.as_number()));
+    }
+    return Status::Ok();
+  }
+  Status NoUnknown() const {
+    for (const auto& m : obj_.members())
+      if (!used_.count(m.first)) return FieldError(Name(m.first), "is not a known field");
+    return Status::Ok();
+  }
+
+ private:
+  const json::Value& obj_;
+  std::string prefix_;
+  std::set<std::string> used_;
+};
+
+Status ChannelOrder(Fields& f, const std::string& key, std::string* out) {
+  HYDRA_RETURN_IF_ERROR(f.String(key, out));
+  if (*out != "rgb" && *out != "bgr") return FieldError(f.Name(key), "must be \"rgb\" or \"bgr\"");
+  return Status::Ok();
+}
+
+Status ParseCamera(const json::Value& v, const std::string& where, CameraConfig* c) {
+  if (!v.is_object()) return FieldError(where, "must be an object");
+  Fields f(v, where + ".");
+  HYDRA_RETURN_IF_ERROR(f.String("name", &c->name));
+  HYDRA_RETURN_IF_ERROR(f.Int("height", 1, 4096, &c->height));
+  HYDRA_RETURN_IF_ERROR(f.Int("width", 1, 4096, &c->width));
+  HYDRA_RETURN_IF_ERROR(f.Int("crop_height", 32, c->height, &c->crop_height));
+  HYDRA_RETURN_IF_ERROR(f.Int("crop_width", 32, c->width, &c->crop_width));
+  std::string frame, model;
+  HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "frame_channels", &frame));
+  HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "model_channels", &model));
+  c->swap_channels = frame != model;
+  return f.NoUnknown();
+}
+
+Status ParseLowDim(const json::Value& v, const std::string& where, LowDimConfig* d) {
+  if (!v.is_object()) return FieldError(where, "must be an object");
+  Fields f(v, where + ".");
+  HYDRA_RETURN_IF_ERROR(f.String("name", &d->name));
+  HYDRA_RETURN_IF_ERROR(f.Int("dim", 1, 4096, &d->dim));
+  return f.NoUnknown();
+}
+
+}  // namespace
+
+int ModelConfig::input_dim() const {
+  int n = static_cast<int>(cameras.size()) * camera_feature_dim();
+  for (const auto& d : low_dim) n += d.dim;
+  return n;
+}
+
+Status ModelConfig::FromJson(std::string_view text, ModelConfig* out) {
+  json::Value root;
+  Status s = json::Parse(text, &root);
+  if (!s.ok()) return Status(StatusCode::kInvalidArgument, "config: " + s.message());
+  if (!root.is_object()) return FieldError("(root)", "must be an object");
+  ModelConfig c;
+  Fields f(root, "");
+  std::string format;
+  HYDRA_RETURN_IF_ERROR(f.String("format", &format));
+  if (format != "hydra-policy")
+    return FieldError("format", "is \"" + format + "\", expected \"hydra-policy\"");
+
+  const json::Value* cams = f.Get("cameras");
+  if (cams == nullptr || !cams->is_array() || cams->items().size() > kMaxCameras)
+    return FieldError("cameras", "must be a list of at most 4 cameras");
+  for (size_t i = 0; i < cams->items().size(); ++i) {
+    CameraConfig cam;
+    HYDRA_RETURN_IF_ERROR(
+        ParseCamera(cams->items()[i], "cameras[" + std::to_string(i) + "]", &cam));
+    c.cameras.push_back(cam);
+  }
+  const json::Value* low = f.Get("low_dim");
+  if (low == nullptr || !low->is_array() || low->items().size() > kMaxLowDim)
+    return FieldError("low_dim", "must be a list of at most 16 inputs");
+  for (size_t i = 0; i < low->items().size(); ++i) {
+    LowDimConfig d;
+    HYDRA_RETURN_IF_ERROR(ParseLowDim(low->items()[i], "low_dim[" + std::to_string(i) + "]", &d));
+    c.low_dim.push_back(d);
+  }
+  const json::Value* order = f.Get("feature_order");
+  if (order == nullptr || !order->is_array()) return FieldError("feature_order", "must be a list");
+  std::multiset<std::string> want, got;
+  for (const auto& cam : c.cameras) want.insert(cam.name);
+  for (const auto& d : c.low_dim) want.insert(d.name);
+  for (const auto& n : order->items()) {
+    if (!n.is_string()) return FieldError("feature_order", "must list names");
+    c.feature_order.push_back(n.as_string());
+    got.insert(n.as_string());
+  }
+  if (std::set<std::string>(want.begin(), want.end()).size() != want.size())
+    return FieldError("cameras/low_dim", "have duplicate names");
+  if (want != got)
+    return FieldError("feature_order", "must name every camera and low-dim input exactly once");
+
+  HYDRA_RETURN_IF_ERROR(f.Bool("shared_trunk", &c.shared_trunk));
+  HYDRA_RETURN_IF_ERROR(f.Float("image_scale", 0.0, 1.0, &c.image_scale));
+  HYDRA_RETURN_IF_ERROR(f.Int("num_keypoints", 1, 1024, &c.num_keypoints));
+  HYDRA_RETURN_IF_ERROR(f.Float("keypoint_temperature", 0.0, 1e6, &c.keypoint_temperature));
+  HYDRA_RETURN_IF_ERROR(f.Int("keypoint_feature_dim", 0, 16384, &c.keypoint_feature_dim));
+  HYDRA_RETURN_IF_ERROR(f.Int("lstm_layers", 1, 8, &c.lstm_layers));
+  HYDRA_RETURN_IF_ERROR(f.Int("lstm_hidden", 1, 16384, &c.lstm_hidden));
+  HYDRA_RETURN_IF_ERROR(f.Int("post_lstm_dim", 0, 16384, &c.post_lstm_dim));
+  HYDRA_RETURN_IF_ERROR(f.Int("action_dim", 1, 16, &c.action_dim));
+  HYDRA_RETURN_IF_ERROR(f.Widths("action_hidden", false, &c.action_hidden, nullptr));
+  std::string head;
+  HYDRA_RETURN_IF_ERROR(f.String("action_head", &head));
+  if (head != "deterministic" && head != "gmm")
+    return FieldError("action_head", "must be \"deterministic\" or \"gmm\"");
+  c.gmm = head == "gmm";
+  HYDRA_RETURN_IF_ERROR(f.Int("gmm_modes", 1, 32, &c.gmm_modes));
+  HYDRA_RETURN_IF_ERROR(f.Widths("mode_hidden", true, &c.mode_hidden, &c.has_mode_head));
+  HYDRA_RETURN_IF_ERROR(f.Widths("sparse_hidden", true, &c.sparse_hidden, &c.has_sparse_head));
+  HYDRA_RETURN_IF_ERROR(f.Bool("waypoint_gripper", &c.waypoint_gripper));
+  HYDRA_RETURN_IF_ERROR(f.Int("reset_every", 1, 1000000, &c.reset_every));
+  bool train_random_crop = false;  // training-only; read so that it is validated
+  HYDRA_RETURN_IF_ERROR(f.Bool("train_random_crop", &train_random_crop));
+  HYDRA_RETURN_IF_ERROR(f.NoUnknown());
+
+  if (c.shared_trunk)
+    for (const auto& cam : c.cameras)
+      if (cam.crop_height != c.cameras[0].crop_height || cam.crop_width != c.cameras[0].crop_width)
+        return FieldError("shared_trunk", "needs the same crop size for every camera");
+  if (c.input_dim() <= 0) return FieldError("cameras/low_dim", "give an empty step input");
+  *out = std::move(c);
+  return Status::Ok();
+}
+
+}  // namespace hydra

@@ -1,0 +1,43 @@
+#include <cmath>
+
+#include "kernels/kernels.h"
+
+namespace hydra::ref {
+namespace {
+
+// numpy.linspace(-1, 1, n)[i] in float64, rounded to float32 as the exporter does.
+float Linspace(int i, int n) {
+  if (n == 1) return -1.f;
+  if (i == n - 1) return 1.f;
+  return static_cast<float>(-1.0 + i * (2.0 / (n - 1)));
+}
+
+}  // namespace
+
+void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
+                    const float* in, const float* weight, const float* bias, float* out) {
+  const int hw = height * width;
+  for (int k = 0; k < keypoints; ++k) {
+    // logits over positions; max-subtracted softmax
+    float max_logit = -INFINITY;
+    for (int p = 0; p < hw; ++p) {
+      float acc = bias[k];
+      for (int c = 0; c < channels; ++c) acc += weight[k * channels + c] * in[c * hw + p];
+      const float logit = acc / temperature;
+      max_logit = logit > max_logit ? logit : max_logit;
+    }
+    float sum = 0.f, ex = 0.f, ey = 0.f;
+    for (int p = 0; p < hw; ++p) {
+      float acc = bias[k];
+      for (int c = 0; c < channels; ++c) acc += weight[k * channels + c] * in[c * hw + p];
+      const float e = std::exp(acc / temperature - max_logit);
+      sum += e;
+      ex += e * Linspace(p % width, width);
+      ey += e * Linspace(p / width, height);
+    }
+    out[2 * k] = ex / sum;
+    out[2 * k + 1] = ey / sum;
+  }
+}
+
+}  // namespace hydra::ref

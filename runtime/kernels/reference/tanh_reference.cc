@@ -1,0 +1,11 @@
+#include <cmath>
+
+#include "kernels/kernels.h"
+
+namespace hydra::ref {
+
+void Tanh(int n, float* x) {
+  for (int i = 0; i < n; ++i) x[i] = std::tanh(x[i]);
+}
+
+}  // namespace hydra::ref

@@ -1,0 +1,320 @@
+#include <cmath>
+#include <set>
+
+#include "net/program.h"
+#include "util/status_macros.h"
+
+namespace hydra {
+namespace {
+
+class Builder {
+ public:
+  Builder(const ModelConfig& c, const Blob& blob, Program* p) : c_(c), blob_(blob), p_(p) {}
+
+  Status Build() {
+    x_ = NewBuffer(c_.input_dim());
+    p_->x = x_;
+    HYDRA_RETURN_IF_ERROR(Encoders());
+    HYDRA_RETURN_IF_ERROR(DenseNet());
+    if (c_.has_sparse_head) HYDRA_RETURN_IF_ERROR(SparseNet());
+    for (const auto& t : blob_.tensors())
+      if (!used_.count(t.name))
+        return Status(StatusCode::kInvalidArgument,
+                      "tensor '" + t.name + "' is in the blob but not used by its config");
+    return Status::Ok();
+  }
+
+ private:
+  Slot NewBuffer(size_t floats) {
+    p_->buffer_floats.push_back(floats);
+    return Slot{static_cast<int>(p_->buffer_floats.size()) - 1, 0};
+  }
+  int Stage(const std::string& name) {
+    for (size_t i = 0; i < p_->stage_names.size(); ++i)
+      if (p_->stage_names[i] == name) return static_cast<int>(i);
+    p_->stage_names.push_back(name);
+    return static_cast<int>(p_->stage_names.size()) - 1;
+  }
+  Op& Emit(OpKind kind) {
+    p_->ops.emplace_back();
+    p_->ops.back().kind = kind;
+    p_->ops.back().stage = stage_;
+    return p_->ops.back();
+  }
+
+  // A float32 tensor with exactly `dims`, all finite.
+  Status Weight(const std::string& name, std::vector<int64_t> dims, const float** out) {
+    const TensorView* t = blob_.Find(name);
+    std::string want = "[";
+    for (size_t i = 0; i < dims.size(); ++i) want += (i ? ", " : "") + std::to_string(dims[i]);
+    want += "]";
+    if (t == nullptr)
+      return Status(StatusCode::kNotFound,
+                    "tensor '" + name + "' " + want + " is missing from the blob");
+    if (t->dtype != DType::kF32)
+      return Status(StatusCode::kUnsupported,
+                    "tensor '" + name + "' is " + DTypeName(t->dtype) + "; this runtime runs f32");
+    bool same = t->rank == static_cast<int>(dims.size());
+    for (int i = 0; same && i < t->rank; ++i) same = t->dims[i] == dims[i];
+    if (!same)
+      return Status(
+          StatusCode::kInvalidArgument,
+          "tensor '" + name + "' has shape " + t->ShapeString() + ", the config needs " + want);
+    const float* v = t->f32();
+    for (int64_t i = 0; i < t->numel(); ++i)
+      if (!std::isfinite(v[i]))
+        return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
+                                                        (std::isnan(v[i]) ? "NaN" : "Inf") +
+                                                        " at element " + std::to_string(i));
+    used_.insert(name);
+    p_->weight_bytes += t->bytes;
+    *out = v;
+    return Status::Ok();
+  }
+
+  Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
+    const float *w = nullptr, *b = nullptr;
+    HYDRA_RETURN_IF_ERROR(
+        Weight(name + ".weight", {s.out_channels, s.in_channels, s.kernel, s.kernel}, &w));
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &b));
+    *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_height() * s.out_width());
+    const size_t scratch = fast::ConvScratchFloats(s);
+    Op& e = Emit(OpKind::kConv);
+    e.conv = s;
+    e.weight = w;
+    e.bias = b;
+    e.in = in;
+    e.residual = residual;
+    e.act = relu ? Activation::kRelu : Activation::kNone;
+    e.out = *out;
+    if (scratch > 0) e.scratch = NewBuffer(scratch);
+    return Status::Ok();
+  }
+
+  // ResNet-18 trunk + SpatialSoftmax [+ Linear + ReLU] for camera `cam`,
+  // writing its feature into x_t at `x_offset`.
+  Status Encoder(int cam, int x_offset) {
+    const CameraConfig& cc = c_.cameras[cam];
+    const std::string p = "encoder" + std::to_string(c_.shared_trunk ? 0 : cam);
+    stage_ = Stage("preprocess:" + cc.name);
+    const Slot image = NewBuffer(size_t{3} * cc.crop_height * cc.crop_width);
+    {
+      Op& op = Emit(OpKind::kPreprocess);
+      op.index = cam;
+      op.out = image;
+      op.scratch = NewBuffer(size_t{3} * cc.crop_height * cc.crop_width);
+    }
+    stage_ = Stage("encoder:" + cc.name);
+    int h = cc.crop_height, w = cc.crop_width;
+    Slot cur;
+    ConvShape s{3, h, w, 64, 7, 2, 3};
+    HYDRA_RETURN_IF_ERROR(Conv(p + ".trunk.conv1", s, image, Slot{}, true, &cur));
+    h = s.out_height();
+    w = s.out_width();
+    {
+      const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
+      const Slot pooled = NewBuffer(size_t{64} * ph * pw);
+      Op& op = Emit(OpKind::kMaxPool);
+      op.in = cur;
+      op.out = pooled;
+      op.channels = 64;
+      op.height = h;
+      op.width = w;
+      cur = pooled;
+      h = ph;
+      w = pw;
+    }
+    int ch = 64;
+    for (int layer = 1; layer <= 4; ++layer) {
+      const int out_ch = 64 << (layer - 1);
+      for (int block = 0; block < 2; ++block) {
+        const std::string bp =
+            p + ".trunk.layer" + std::to_string(layer) + "." + std::to_string(block);
+        const int stride = (layer > 1 && block == 0) ? 2 : 1;
+        Slot shortcut = cur;
+        ConvShape s1{ch, h, w, out_ch, 3, stride, 1};
+        if (stride != 1 || ch != out_ch) {
+          ConvShape sd{ch, h, w, out_ch, 1, stride, 0};
+          HYDRA_RETURN_IF_ERROR(Conv(bp + ".downsample", sd, cur, Slot{}, false, &shortcut));
+        }
+        Slot mid, out;
+        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv1", s1, cur, Slot{}, true, &mid));
+        ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1};
+        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv2", s2, mid, shortcut, true, &out));
+        cur = out;
+        ch = out_ch;
+        h = s2.out_height();
+        w = s2.out_width();
+      }
+    }
+    const int k = c_.num_keypoints;
+    const float *kw = nullptr, *kb = nullptr;
+    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.weight", {k, 512}, &kw));
+    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.bias", {k}, &kb));
+    const bool feature = c_.keypoint_feature_dim > 0;
+    const Slot kp = feature ? NewBuffer(2 * k) : Slot{x_.buffer, x_offset};
+    {
+      Op& op = Emit(OpKind::kSpatialSoftmax);
+      op.weight = kw;
+      op.bias = kb;
+      op.in = cur;
+      op.out = kp;
+      op.channels = 512;
+      op.height = h;
+      op.width = w;
+      op.rows = k;
+    }
+    if (feature)
+      HYDRA_RETURN_IF_ERROR(Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp,
+                                   Slot{x_.buffer, x_offset}, Activation::kRelu));
+    return Status::Ok();
+  }
+
+  Status Linear(const std::string& name, int rows, int cols, Slot in, Slot out, Activation act) {
+    const float *w = nullptr, *b = nullptr;
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".weight", {rows, cols}, &w));
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &b));
+    Op& op = Emit(OpKind::kLinear);
+    op.weight = w;
+    op.bias = b;
+    op.rows = rows;
+    op.cols = cols;
+    op.in = in;
+    op.out = out;
+    op.act = act;
+    return Status::Ok();
+  }
+
+  // Linear layers with ReLU between them; the last layer gets `last_act`.
+  Status Mlp(const std::string& prefix, int in_dim, const std::vector<int>& hidden, int out_dim,
+             Slot in, Slot out, Activation last_act) {
+    int d = in_dim;
+    Slot cur = in;
+    for (size_t j = 0; j < hidden.size(); ++j) {
+      const Slot next = NewBuffer(hidden[j]);
+      HYDRA_RETURN_IF_ERROR(
+          Linear(prefix + "." + std::to_string(j), hidden[j], d, cur, next, Activation::kRelu));
+      cur = next;
+      d = hidden[j];
+    }
+    return Linear(prefix + "." + std::to_string(hidden.size()), out_dim, d, cur, out, last_act);
+  }
+
+  Status Encoders() {
+    // x_t offsets in feature_order
+    int offset = 0;
+    for (const std::string& name : c_.feature_order) {
+      for (size_t i = 0; i < c_.cameras.size(); ++i)
+        if (c_.cameras[i].name == name) {
+          HYDRA_RETURN_IF_ERROR(Encoder(static_cast<int>(i), offset));
+          offset += c_.camera_feature_dim();
+        }
+      for (size_t i = 0; i < c_.low_dim.size(); ++i)
+        if (c_.low_dim[i].name == name) {
+          stage_ = Stage("preprocess:low_dim");
+          Op& op = Emit(OpKind::kLowDim);
+          op.index = static_cast<int>(i);
+          op.out = Slot{x_.buffer, offset};
+          op.rows = c_.low_dim[i].dim;
+          offset += c_.low_dim[i].dim;
+        }
+    }
+    return Status::Ok();
+  }
+
+  Status DenseNet() {
+    stage_ = Stage("lstm");
+    const int hdim = c_.lstm_hidden;
+    for (int l = 0; l < c_.lstm_layers; ++l) {
+      const int in_dim = l == 0 ? c_.input_dim() : hdim;
+      const std::string p = "lstm." + std::to_string(l);
+      const float *w = nullptr, *b = nullptr;
+      HYDRA_RETURN_IF_ERROR(Weight(p + ".weight", {4 * hdim, in_dim + hdim}, &w));
+      HYDRA_RETURN_IF_ERROR(Weight(p + ".bias", {4 * hdim}, &b));
+      Op& op = Emit(OpKind::kLstm);
+      op.weight = w;
+      op.bias = b;
+      op.rows = 4 * hdim;
+      op.cols = in_dim + hdim;
+      op.index = l;
+      op.in = l == 0 ? x_ : Slot{Slot::kLstmH, (l - 1) * hdim};
+      op.out = Slot{Slot::kLstmH, l * hdim};
+      op.scratch = NewBuffer(in_dim + hdim);
+      op.scratch2 = NewBuffer(4 * hdim);
+    }
+    Slot e{Slot::kLstmH, (c_.lstm_layers - 1) * hdim};
+    stage_ = Stage("heads");
+    if (c_.post_lstm_dim > 0) {
+      const Slot pe = NewBuffer(c_.post_lstm_dim);
+      HYDRA_RETURN_IF_ERROR(Linear("post_lstm", c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
+      e = pe;
+    }
+    const int ed = c_.embed_dim(), a = c_.action_dim;
+    p_->action = NewBuffer(a);
+    if (c_.gmm) {
+      Slot z = e;
+      int zd = ed;
+      if (!c_.action_hidden.empty()) {
+        const std::vector<int> inner(c_.action_hidden.begin(), c_.action_hidden.end() - 1);
+        z = NewBuffer(c_.action_hidden.back());
+        HYDRA_RETURN_IF_ERROR(
+            Mlp("action", ed, inner, c_.action_hidden.back(), e, z, Activation::kRelu));
+        zd = c_.action_hidden.back();
+      }
+      const int k = c_.gmm_modes;
+      p_->gmm_means = NewBuffer(static_cast<size_t>(k) * a);
+      p_->gmm_logits = NewBuffer(k);
+      HYDRA_RETURN_IF_ERROR(Linear("action.mean", k * a, zd, z, p_->gmm_means, Activation::kTanh));
+      HYDRA_RETURN_IF_ERROR(Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone));
+      Op& op = Emit(OpKind::kGmmSelect);
+      op.in = p_->gmm_means;
+      op.residual = p_->gmm_logits;
+      op.out = p_->action;
+      op.rows = k;
+      op.cols = a;
+    } else {
+      HYDRA_RETURN_IF_ERROR(
+          Mlp("action", ed, c_.action_hidden, a, e, p_->action, Activation::kTanh));
+    }
+    if (c_.has_mode_head) {
+      p_->mode_logits = NewBuffer(2);
+      HYDRA_RETURN_IF_ERROR(
+          Mlp("mode", ed, c_.mode_hidden, 2, e, p_->mode_logits, Activation::kNone));
+    }
+    return Status::Ok();
+  }
+
+  Status SparseNet() {
+    const int wd = c_.waypoint_dim();
+    const Slot wn = NewBuffer(wd);
+    HYDRA_RETURN_IF_ERROR(
+        Mlp("sparse", c_.input_dim(), c_.sparse_hidden, wd, x_, wn, Activation::kNone));
+    const float *mean = nullptr, *std = nullptr;
+    HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, &mean));
+    HYDRA_RETURN_IF_ERROR(Weight("waypoint.std", {wd}, &std));
+    p_->waypoint = NewBuffer(wd);
+    Op& e = Emit(OpKind::kWaypoint);
+    e.bias = mean;
+    e.aux = std;
+    e.in = wn;
+    e.out = p_->waypoint;
+    e.rows = wd;
+    return Status::Ok();
+  }
+
+  const ModelConfig& c_;
+  const Blob& blob_;
+  Program* p_;
+  Slot x_;
+  int stage_ = 0;
+  std::set<std::string> used_;
+};
+
+}  // namespace
+
+Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program) {
+  *program = Program();
+  return Builder(config, blob, program).Build();
+}
+
+}  // namespace hydra

@@ -1,0 +1,144 @@
+// hydra-rt bench MODEL [--reference REF] [--ticks N] [--warmup N] [--json]
+// Per-stage and per-tick latency (median / p99 / max), weight and arena
+// bytes, peak RSS.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "hydra/policy.h"
+#include "tools/commands.h"
+#include "tools/reference_inputs.h"
+
+namespace hydra::tools {
+namespace {
+
+struct Summary {
+  double median_ms, p99_ms, max_ms;
+};
+
+Summary Summarize(std::vector<double> s) {
+  std::sort(s.begin(), s.end());
+  const size_t n = s.size();
+  const size_t p99 = std::min(n - 1, static_cast<size_t>(0.99 * (n - 1) + 0.5));
+  return {1e3 * s[n / 2], 1e3 * s[p99], 1e3 * s[n - 1]};
+}
+
+long PeakRssKiB() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+bool ParseInt(const char* s, int lo, int* out) {
+  char* end = nullptr;
+  const long v = std::strtol(s, &end, 10);
+  if (*end != '\0' || v < lo || v > 1000000) return false;
+  *out = static_cast<int>(v);
+  return true;
+}
+
+}  // namespace
+
+int BenchCommand(int argc, char** argv) {
+  std::string model, reference;
+  int ticks = 200, warmup = 20;
+  bool json = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) {
+      reference = argv[++i];
+    } else if (!std::strcmp(argv[i], "--ticks") && i + 1 < argc) {
+      if (!ParseInt(argv[++i], 1, &ticks)) {
+        std::fprintf(stderr, "bench: --ticks needs an integer >= 1\n");
+        return 2;
+      }
+    } else if (!std::strcmp(argv[i], "--warmup") && i + 1 < argc) {
+      if (!ParseInt(argv[++i], 0, &warmup)) {
+        std::fprintf(stderr, "bench: --warmup needs an integer >= 0\n");
+        return 2;
+      }
+    } else if (!std::strcmp(argv[i], "--json")) {
+      json = true;
+    } else if (argv[i][0] != '-' && model.empty()) {
+      model = argv[i];
+    } else {
+      std::fprintf(stderr, "bench: unexpected argument %s\n", argv[i]);
+      return 2;
+    }
+  }
+  if (model.empty()) {
+    std::fprintf(stderr, "usage: hydra-rt bench MODEL [--reference REF] [--ticks N] [--json]\n");
+    return 2;
+  }
+  std::unique_ptr<Policy> policy;
+  Status s = Policy::Load(model, PolicyOptions{}, &policy);
+  if (!s.ok()) {
+    std::fprintf(stderr, "bench: %s\n", s.message().c_str());
+    return 2;
+  }
+  std::unique_ptr<ReferenceInputs> inputs;
+  if (!reference.empty()) {
+    s = ReferenceInputs::Open(reference, policy->config(), &inputs);
+    if (!s.ok()) {
+      std::fprintf(stderr, "bench: %s\n", s.message().c_str());
+      return 2;
+    }
+  } else {
+    inputs = ReferenceInputs::Synthetic(policy->config(), 16, 1234);
+  }
+  const std::vector<std::string>& stages = policy->stage_names();
+  std::vector<std::vector<double>> stage_s(stages.size(), std::vector<double>(ticks));
+  std::vector<double> tick_s(ticks);
+  Observation obs;
+  PolicyOutput out;
+  for (int t = 0; t < warmup + ticks; ++t) {
+    inputs->Fill(t % inputs->ticks(), &obs);
+    StageTimes times;
+    const auto t0 = std::chrono::steady_clock::now();
+    s = policy->Step(obs, &out, &times);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!s.ok()) {
+      std::fprintf(stderr, "bench: tick %d: %s\n", t, s.message().c_str());
+      return 2;
+    }
+    if (t < warmup) continue;
+    tick_s[t - warmup] = std::chrono::duration<double>(t1 - t0).count();
+    for (size_t k = 0; k < stages.size(); ++k) stage_s[k][t - warmup] = times.seconds[k];
+  }
+  const Summary tick = Summarize(tick_s);
+  const long rss = PeakRssKiB();
+  if (json) {
+    std::printf(
+        "{\"model\": \"%s\", \"ticks\": %d, \"weight_bytes\": %zu, \"arena_bytes\": %zu, "
+        "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
+        "\"max\": %.4f}, \"stages\": {",
+        model.c_str(), ticks, policy->weight_bytes(), policy->arena_bytes(), rss, tick.median_ms,
+        tick.p99_ms, tick.max_ms);
+    for (size_t k = 0; k < stages.size(); ++k) {
+      const Summary st = Summarize(stage_s[k]);
+      std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
+                  stages[k].c_str(), st.median_ms, st.p99_ms, st.max_ms);
+    }
+    std::printf("}}\n");
+    return 0;
+  }
+  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, 1 thread, fast fp32 kernels\n",
+              model.c_str(), ticks, warmup);
+  std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
+  for (size_t k = 0; k < stages.size(); ++k) {
+    const Summary st = Summarize(stage_s[k]);
+    std::printf("%-26s %10.3f %10.3f %10.3f\n", stages[k].c_str(), st.median_ms, st.p99_ms,
+                st.max_ms);
+  }
+  std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
+  std::printf("weight bytes %zu, arena bytes %zu, peak RSS %.1f MiB\n", policy->weight_bytes(),
+              policy->arena_bytes(), rss / 1024.0);
+  return 0;
+}
+
+}  // namespace hydra::tools

@@ -1,0 +1,118 @@
+#include "tools/parity.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "util/status_macros.h"
+
+namespace hydra::tools {
+namespace {
+
+void Compare(const float* got, const float* want, int n, int tick, OutputError* e) {
+  for (int i = 0; i < n; ++i) {
+    const double d = std::fabs(static_cast<double>(got[i]) - want[i]);
+    if (d > e->max_abs || std::isnan(d)) {
+      e->max_abs = std::isnan(d) ? INFINITY : d;
+      e->max_rel = d / std::fmax(std::fabs(want[i]), 1e-6);
+      e->worst_tick = tick;
+    }
+  }
+}
+
+}  // namespace
+
+bool ParityReport::passed() const {
+  for (const auto& o : outputs)
+    if (!o.ok()) return false;
+  return mode_mismatch_ticks.empty() && ticks > 0;
+}
+
+Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolerance,
+                       ParityReport* report) {
+  const ModelConfig& c = policy->config();
+  struct Expected {
+    const char* name;
+    int width;
+  };
+  std::vector<Expected> expected = {{"action", c.action_dim}};
+  if (c.has_mode_head) expected.push_back({"mode_logits", 2});
+  if (c.has_sparse_head) expected.push_back({"waypoint", c.waypoint_dim()});
+  if (c.gmm) {
+    expected.push_back({"gmm_means", c.gmm_modes * c.action_dim});
+    expected.push_back({"gmm_logits", c.gmm_modes});
+  }
+  std::vector<const float*> want;
+  *report = ParityReport();
+  report->ticks = ref.ticks();
+  for (const Expected& e : expected) {
+    const TensorView* t = ref.Output(e.name);
+    if (t == nullptr)
+      return Status(StatusCode::kNotFound, std::string("reference has no output '") + e.name + "'");
+    if (t->dtype != DType::kF32 || t->dims[0] != ref.ticks() ||
+        t->numel() != int64_t{ref.ticks()} * e.width)
+      return Status(StatusCode::kInvalidArgument,
+                    std::string("reference output '") + e.name + "' has shape " + t->ShapeString() +
+                        ", expected [T, " + std::to_string(e.width) + "]");
+    want.push_back(t->f32());
+    OutputError err;
+    err.name = e.name;
+    err.tolerance = tolerance;
+    report->outputs.push_back(err);
+  }
+  policy->Reset();
+  Observation obs;
+  PolicyOutput out;
+  for (int t = 0; t < ref.ticks(); ++t) {
+    ref.Fill(t, &obs);
+    Status s = policy->Step(obs, &out);
+    if (!s.ok()) return Status(s.code(), "tick " + std::to_string(t) + ": " + s.message());
+    for (size_t k = 0; k < expected.size(); ++k) {
+      const int w = expected[k].width;
+      const float* row = want[k] + static_cast<size_t>(t) * w;
+      const std::string name = expected[k].name;
+      float wp[8];
+      const float* got = nullptr;
+      if (name == "action") got = out.action.data();
+      if (name == "mode_logits") got = out.mode_logits.data();
+      if (name == "gmm_means") got = policy->gmm_means();
+      if (name == "gmm_logits") got = policy->gmm_logits();
+      if (name == "waypoint") {
+        for (int i = 0; i < 3; ++i) wp[i] = out.waypoint_position[i];
+        for (int i = 0; i < 4; ++i) wp[3 + i] = out.waypoint_quat_xyzw[i];
+        wp[7] = out.waypoint_gripper;
+        got = wp;
+      }
+      Compare(got, row, w, t, &report->outputs[k]);
+      if (name == "mode_logits") {
+        ++report->mode_ticks;
+        const int ref_mode = row[1] > row[0] ? kModeDense : kModeSparse;
+        if (ref_mode != out.Mode()) report->mode_mismatch_ticks.push_back(t);
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+std::string FormatParityTable(const ParityReport& r) {
+  std::string s;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-12s %12s %12s %10s %6s  %s\n", "output", "max_abs_err",
+                "max_rel_err", "tolerance", "tick", "result");
+  s += line;
+  for (const auto& o : r.outputs) {
+    std::snprintf(line, sizeof line, "%-12s %12.3e %12.3e %10.1e %6d  %s\n", o.name.c_str(),
+                  o.max_abs, o.max_rel, o.tolerance, o.worst_tick, o.ok() ? "ok" : "MISMATCH");
+    s += line;
+  }
+  if (r.mode_ticks > 0) {
+    std::snprintf(line, sizeof line, "%-12s %d/%d ticks agree%34s\n", "mode",
+                  r.mode_ticks - static_cast<int>(r.mode_mismatch_ticks.size()), r.mode_ticks,
+                  r.mode_mismatch_ticks.empty() ? "ok" : "MISMATCH");
+    s += line;
+  }
+  std::snprintf(line, sizeof line, "%d ticks: %s\n", r.ticks, r.passed() ? "PASS" : "FAIL");
+  s += line;
+  return s;
+}
+
+}  // namespace hydra::tools

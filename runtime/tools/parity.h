@@ -1,0 +1,38 @@
+// Parity: replay a reference file through a Policy and compare every output
+// against what PyTorch recorded.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hydra/policy.h"
+#include "tools/reference_inputs.h"
+
+namespace hydra::tools {
+
+struct OutputError {
+  std::string name;
+  double max_abs = 0.0;
+  double max_rel = 0.0;  // |d| / max(|ref|, 1e-6) at the worst element
+  int worst_tick = 0;
+  double tolerance = 0.0;
+  bool ok() const { return max_abs <= tolerance; }
+};
+
+struct ParityReport {
+  int ticks = 0;
+  std::vector<OutputError> outputs;
+  int mode_ticks = 0;  // ticks with a mode decision to compare
+  std::vector<int> mode_mismatch_ticks;
+  bool passed() const;
+};
+
+// Resets `policy`, steps it over every tick and fills `report`. Outputs:
+// action, waypoint, mode_logits, gmm_means, gmm_logits (those recorded).
+Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolerance,
+                       ParityReport* report);
+
+// The per-output error table printed by `hydra-rt check`.
+std::string FormatParityTable(const ParityReport& report);
+
+}  // namespace hydra::tools
