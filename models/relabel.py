@@ -59,9 +59,10 @@ def relabel_actions(actions, pos, quat, waypoints, modes, controller):
 
     Dense steps and the action dims past 6 (gripper) keep the demonstrated values."""
     out = np.array(actions, dtype=np.float32, copy=True)
-    for t in np.flatnonzero(np.asarray(modes) == 0):
-        a6, _ = controller.step(pos[t], quat[t], waypoints[t, :3], waypoints[t, 3:7])
-        out[t, :6] = a6
+    sparse = np.flatnonzero(np.asarray(modes) == 0)
+    if len(sparse):
+        a6, _ = controller.step(pos[sparse], quat[sparse], waypoints[sparse, :3], waypoints[sparse, 3:7])
+        out[sparse, :6] = a6
     return out
 
 

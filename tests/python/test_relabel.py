@@ -100,3 +100,27 @@ def test_mode_smoothing_box_kernel():
     np.testing.assert_array_equal(smooth_modes([0, 1, 1, 0], 1), [0, 1, 1, 0])
     with pytest.raises(ValueError, match="odd"):
         smooth_modes([0, 1], 2)
+
+
+def test_sparse_actions_come_from_the_waypoint_controller():
+    from models.relabel import relabel_actions
+    from models.waypoint_controller import WaypointController
+    clicks = np.array([0, 0, 0, 1, 1, 1, 0, 1, 0, 0], dtype=bool)
+    n = len(clicks)
+    rng = np.random.default_rng(1)
+    pos = np.cumsum(rng.normal(0, 0.01, (n, 3)), axis=0)
+    quat = rng.normal(size=(n, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    actions = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
+    modes, target = label_modes(clicks)
+    w = waypoint_targets(pos, quat, target)
+    ctrl = WaypointController()
+    out = relabel_actions(actions, pos, quat, w, modes, ctrl)
+    for t in range(n):
+        if modes[t]:
+            np.testing.assert_array_equal(out[t], actions[t])
+        else:
+            a6, _ = ctrl.step(pos[t], quat[t], pos[target[t]], quat[target[t]])
+            np.testing.assert_allclose(out[t, :6], a6, rtol=1e-6, atol=1e-7)
+            assert out[t, 6] == actions[t, 6]  # the gripper command is the demonstrator's
+    assert np.abs(out[modes == 0, :6] - actions[modes == 0, :6]).max() > 0.1
