@@ -9,6 +9,7 @@
 Demo keys are not zero-padded; they are sorted numerically, as robomimic does.
 """
 import json
+import os
 
 import h5py
 import numpy as np
@@ -89,6 +90,7 @@ def write_robomimic_hdf5(path, episodes, masks=None, env_args=None):
 
     masks: {filter_key: [episode names]}, written as mask/<filter_key> with the new demo names."""
     written = {ep.name: f"demo_{i}" for i, ep in enumerate(episodes)}
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with h5py.File(path, "w") as f:
         data = f.create_group("data")
         data.attrs["total"] = int(sum(len(ep) for ep in episodes))
