@@ -24,6 +24,8 @@ from typing import Dict
 
 import numpy as np
 
+from models.datasets.episode import DatasetError
+
 
 def label_modes(clicks):
     """clicks [N] (bool or 0/1) -> (modes int [N], target int [N]) with w_t = p[target[t]]."""
@@ -101,11 +103,16 @@ def relabel_episode(ep, controller, keys=ProprioKeys(), waypoint_gripper=False,
     """Episode -> LabeledEpisode. dense_only (BC-RNN): every step dense, actions as demonstrated."""
     for key in (keys.position, keys.orientation) + ((keys.gripper,) if waypoint_gripper else ()):
         if key not in ep.obs:
-            raise KeyError(f"demo {ep.name}: key 'obs/{key}': missing, needed for waypoints")
+            raise DatasetError(f"demo {ep.name}: key 'obs/{key}': missing, needed for waypoints")
     pos, quat = ep.obs[keys.position], ep.obs[keys.orientation]
-    if pos.shape[-1] != 3 or quat.shape[-1] != 4:
-        raise ValueError(f"demo {ep.name}: position must be [N,3] and quaternion [N,4], "
-                         f"got {pos.shape} and {quat.shape}")
+    if pos.ndim != 2 or pos.shape[1] != 3 or quat.ndim != 2 or quat.shape[1] != 4:
+        raise DatasetError(f"demo {ep.name}: keys 'obs/{keys.position}', 'obs/{keys.orientation}': "
+                           f"need [N, 3] and [N, 4], got {pos.shape} and {quat.shape}")
+    norm = np.linalg.norm(quat, axis=1)
+    if np.any(np.abs(norm - 1) > 1e-3):
+        t = int(np.argmax(np.abs(norm - 1) > 1e-3))
+        raise DatasetError(f"demo {ep.name}: key 'obs/{keys.orientation}': quaternion at step {t} "
+                           f"has norm {norm[t]:.4f}, expected unit xyzw")
     if dense_only:
         modes = np.ones(len(ep), dtype=np.int64)
         target = np.minimum(np.arange(len(ep)) + 1, len(ep) - 1)

@@ -270,13 +270,17 @@ def main(argv=None):
     cfg = ModelConfig.preset(a.preset) if a.preset else ModelConfig.from_json(open(a.config).read())
     if a.bc_rnn:
         cfg = as_bc_rnn(cfg)
-    episodes = read_dataset(a.data, filter_key=a.filter_key,
+    proprio = ProprioKeys(a.position_key, a.orientation_key, a.gripper_key)
+    needed = set(input_names(cfg)) | {proprio.position, proprio.orientation}
+    if cfg.waypoint_gripper:
+        needed.add(proprio.gripper)
+    episodes = read_dataset(a.data, filter_key=a.filter_key, obs_keys=sorted(needed),
                             image_shapes={c.name: (c.height, c.width) for c in cfg.cameras})
     opts = TrainOptions(
         steps=a.steps, batch_size=a.batch_size, horizon=a.horizon, lr=a.lr, gamma=a.gamma,
         beta=a.beta, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
         sparse_noise=parse_noise(a.sparse_noise), controller=a.controller,
-        proprio=ProprioKeys(a.position_key, a.orientation_key, a.gripper_key),
+        proprio=proprio,
         out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume,
         export=not a.no_export, log_every=a.log_every)
     t0 = time.monotonic()
@@ -285,6 +289,8 @@ def main(argv=None):
         first, last = history[0]["losses"]["total"], history[-1]["losses"]["total"]
         print(f"{len(history)} steps in {time.monotonic() - t0:.1f} s: loss {first:.4g} -> {last:.4g}; "
               f"wrote {a.out}")
+    if torch.distributed.is_initialized():
+        torch.distributed.destroy_process_group()
     return 0
 
 

@@ -124,3 +124,20 @@ def test_sparse_actions_come_from_the_waypoint_controller():
             np.testing.assert_allclose(out[t, :6], a6, rtol=1e-6, atol=1e-7)
             assert out[t, 6] == actions[t, 6]  # the gripper command is the demonstrator's
     assert np.abs(out[modes == 0, :6] - actions[modes == 0, :6]).max() > 0.1
+
+
+def test_relabel_episode_names_demo_and_key_on_bad_proprio():
+    from models.datasets.episode import DatasetError
+    from models.datasets.episode import Episode
+    from models.relabel import relabel_episode
+    from models.waypoint_controller import WaypointController
+    n = 4
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    quat[2] = [0.0, 0.0, 0.0, 2.0]
+    ep = Episode("demo_7", {"ee_position": np.zeros((n, 3)), "ee_orientation": quat},
+                 np.zeros((n, 7)), np.zeros(n, bool))
+    with pytest.raises(DatasetError, match="demo demo_7: key 'obs/ee_orientation': quaternion at step 2"):
+        relabel_episode(ep, WaypointController())
+    del ep.obs["ee_position"]
+    with pytest.raises(DatasetError, match="demo demo_7: key 'obs/ee_position': missing"):
+        relabel_episode(ep, WaypointController())

@@ -148,3 +148,20 @@ def test_command_line_generates_trains_and_exports(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "5 steps in" in r.stdout and "step 5/5" in r.stderr
     assert (tmp_path / "run" / "policy.hblob").exists() and (tmp_path / "run" / "checkpoint_5.pt").exists()
+
+
+def test_gmm_action_head_trains_on_its_likelihood(demos):
+    import dataclasses
+    cfg = dataclasses.replace(task_config(hidden=32), action_head="gmm", gmm_modes=3)
+    policy, history = train(cfg, demos, quiet(steps=80, batch_size=16, lr=3e-3))
+    assert policy.cfg.action_head == "gmm"
+    first, last = (np.mean([h["losses"]["action"] for h in part]) for part in (history[:10], history[-10:]))
+    assert last < first - 1.0  # a negative log-likelihood: it falls by nats, not by a factor
+
+
+def test_mode_smoothing_option_softens_labels(demos):
+    hard, soft = (label_episodes(demos[:1], task_config(hidden=16), TrainOptions(mode_smoothing=n))[0]
+                  for n in (1, 5))
+    np.testing.assert_array_equal(hard.mode_targets, hard.modes)
+    fractional = (soft.mode_targets > 0) & (soft.mode_targets < 1)
+    assert fractional.sum() == 3 * 4  # 3 mode switches, each smeared over 4 steps by a width-5 box
