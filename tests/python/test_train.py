@@ -109,9 +109,12 @@ def test_hydra_relabels_sparse_actions(demos):
         assert not np.allclose(lab.actions[sparse, :3], ep.actions[sparse, :3])
 
 
-def test_image_policy_trains_on_random_crops():
-    eps = make_demos(2, seed=1, image_size=24)
-    cfg = task_config(image_size=24, hidden=16, keypoints=4)
+@pytest.fixture(scope="module")
+def image_run(tmp_path_factory):
+    """Two steps on 64x64 frames (crop 58: a 2x2 trunk map, so keypoints see the image)."""
+    out = tmp_path_factory.mktemp("image_run")
+    eps = make_demos(2, seed=1, image_size=64)
+    cfg = task_config(image_size=64, hidden=16, keypoints=4)
     seen = []
     from models import policy as policy_module
     real = policy_module.CameraEncoder.forward
@@ -122,11 +125,26 @@ def test_image_policy_trains_on_random_crops():
 
     policy_module.CameraEncoder.forward = spy
     try:
-        _, history = train(cfg, eps, quiet(steps=2, batch_size=2, horizon=3))
+        _, history = train(cfg, eps, quiet(steps=2, batch_size=2, horizon=3, out_dir=str(out)))
     finally:
         policy_module.CameraEncoder.forward = real
-    assert seen == [(True, (22, 22))] * 2
+    return out, seen, history
+
+
+def test_image_policy_trains_on_random_crops(image_run):
+    _, seen, history = image_run
+    # 2 training steps in train mode (random crops) at the crop size; then the exporter's eval ticks
+    assert seen[:2] == [(True, (58, 58))] * 2
+    assert all(not training for training, _ in seen[2:]) and len(seen) > 2
     assert all(np.isfinite(h["losses"]["total"]) for h in history)
+
+
+@pytest.mark.skipif(not os.path.exists(HYDRA_RT), reason=f"{HYDRA_RT} not built (CI builds it first)")
+def test_trained_image_blob_passes_hydra_rt_check(image_run):
+    out, _, _ = image_run
+    r = subprocess.run([HYDRA_RT, "check", str(out / "policy.hblob"), str(out / "policy.href")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_config_and_data_must_agree(demos):
