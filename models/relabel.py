@@ -14,10 +14,12 @@ let the next waypoint overwrite the last dense step's w_t = p_{t+1}. The text
 on t_p calls it "start of next sparse phase", so here every dense step
 (start_dense included) gets p_{t+1} and t_p moves to t+1 after it.
 Edge cases: sparse steps with no later waypoint (the tail of a demo, or a
-demo with no clicks at all) target the final state p_{N-1}, as if the last
-step were clicked (the authors' relabel_by_mode.py forces that click); a dense
-last step, having no p_{t+1}, also targets p_{N-1}. Waypoint indices are
-returned so w_t = p[target[t]] exactly.
+demo with no clicks at all) target the final state p_{N-1}; a dense last
+step, having no p_{t+1}, also targets p_{N-1}. (The authors'
+relabel_by_mode.py gets the tail target by forcing a click on the last step,
+which can also turn that step dense; here modes come from the clicks alone,
+and two adjacent clicks are a two-step dense period, not merged into one
+click as that script does.) Waypoint indices are returned so w_t = p[target[t]].
 """
 from dataclasses import dataclass
 from typing import Dict

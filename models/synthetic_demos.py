@@ -13,7 +13,7 @@ Observations: ee_position (3), ee_orientation (4, xyzw), gripper_pos (1, 0 open 
 object (8: peg xyz, peg yaw, hole xyz, hole yaw), and optionally a top-down
 camera 'image' (uint8 HxWx3) from models.synthetic_render.
 
-    python3 -m models.synthetic_demos --out demos.hdf5 --demos 20 [--image-size 32] \
+    python3 -m models.synthetic_demos --out demos.hdf5 --demos 20 [--image-size 84] \
         [--config-out model.json --hidden 64]
 """
 import argparse
@@ -60,7 +60,7 @@ class Demonstrator:
         self.yaw += dyaw
         self.grip += float(np.clip(grip_cmd - self.grip, -0.4, 0.4))
         if held:
-            self.peg = np.r_[self.pos[:2], self.pos[2]]
+            self.peg = self.pos.copy()
             self.peg_yaw = self.yaw
 
     def shaky(self, scale):
@@ -161,7 +161,9 @@ def make_demos(count, seed=0, image_size=None):
 def task_config(image_size=None, hidden=64, keypoints=16):
     """A small HYDRA config whose inputs match these demos (low-dim, plus 'image' if rendered).
 
-    Images are scaled to [0, 1] and random-cropped to 90% in training."""
+    Images are scaled to [0, 1] and random-cropped to 90% in training. Use
+    image_size >= 64: a crop under 64 px leaves ResNet-18 a 1x1 map, where
+    SpatialSoftmax keypoints are constant (and the runtime needs crops >= 32)."""
     low = [LowDimSpec("ee_position", 3), LowDimSpec("ee_orientation", 4),
            LowDimSpec("gripper_pos", 1), LowDimSpec("object", 8)]
     cams = []
@@ -181,7 +183,8 @@ def main(argv=None):
     p.add_argument("--out", required=True, help=".hdf5 file or a directory for per-episode npz")
     p.add_argument("--demos", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--image-size", type=int, default=0, help="render a square top-down camera")
+    p.add_argument("--image-size", type=int, default=0,
+                   help="render a square top-down camera (>= 64 for useful keypoints)")
     p.add_argument("--valid-fraction", type=float, help="HDF5: also write mask/train, mask/valid")
     p.add_argument("--config-out", help="also write a matching model config JSON here")
     p.add_argument("--hidden", type=int, default=64, help="layer width of that config")
