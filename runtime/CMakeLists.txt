@@ -46,3 +46,5 @@ add_executable(hydra-rt
 )
 target_link_libraries(hydra-rt PRIVATE hydra_tools)
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_subdirectory(control)

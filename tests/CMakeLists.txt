@@ -10,3 +10,5 @@ endfunction()
 
 hydra_test(json_test cpp/json_test.cc)
 target_link_libraries(json_test PRIVATE hydra_util)
+
+add_subdirectory(cpp/control)

@@ -1,0 +1,104 @@
+// Semantic checks on a Scene, shared by the JSON loader and scenes built in code.
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "control/convex_hull.h"
+#include "hydra/scene.h"
+
+namespace hydra {
+namespace {
+
+Status Bad(const std::string& path, const std::string& what) {
+  return Status(StatusCode::kInvalidArgument, "scene: " + path + ": " + what);
+}
+
+Status CheckPositive(const std::string& path, double v) {
+  if (std::isfinite(v) && v > 0.0) return Status::Ok();
+  return Bad(path, "must be finite and > 0, got " + std::to_string(v));
+}
+
+Status ValidateShape(const Shape& shape, const std::string& path, bool gripper) {
+  Status s;
+  switch (shape.type) {
+    case ShapeType::kBox:
+      for (int i = 0; s.ok() && i < 3; ++i) {
+        s = CheckPositive(path + ".size[" + std::to_string(i) + "]", shape.size[i]);
+      }
+      return s;
+    case ShapeType::kSphere:
+      return CheckPositive(path + ".radius", shape.radius);
+    case ShapeType::kCapsule:
+    case ShapeType::kCylinder:
+      s = CheckPositive(path + ".radius", shape.radius);
+      return s.ok() ? CheckPositive(path + ".length", shape.length) : s;
+    case ShapeType::kConvex: {
+      if (gripper) {
+        return Bad(path + ".shape",
+                   "convex gripper parts are not supported (the safety margin inflates only "
+                   "box, sphere, capsule and cylinder exactly)");
+      }
+      for (const auto& p : shape.points) {
+        for (double c : p) {
+          if (!std::isfinite(c)) return Bad(path + ".points", "not finite");
+        }
+      }
+      ConvexHull hull;
+      s = ComputeConvexHull(shape.points, &hull);
+      return s.ok() ? s : Bad(path + ".points", s.message());
+    }
+  }
+  return Bad(path + ".shape", "unknown shape type");
+}
+
+Status ValidateParts(const std::vector<ScenePart>& parts, const std::string& list, bool gripper) {
+  std::set<std::string> names;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const ScenePart& part = parts[i];
+    const std::string path = list + "[" + std::to_string(i) + "]";
+    if (part.name.empty()) return Bad(path + ".name", "must not be empty");
+    if (!names.insert(part.name).second) {
+      return Bad(path + ".name", "duplicate name \"" + part.name + "\" in " + list);
+    }
+    Status s = ValidateShape(part.shape, path, gripper);
+    if (!s.ok()) return s;
+    s = ValidatePose(part.pose, (path + ".pose").c_str());
+    if (!s.ok()) return Status(s.code(), "scene: " + s.message());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+const char* ShapeTypeName(ShapeType type) {
+  switch (type) {
+    case ShapeType::kBox:
+      return "box";
+    case ShapeType::kSphere:
+      return "sphere";
+    case ShapeType::kCapsule:
+      return "capsule";
+    case ShapeType::kCylinder:
+      return "cylinder";
+    case ShapeType::kConvex:
+      return "convex";
+  }
+  return "unknown";
+}
+
+Status ValidateScene(const Scene& scene) {
+  if (scene.gripper.empty()) return Bad("gripper", "needs at least one part");
+  Status s = ValidateParts(scene.gripper, "gripper", true);
+  if (s.ok()) s = ValidateParts(scene.obstacles, "obstacles", false);
+  if (!s.ok() || !scene.workspace) return s;
+  for (int i = 0; i < 3; ++i) {
+    const double lo = scene.workspace->min[i], hi = scene.workspace->max[i];
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
+      return Bad("workspace", "need finite min < max on axis " + std::to_string(i) + ", got " +
+                                  std::to_string(lo) + " and " + std::to_string(hi));
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace hydra
