@@ -127,8 +127,7 @@ def test_sparse_actions_come_from_the_waypoint_controller():
 
 
 def test_relabel_episode_names_demo_and_key_on_bad_proprio():
-    from models.datasets.episode import DatasetError
-    from models.datasets.episode import Episode
+    from models.datasets.episode import DatasetError, Episode
     from models.relabel import relabel_episode
     from models.waypoint_controller import WaypointController
     n = 4
