@@ -11,4 +11,24 @@ endfunction()
 hydra_test(json_test cpp/json_test.cc)
 target_link_libraries(json_test PRIVATE hydra_util)
 
+# Seeded random blobs + PyTorch references for the C++ tests (needs python3-torch).
+set(HYDRA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/fixtures)
+add_test(NAME export_fixtures
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.py ${HYDRA_FIXTURE_DIR})
+set_tests_properties(export_fixtures PROPERTIES FIXTURES_SETUP blobs TIMEOUT 600)
+
+function(hydra_fixture_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main hydra_tools)
+  target_compile_definitions(${name} PRIVATE HYDRA_FIXTURE_DIR="${HYDRA_FIXTURE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES FIXTURES_REQUIRED blobs)
+endfunction()
+
+hydra_test(kernels_test cpp/kernels_test.cc)
+target_link_libraries(kernels_test PRIVATE hydra_rt)
+hydra_test(arena_test cpp/arena_test.cc)
+target_link_libraries(arena_test PRIVATE hydra_rt)
+hydra_fixture_test(blob_test cpp/blob_test.cc)
+hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
+
 add_subdirectory(cpp/control)

@@ -45,10 +45,14 @@ void Tanh(int n, float* x);
 
 namespace fast {
 
+// Rows of B in Gemm are read in whole 16-float vectors: ldb >= GemmLdb(n).
+int GemmLdb(int n);
 // C[M, N] = A[M, K] B[K, N] + bias[m] [+ R[M, N]], optional ReLU; row-major,
-// leading dimensions = widths.
-void Gemm(int m, int n, int k, const float* a, const float* b, const ConvEpilogue& e, float* c);
-// Conv as im2col (into `scratch`, ConvScratchFloats(s) floats) + Gemm.
+// A and C (and R) have leading dimension K and N, B has ldb.
+void Gemm(int m, int n, int k, const float* a, const float* b, int ldb, const ConvEpilogue& e,
+          float* c);
+// Conv as im2col (into `scratch`, ConvScratchFloats(s) floats, rows padded
+// to GemmLdb) + Gemm.
 size_t ConvScratchFloats(const ConvShape& s);
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
             float* scratch, float* out);

@@ -6,16 +6,17 @@
 namespace hydra {
 
 Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
-  const std::string who = "camera '" + cam.name + "': ";
-  if (f.data == nullptr) return Status(StatusCode::kInvalidArgument, who + "no frame given");
+  // Messages are built only on failure: the success path allocates nothing.
+  auto who = [&cam] { return "camera '" + cam.name + "': "; };
+  if (f.data == nullptr) return Status(StatusCode::kInvalidArgument, who() + "no frame given");
   if (f.height != cam.height || f.width != cam.width || f.channels != 3)
     return Status(StatusCode::kInvalidArgument,
-                  who + "frame is " + std::to_string(f.height) + "x" + std::to_string(f.width) +
+                  who() + "frame is " + std::to_string(f.height) + "x" + std::to_string(f.width) +
                       "x" + std::to_string(f.channels) + ", the policy expects " +
                       std::to_string(cam.height) + "x" + std::to_string(cam.width) + "x3");
   if (f.row_stride != 0 && f.row_stride < static_cast<size_t>(f.width) * 3)
     return Status(StatusCode::kInvalidArgument,
-                  who + "row_stride " + std::to_string(f.row_stride) + " is shorter than a row");
+                  who() + "row_stride " + std::to_string(f.row_stride) + " is shorter than a row");
   return Status::Ok();
 }
 

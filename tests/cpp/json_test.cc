@@ -21,8 +21,8 @@ TEST(Json, ParsesNestedDocument) {
 }
 
 TEST(Json, RejectsMalformedInputWithOffset) {
-  const char* bad[] = {"",      "{",          "[1,]",     "{\"a\":1,\"a\":2}", "01",
-                       "1.",    "\"unterm",   "[1] x",    "{\"a\" 1}",         "tru",
+  const char* bad[] = {"",        "{",           "[1,]",  "{\"a\":1,\"a\":2}", "01",
+                       "1.",      "\"unterm",    "[1] x", "{\"a\" 1}",         "tru",
                        "\"\\x\"", "\"\\ud800\"", "1e999"};
   for (const char* text : bad) {
     Value v;

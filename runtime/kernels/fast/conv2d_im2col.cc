@@ -1,27 +1,17 @@
-// Convolution as im2col into arena scratch followed by the fast GEMM.
-// A 1x1 / stride 1 / pad 0 convolution is a plain GEMM on the input.
+// Convolution as im2col into arena scratch (rows padded to whole vectors)
+// followed by the fast GEMM.
 #include "kernels/kernels.h"
 
 namespace hydra::fast {
-namespace {
-
-bool IsPointwise(const ConvShape& s) { return s.kernel == 1 && s.stride == 1 && s.pad == 0; }
-
-}  // namespace
 
 size_t ConvScratchFloats(const ConvShape& s) {
-  if (IsPointwise(s)) return 0;
-  return static_cast<size_t>(s.patch()) * s.out_height() * s.out_width();
+  return static_cast<size_t>(s.patch()) * GemmLdb(s.out_height() * s.out_width());
 }
 
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
             float* scratch, float* out) {
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel;
-  const int n = oh * ow;
-  if (IsPointwise(s)) {
-    Gemm(s.out_channels, n, s.in_channels, weight, in, e, out);
-    return;
-  }
+  const int ldb = GemmLdb(oh * ow);
   float* col = scratch;
   for (int ci = 0; ci < s.in_channels; ++ci) {
     const float* plane = in + static_cast<size_t>(ci) * s.in_height * s.in_width;
@@ -40,11 +30,11 @@ void Conv2d(const ConvShape& s, const float* in, const float* weight, const Conv
             dst[x] = (ix < 0 || ix >= s.in_width) ? 0.f : src[ix];
           }
         }
-        col += n;
+        col += ldb;
       }
     }
   }
-  Gemm(s.out_channels, n, s.patch(), weight, scratch, e, out);
+  Gemm(s.out_channels, oh * ow, s.patch(), weight, scratch, ldb, e, out);
 }
 
 }  // namespace hydra::fast

@@ -11,20 +11,14 @@ namespace {
 constexpr int kMr = 6;
 constexpr int kNr = 16;
 
+// Lanes past the last column compute on padding and are never stored.
 template <int MR>
 __attribute__((always_inline)) inline void Tile(int k, const float* a, int lda, const float* b,
-                                                int ldb, int nr, V16* acc) {
+                                                int ldb, V16* acc) {
   for (int i = 0; i < MR; ++i) acc[i] = V16{};
-  if (nr == kNr) {
-    for (int p = 0; p < k; ++p) {
-      const V16 bv = LoadV16(b + static_cast<size_t>(p) * ldb);
-      for (int i = 0; i < MR; ++i) acc[i] += a[static_cast<size_t>(i) * lda + p] * bv;
-    }
-  } else {
-    for (int p = 0; p < k; ++p) {
-      const V16 bv = LoadPartialV16(b + static_cast<size_t>(p) * ldb, nr);
-      for (int i = 0; i < MR; ++i) acc[i] += a[static_cast<size_t>(i) * lda + p] * bv;
-    }
+  for (int p = 0; p < k; ++p) {
+    const V16 bv = LoadV16(b + static_cast<size_t>(p) * ldb);
+    for (int i = 0; i < MR; ++i) acc[i] += a[static_cast<size_t>(i) * lda + p] * bv;
   }
 }
 
@@ -47,23 +41,31 @@ __attribute__((always_inline)) inline void Store(int mr, int nr, int row0, int c
   }
 }
 
-}  // namespace
-
-HYDRA_MULTIVERSION
-void Gemm(int m, int n, int k, const float* a, const float* b, const ConvEpilogue& e, float* c) {
+__attribute__((always_inline)) inline void GemmBody(int m, int n, int k, const float* a,
+                                                    const float* b, int ldb, const ConvEpilogue& e,
+                                                    float* c) {
   V16 acc[kMr];
   for (int j0 = 0; j0 < n; j0 += kNr) {
     const int nr = std::min(kNr, n - j0);
     int i0 = 0;
     for (; i0 + kMr <= m; i0 += kMr) {
-      Tile<kMr>(k, a + static_cast<size_t>(i0) * k, k, b + j0, n, nr, acc);
+      Tile<kMr>(k, a + static_cast<size_t>(i0) * k, k, b + j0, ldb, acc);
       Store(kMr, nr, i0, j0, n, acc, e, c);
     }
     for (; i0 < m; ++i0) {
-      Tile<1>(k, a + static_cast<size_t>(i0) * k, k, b + j0, n, nr, acc);
+      Tile<1>(k, a + static_cast<size_t>(i0) * k, k, b + j0, ldb, acc);
       Store(1, nr, i0, j0, n, acc, e, c);
     }
   }
 }
+
+}  // namespace
+
+int GemmLdb(int n) { return (n + kNr - 1) / kNr * kNr; }
+
+HYDRA_ISA_DISPATCH(void, Gemm, GemmBody,
+                   (int m, int n, int k, const float* a, const float* b, int ldb,
+                    const ConvEpilogue& e, float* c),
+                   (m, n, k, a, b, ldb, e, c))
 
 }  // namespace hydra::fast

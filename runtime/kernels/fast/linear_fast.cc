@@ -4,9 +4,10 @@
 #include "kernels/kernels.h"
 
 namespace hydra::fast {
+namespace {
 
-HYDRA_MULTIVERSION
-void Linear(int n, int k, const float* w, const float* b, const float* x, float* y) {
+__attribute__((always_inline)) inline void LinearBody(int n, int k, const float* w, const float* b,
+                                                      const float* x, float* y) {
   const int k16 = k - k % 16;
   int i = 0;
   for (; i + 4 <= n; i += 4) {
@@ -43,5 +44,11 @@ void Linear(int n, int k, const float* w, const float* b, const float* x, float*
     y[i] = s + (b ? b[i] : 0.f);
   }
 }
+
+}  // namespace
+
+HYDRA_ISA_DISPATCH(void, Linear, LinearBody,
+                   (int n, int k, const float* w, const float* b, const float* x, float* y),
+                   (n, k, w, b, x, y))
 
 }  // namespace hydra::fast

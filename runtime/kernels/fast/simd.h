@@ -1,6 +1,6 @@
 // Portable 16-float vectors (GCC vector extensions): one zmm on AVX-512, two
-// ymm on AVX2, four q registers on NEON. HYDRA_MULTIVERSION compiles a
-// function once per x86 ISA level and picks one at load time from CPU features.
+// ymm on AVX2, four q registers on NEON. HYDRA_ISA_DISPATCH compiles a kernel
+// body once per x86 ISA level and calls the best one the CPU supports.
 #pragma once
 
 #include <cstring>
@@ -29,9 +29,23 @@ inline float SumV16(V16 v) {
 
 }  // namespace hydra::fast
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define HYDRA_MULTIVERSION \
-  __attribute__((target_clones("arch=skylake-avx512", "arch=haswell", "default")))
+// Defines `ret name(params)` calling `body(args)` (an always_inline
+// function) compiled for AVX-512, AVX2+FMA or the baseline, chosen by CPU
+// features on first use (no allocation, no lock after the first call).
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HYDRA_ISA_DISPATCH(ret, name, body, params, args)                                   \
+  __attribute__((target("avx512f,avx512bw,avx512vl,fma"))) static ret name##Avx512 params { \
+    return body args;                                                                       \
+  }                                                                                         \
+  __attribute__((target("avx2,fma"))) static ret name##Avx2 params { return body args; }    \
+  static ret name##Baseline params { return body args; }                                    \
+  ret name params {                                                                         \
+    static ret(*const impl) params = __builtin_cpu_supports("avx512f") ? name##Avx512       \
+                                     : __builtin_cpu_supports("avx2")  ? name##Avx2         \
+                                                                       : name##Baseline;     \
+    return impl args;                                                                       \
+  }
 #else
-#define HYDRA_MULTIVERSION
+#define HYDRA_ISA_DISPATCH(ret, name, body, params, args) \
+  ret name params { return body args; }
 #endif

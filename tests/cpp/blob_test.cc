@@ -1,0 +1,228 @@
+// Damaged, truncated and crafted blobs: each gives a clear error, none crashes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <random>
+
+#include "blob/blob_format.h"
+#include "fixture_path.h"
+#include "hydra/blob.h"
+#include "hydra/policy.h"
+#include "util/crc32.h"
+
+namespace hydra {
+namespace {
+
+using Bytes = std::vector<uint8_t>;
+
+Bytes ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return Bytes(std::istreambuf_iterator<char>(f), {});
+}
+
+std::string WriteTemp(const Bytes& b, const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
+  return path;
+}
+
+template <typename T>
+T Get(const Bytes& b, size_t off) {
+  T v;
+  std::memcpy(&v, b.data() + off, sizeof(T));
+  return v;
+}
+template <typename T>
+void Put(Bytes& b, size_t off, T v) {
+  std::memcpy(b.data() + off, &v, sizeof(T));
+}
+void Reseal(Bytes& b) {
+  Put<uint32_t>(b, blob::kOffChecksum,
+                Crc32(b.data() + blob::kHeaderSize, b.size() - blob::kHeaderSize));
+}
+
+size_t EntryOffset(const Bytes& b, const std::string& name) {
+  const uint64_t table = Get<uint64_t>(b, blob::kOffTableOffset);
+  const uint32_t count = Get<uint32_t>(b, blob::kOffTensorCount);
+  for (uint32_t i = 0; i < count; ++i) {
+    const size_t e = table + size_t{i} * blob::kEntrySize;
+    if (name == reinterpret_cast<const char*>(b.data() + e)) return e;
+  }
+  ADD_FAILURE() << "no tensor " << name;
+  return 0;
+}
+
+class BadBlob : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    good_ = ReadFile(testing::Fixture("low_dim.hblob"));
+    ASSERT_GT(good_.size(), 4096u);
+  }
+  // Blob-level error for these bytes; fails the test if the blob opens.
+  std::string BlobError(const Bytes& b) {
+    std::unique_ptr<Blob> blob;
+    const Status s = Blob::Open(WriteTemp(b, "bad.hblob"), &blob);
+    EXPECT_FALSE(s.ok());
+    return s.message();
+  }
+  // Policy-level error (the container is valid, its content is not).
+  std::string PolicyError(const Bytes& b) {
+    std::unique_ptr<Policy> p;
+    const Status s = Policy::Load(WriteTemp(b, "bad.hblob"), {}, &p);
+    EXPECT_FALSE(s.ok());
+    return s.message();
+  }
+  Bytes good_;
+};
+
+#define EXPECT_HAS(haystack, needle) \
+  EXPECT_NE((haystack).find(needle), std::string::npos) << (haystack)
+
+TEST_F(BadBlob, GoodBlobLoads) {
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(testing::Fixture("low_dim.hblob"), {}, &p);
+  ASSERT_TRUE(s.ok()) << s.message();
+}
+
+TEST_F(BadBlob, EmptyFile) { EXPECT_HAS(BlobError({}), "shorter than the 128-byte header"); }
+
+TEST_F(BadBlob, HeaderOnly) {
+  EXPECT_HAS(BlobError(Bytes(good_.begin(), good_.begin() + 128)), "truncated");
+}
+
+TEST_F(BadBlob, CutInsideTable) {
+  const size_t cut = Get<uint64_t>(good_, blob::kOffTableOffset) + 200;
+  EXPECT_HAS(BlobError(Bytes(good_.begin(), good_.begin() + cut)), "truncated");
+}
+
+TEST_F(BadBlob, CutInsideData) {
+  EXPECT_HAS(BlobError(Bytes(good_.begin(), good_.end() - 1000)), "truncated");
+}
+
+TEST_F(BadBlob, TruncatedWithMatchingHeaderSizeStillFails) {
+  // A crafted header claiming the shorter size: the data section no longer fits.
+  Bytes b(good_.begin(), good_.end() - 1000);
+  Put<uint64_t>(b, blob::kOffFileSize, b.size());
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "data section");
+}
+
+TEST_F(BadBlob, WrongMagic) {
+  Bytes b = good_;
+  b[0] = 'X';
+  EXPECT_HAS(BlobError(b), "bad magic");
+}
+
+TEST_F(BadBlob, UnknownVersion) {
+  Bytes b = good_;
+  Put<uint32_t>(b, blob::kOffVersion, 7);
+  EXPECT_HAS(BlobError(b), "format version 7 is not supported");
+}
+
+TEST_F(BadBlob, ChecksumMismatch) {
+  Bytes b = good_;
+  b[b.size() - 5] ^= 0x40;
+  EXPECT_HAS(BlobError(b), "checksum mismatch");
+}
+
+TEST_F(BadBlob, TensorOutOfBounds) {
+  Bytes b = good_;
+  const size_t e = EntryOffset(b, "lstm.0.weight");
+  Put<uint64_t>(b, e + blob::kEntDataOffset, Get<uint64_t>(b, blob::kOffDataSize));
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "'lstm.0.weight': data");
+  EXPECT_HAS(BlobError(b), "out of bounds");
+}
+
+TEST_F(BadBlob, HugeOffsetDoesNotOverflow) {
+  Bytes b = good_;
+  const size_t e = EntryOffset(b, "lstm.0.bias");
+  Put<uint64_t>(b, e + blob::kEntDataOffset, ~uint64_t{63});
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "out of bounds");
+}
+
+TEST_F(BadBlob, OverlappingTensors) {
+  Bytes b = good_;
+  const size_t a = EntryOffset(b, "lstm.0.bias"), c = EntryOffset(b, "lstm.1.bias");
+  Put<uint64_t>(b, c + blob::kEntDataOffset, Get<uint64_t>(b, a + blob::kEntDataOffset));
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "overlap");
+}
+
+TEST_F(BadBlob, DuplicateName) {
+  Bytes b = good_;
+  const size_t a = EntryOffset(b, "lstm.0.bias"), c = EntryOffset(b, "lstm.1.bias");
+  std::memcpy(b.data() + c, b.data() + a, blob::kNameBytes);
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "'lstm.0.bias' appears twice");
+}
+
+TEST_F(BadBlob, ShapeDisagreesWithConfig) {
+  Bytes b = good_;
+  const size_t e = EntryOffset(b, "post_lstm.weight");  // [400, 400] -> [200, 800]
+  Put<uint32_t>(b, e + blob::kEntDims, 200);
+  Put<uint32_t>(b, e + blob::kEntDims + 4, 800);
+  Reseal(b);
+  EXPECT_HAS(PolicyError(b),
+             "tensor 'post_lstm.weight' has shape [200, 800], the config needs [400, 400]");
+}
+
+TEST_F(BadBlob, MissingTensor) {
+  Bytes b = good_;
+  const size_t e = EntryOffset(b, "mode.1.bias");
+  std::memcpy(b.data() + e, "mode.1.bias_renamed", 19);
+  Reseal(b);
+  EXPECT_HAS(PolicyError(b), "tensor 'mode.1.bias' [200] is missing");
+}
+
+TEST_F(BadBlob, NaNWeightIsRejected) {
+  Bytes b = good_;
+  const size_t e = EntryOffset(b, "sparse.2.weight");
+  const uint64_t off =
+      Get<uint64_t>(b, blob::kOffDataOffset) + Get<uint64_t>(b, e + blob::kEntDataOffset);
+  Put<float>(b, off + 4 * 17, std::nanf(""));
+  Reseal(b);
+  EXPECT_HAS(PolicyError(b), "tensor 'sparse.2.weight' holds NaN at element 17");
+}
+
+TEST_F(BadBlob, BadConfigJsonNamesTheField) {
+  Bytes b = good_;
+  const uint64_t off = Get<uint64_t>(b, blob::kOffConfigOffset);
+  const uint64_t size = Get<uint64_t>(b, blob::kOffConfigSize);
+  std::string cfg(reinterpret_cast<const char*>(b.data() + off), size);
+  const size_t pos = cfg.find("\"lstm_hidden\": 400");
+  ASSERT_NE(pos, std::string::npos);
+  cfg.replace(pos, 18, "\"lstm_hidden\": -40");
+  std::memcpy(b.data() + off, cfg.data(), size);
+  Reseal(b);
+  EXPECT_HAS(PolicyError(b), "config field 'lstm_hidden' must be an integer");
+}
+
+TEST_F(BadBlob, RandomCorruptionNeverCrashes) {
+  // Flip bytes in the header and table, re-sealing the checksum half of the
+  // time so the structural checks are exercised, and truncate at random.
+  std::mt19937 rng(42);
+  const size_t meta_end = Get<uint64_t>(good_, blob::kOffDataOffset);
+  int rejected = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Bytes b = good_;
+    for (int k = 0; k < 1 + static_cast<int>(rng() % 4); ++k)
+      b[rng() % meta_end] ^= uint8_t(1 + rng() % 255);
+    if (trial % 3 == 2) b.resize(rng() % b.size());
+    if (trial % 2 == 0 && b.size() >= blob::kHeaderSize) Reseal(b);
+    std::unique_ptr<Blob> blob;
+    const Status s = Blob::FromMemory(b.data(), b.size(), &blob);
+    if (!s.ok()) {
+      ++rejected;
+      EXPECT_FALSE(s.message().empty());
+    }
+  }
+  EXPECT_GT(rejected, 200);
+}
+
+}  // namespace
+}  // namespace hydra

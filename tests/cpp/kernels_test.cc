@@ -1,0 +1,123 @@
+// Fast kernels held to the reference kernels on odd shapes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "kernels/kernels.h"
+
+namespace hydra {
+namespace {
+
+std::vector<float> Random(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> d(0.f, 1.f);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(rng);
+  return v;
+}
+
+void ExpectClose(const std::vector<float>& a, const std::vector<float>& b, float tol) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i)
+    ASSERT_NEAR(a[i], b[i], tol * (1.f + std::fabs(b[i]))) << "element " << i;
+}
+
+struct ConvCase {
+  ConvShape shape;
+  bool residual, relu;
+};
+
+class ConvTest : public ::testing::TestWithParam<ConvCase> {};
+
+TEST_P(ConvTest, FastMatchesReference) {
+  const ConvCase c = GetParam();
+  const ConvShape& s = c.shape;
+  const size_t in_n = size_t(s.in_channels) * s.in_height * s.in_width;
+  const size_t out_n = size_t(s.out_channels) * s.out_height() * s.out_width();
+  const auto in = Random(in_n, 1);
+  const auto w = Random(size_t(s.out_channels) * s.patch(), 2);
+  const auto bias = Random(s.out_channels, 3);
+  const auto res = Random(out_n, 4);
+  ConvEpilogue e;
+  e.bias = bias.data();
+  e.residual = c.residual ? res.data() : nullptr;
+  e.relu = c.relu;
+  std::vector<float> want(out_n), got(out_n, NAN), scratch(fast::ConvScratchFloats(s), NAN);
+  ref::Conv2d(s, in.data(), w.data(), e, want.data());
+  fast::Conv2d(s, in.data(), w.data(), e, scratch.data(), got.data());
+  ExpectClose(got, want, 1e-4f);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OddShapes, ConvTest,
+    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},  // conv1-like
+                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},   // residual 3x3
+                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},  // stride 2
+                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},  // downsample
+                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},   // pointwise, 1 row
+                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true}));  // 1x1 image
+
+TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
+  for (int m : {1, 5, 6, 7, 13}) {
+    for (int n : {1, 15, 16, 17, 40}) {
+      const int k = 23;
+      const int ldb = fast::GemmLdb(n);
+      const auto a = Random(size_t(m) * k, 5), b = Random(size_t(k) * ldb, 6);
+      std::vector<float> got(size_t(m) * n), want(size_t(m) * n, 0.f);
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j)
+          for (int p = 0; p < k; ++p) want[i * n + j] += a[i * k + p] * b[p * ldb + j];
+      fast::Gemm(m, n, k, a.data(), b.data(), ldb, ConvEpilogue{}, got.data());
+      ExpectClose(got, want, 1e-4f);
+    }
+  }
+}
+
+TEST(Linear, FastMatchesReference) {
+  for (int n : {1, 3, 4, 5, 13}) {
+    for (int k : {1, 15, 16, 37, 100}) {
+      const auto w = Random(size_t(n) * k, 7), x = Random(k, 8), b = Random(n, 9);
+      std::vector<float> want(n), got(n);
+      ref::Linear(n, k, w.data(), b.data(), x.data(), want.data());
+      fast::Linear(n, k, w.data(), b.data(), x.data(), got.data());
+      ExpectClose(got, want, 1e-5f);
+      fast::Linear(n, k, w.data(), nullptr, x.data(), got.data());
+      ref::Linear(n, k, w.data(), nullptr, x.data(), want.data());
+      ExpectClose(got, want, 1e-5f);
+    }
+  }
+}
+
+TEST(SpatialSoftmax, PeakedMapGivesItsCoordinates) {
+  // One channel, identity keypoint weight: a single hot pixel at (y=1, x=3)
+  // of a 3x5 map lands on linspace coordinates x = 0.5, y = 0.
+  std::vector<float> in(15, 0.f);
+  in[1 * 5 + 3] = 100.f;
+  const float w = 1.f, b = 0.f;
+  float out[2];
+  ref::SpatialSoftmax(1, 3, 5, 1, 1.f, in.data(), &w, &b, out);
+  EXPECT_NEAR(out[0], 0.5f, 1e-6f);
+  EXPECT_NEAR(out[1], 0.0f, 1e-6f);
+}
+
+TEST(MaxPool, PadsWithMinusInfinity) {
+  const std::vector<float> in = {-5, -4, -3, -2, -1, -6, -7, -8, -9};  // 1x3x3
+  std::vector<float> out(4);
+  ref::MaxPool2d(1, 3, 3, 3, 2, 1, in.data(), out.data());
+  EXPECT_EQ(out, (std::vector<float>{-1, -1, -1, -1}));
+}
+
+TEST(LstmCell, MatchesClosedForm) {
+  const float gates[4] = {0.3f, -0.2f, 0.5f, 1.0f};  // i f g o, hidden 1
+  float h = 0.f, c = 0.7f;
+  ref::LstmCell(1, gates, &h, &c);
+  auto sig = [](float x) { return 1.f / (1.f + std::exp(-x)); };
+  const float cn = sig(-0.2f) * 0.7f + sig(0.3f) * std::tanh(0.5f);
+  EXPECT_NEAR(c, cn, 1e-7f);
+  EXPECT_NEAR(h, sig(1.f) * std::tanh(cn), 1e-7f);
+}
+
+}  // namespace
+}  // namespace hydra

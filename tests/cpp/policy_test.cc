@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "alloc_counter.h"
+#include "fixture_path.h"
+#include "hydra/policy.h"
+#include "tools/parity.h"
+#include "tools/reference_inputs.h"
+
+namespace hydra {
+namespace {
+
+using hydra::testing::Fixture;
+
+std::unique_ptr<Policy> Load(const std::string& name, PolicyOptions options = {}) {
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(Fixture(name + ".hblob"), options, &p);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return p;
+}
+
+std::unique_ptr<tools::ReferenceInputs> Inputs(const std::string& name, const Policy& p) {
+  std::unique_ptr<tools::ReferenceInputs> r;
+  const Status s = tools::ReferenceInputs::Open(Fixture(name + ".href"), p.config(), &r);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return r;
+}
+
+class PolicyFixtures : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(PolicyFixtures, StepAllocatesNothingOver100Ticks) {
+  auto policy = Load(GetParam());
+  auto ref = Inputs(GetParam(), *policy);
+  Observation obs;
+  PolicyOutput out;
+  StageTimes times;
+  ref->Fill(0, &obs);
+  ASSERT_TRUE(policy->Step(obs, &out, &times).ok());  // first touch outside the count
+  hydra::testing::StartCountingAllocations();
+  bool all_ok = true;
+  for (int t = 1; t <= 100; ++t) {
+    ref->Fill(t % ref->ticks(), &obs);
+    all_ok &= policy->Step(obs, &out, &times).ok();
+  }
+  const size_t allocations = hydra::testing::StopCountingAllocations();
+  EXPECT_TRUE(all_ok);
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(policy->tick(), 101);
+}
+
+TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {
+  for (bool reference_kernels : {false, true}) {
+    PolicyOptions o;
+    o.reference_kernels = reference_kernels;
+    auto policy = Load(GetParam(), o);
+    auto ref = Inputs(GetParam(), *policy);
+    tools::ParityReport report;
+    ASSERT_TRUE(tools::ReplayReference(policy.get(), *ref, 1e-4, &report).ok());
+    EXPECT_TRUE(report.passed()) << tools::FormatParityTable(report);
+  }
+}
+
+TEST_P(PolicyFixtures, CallerArenaGivesIdenticalOutputs) {
+  size_t need = 0;
+  ASSERT_TRUE(Policy::RequiredArenaBytes(Fixture(std::string(GetParam()) + ".hblob"), &need).ok());
+  ASSERT_GT(need, 0u);
+  std::vector<uint64_t> buffer(need / 8 + 16);
+  void* aligned =
+      reinterpret_cast<void*>((reinterpret_cast<uintptr_t>(buffer.data()) + 63) & ~uintptr_t{63});
+  PolicyOptions o;
+  o.arena = aligned;
+  o.arena_bytes = need;
+  auto mine = Load(GetParam(), o);
+  auto owned = Load(GetParam());
+  ASSERT_EQ(mine->arena_bytes(), need);
+  auto ref = Inputs(GetParam(), *mine);
+  Observation obs;
+  PolicyOutput a, b;
+  for (int t = 0; t < ref->ticks(); ++t) {
+    ref->Fill(t, &obs);
+    ASSERT_TRUE(mine->Step(obs, &a).ok());
+    ASSERT_TRUE(owned->Step(obs, &b).ok());
+    EXPECT_EQ(a.action, b.action);
+    EXPECT_EQ(a.mode_logits, b.mode_logits);
+    EXPECT_EQ(a.waypoint_position, b.waypoint_position);
+  }
+  o.arena_bytes = need - 64;
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(Fixture(std::string(GetParam()) + ".hblob"), o, &p);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("this policy needs"), std::string::npos) << s.message();
+}
+
+INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
+                         ::testing::Values("small_two_camera", "small_gmm", "low_dim"));
+
+TEST(PolicyInput, WrongImageSizeIsRejectedByName) {
+  auto policy = Load("small_two_camera");
+  auto ref = Inputs("small_two_camera", *policy);
+  Observation obs;
+  PolicyOutput out;
+  ref->Fill(0, &obs);
+  obs.images[1].width = 65;
+  const Status s = policy->Step(obs, &out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "camera 'ego_image': frame is 48x65x3, the policy expects 48x64x3");
+  EXPECT_EQ(policy->tick(), 0);
+}
+
+TEST(PolicyInput, NaNLowDimIsRejectedAndStateIsKept) {
+  auto policy = Load("low_dim");
+  auto ref = Inputs("low_dim", *policy);
+  Observation obs;
+  PolicyOutput out, again;
+  ref->Fill(0, &obs);
+  ASSERT_TRUE(policy->Step(obs, &out).ok());
+  ref->Fill(1, &obs);
+  std::vector<float> bad(obs.low_dim[1], obs.low_dim[1] + 4);
+  bad[2] = NAN;
+  const float* good = obs.low_dim[1];
+  obs.low_dim[1] = bad.data();
+  const Status s = policy->Step(obs, &out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "low-dim input 'ee_orientation'[2] is NaN");
+  EXPECT_EQ(policy->tick(), 1);
+  // The rejected tick left the LSTM state alone: tick 1 matches the recording.
+  obs.low_dim[1] = good;
+  ASSERT_TRUE(policy->Step(obs, &again).ok());
+  const float* want = ref->Output("action")->f32() + 7;
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(again.action[i], want[i], 1e-4);
+}
+
+TEST(PolicyInput, MissingLowDimIsRejected) {
+  auto policy = Load("low_dim");
+  Observation obs;
+  PolicyOutput out;
+  const Status s = policy->Step(obs, &out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "low-dim input 'ee_position': got no values, the policy expects 3");
+}
+
+TEST(PolicyInput, ResetRestartsTheEpisode) {
+  auto policy = Load("low_dim");
+  auto ref = Inputs("low_dim", *policy);
+  Observation obs;
+  PolicyOutput first, later;
+  ref->Fill(0, &obs);
+  ASSERT_TRUE(policy->Step(obs, &first).ok());
+  for (int t = 1; t < 5; ++t) {
+    ref->Fill(t, &obs);
+    ASSERT_TRUE(policy->Step(obs, &later).ok());
+  }
+  policy->Reset();
+  EXPECT_EQ(policy->tick(), 0);
+  ref->Fill(0, &obs);
+  ASSERT_TRUE(policy->Step(obs, &later).ok());
+  EXPECT_EQ(first.action, later.action);
+}
+
+}  // namespace
+}  // namespace hydra

@@ -1,0 +1,36 @@
+"""Exports the seeded random blobs + references the C++ tests load.
+
+usage: python3 tests/make_fixtures.py OUT_DIR"""
+import os
+import sys
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, REPO)
+
+import torch  # noqa: E402
+
+from exporter.export import export_policy  # noqa: E402
+from models.config import ModelConfig  # noqa: E402
+from models.policy import random_policy  # noqa: E402
+
+FIXTURES = {
+    "low_dim": lambda: ModelConfig.preset("low_dim"),
+    "small_two_camera": lambda: ModelConfig.from_json(
+        open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read()),
+    "small_gmm": lambda: ModelConfig.from_json(
+        open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read()),
+}
+
+
+def main(out_dir):
+    torch.set_num_threads(1)
+    os.makedirs(out_dir, exist_ok=True)
+    for name, make in FIXTURES.items():
+        policy = random_policy(make(), seed=3)
+        export_policy(policy, os.path.join(out_dir, name + ".hblob"),
+                      os.path.join(out_dir, name + ".href"), ticks=24, seed=5)
+        print("fixture", name)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
