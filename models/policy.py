@@ -127,8 +127,8 @@ class HydraPolicy(nn.Module):
             self.register_buffer("waypoint_std", torch.ones(cfg.waypoint_dim))
 
     def set_waypoint_normalization(self, mean, std):
-        self.waypoint_mean.copy_(torch.as_tensor(mean, dtype=torch.float32))
-        self.waypoint_std.copy_(torch.as_tensor(std, dtype=torch.float32))
+        self.waypoint_mean.copy_(torch.tensor(np.array(mean, dtype=np.float32)))
+        self.waypoint_std.copy_(torch.tensor(np.array(std, dtype=np.float32)))
 
     def encode(self, obs):
         """obs: dict of [B,T,...] tensors -> x_t [B,T,input_dim]."""

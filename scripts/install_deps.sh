@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs every Debian package hydra-rt builds, tests and benchmarks with.
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config clang-format
+  libeigen3-dev libopencv-dev libfcl-dev libccd-dev libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest
+  libopenblas0-pthread
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  $sudo_cmd apt-get update
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y "${missing[@]}"
+fi

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The full test suite on a fresh Debian 12 machine: dependencies, build,
+# ctest (C++), pytest (Python, including parity through build/hydra-rt).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install_deps.sh
+bash scripts/build.sh
+build_dir="${HYDRA_BUILD_DIR:-build}"
+case "$build_dir" in /*) ;; *) build_dir="$(pwd)/$build_dir" ;; esac
+export HYDRA_BUILD_DIR="$build_dir"
+(cd "$HYDRA_BUILD_DIR" && ctest --output-on-failure -j2)
+/usr/bin/python3 -m pytest -q tests/python
