@@ -19,7 +19,8 @@
 //                     `time_of_contact` (in [0, 1]) of piece `piece`.
 //   kStartsInContact  start-in-contact rule: the inflated gripper already
 //                     touches `obstacle` at the path's start pose (FCL reports
-//                     contact at t = 0, which includes gaps below ~1e-4 m), in
+//                     contact at t = 0; that includes gaps under 1e-4 of the
+//                     first piece's motion bound, ~0.1 mm per metre), in
 //                     whatever direction the path moves, even away. Piece 0,
 //                     time 0. Such a path is never safe: ModeMachine will not
 //                     latch it and the dense action runs instead (contact is

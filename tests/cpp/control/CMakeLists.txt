@@ -15,3 +15,6 @@ set_tests_properties(waypoint_controller_parity PROPERTIES
 
 hydra_control_test(quaternion_test quaternion_test.cc)
 hydra_control_test(waypoint_controller_test waypoint_controller_test.cc)
+hydra_control_test(convex_hull_test convex_hull_test.cc)
+hydra_control_test(scene_loader_test scene_loader_test.cc)
+hydra_control_test(segment_checker_test segment_checker_test.cc)
