@@ -23,8 +23,11 @@ Bytes ReadFile(const std::string& path) {
   return Bytes(std::istreambuf_iterator<char>(f), {});
 }
 
-std::string WriteTemp(const Bytes& b, const std::string& name) {
-  const std::string path = ::testing::TempDir() + "/" + name;
+// A file per test: ctest runs the tests of this binary in parallel.
+std::string WriteTemp(const Bytes& b) {
+  const std::string path = ::testing::TempDir() + "/hydra_" +
+                           ::testing::UnitTest::GetInstance()->current_test_info()->name() +
+                           ".hblob";
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
   return path;
 }
@@ -64,14 +67,14 @@ class BadBlob : public ::testing::Test {
   // Blob-level error for these bytes; fails the test if the blob opens.
   std::string BlobError(const Bytes& b) {
     std::unique_ptr<Blob> blob;
-    const Status s = Blob::Open(WriteTemp(b, "bad.hblob"), &blob);
+    const Status s = Blob::Open(WriteTemp(b), &blob);
     EXPECT_FALSE(s.ok());
     return s.message();
   }
   // Policy-level error (the container is valid, its content is not).
   std::string PolicyError(const Bytes& b) {
     std::unique_ptr<Policy> p;
-    const Status s = Policy::Load(WriteTemp(b, "bad.hblob"), {}, &p);
+    const Status s = Policy::Load(WriteTemp(b), {}, &p);
     EXPECT_FALSE(s.ok());
     return s.message();
   }
