@@ -66,8 +66,7 @@ class Builder {
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
                                                         (std::isnan(v[i]) ? "NaN" : "Inf") +
                                                         " at element " + std::to_string(i));
-    used_.insert(name);
-    p_->weight_bytes += t->bytes;
+    if (used_.insert(name).second) p_->weight_bytes += t->bytes;  // shared trunks count once
     *out = v;
     return Status::Ok();
   }
