@@ -6,5 +6,6 @@ namespace hydra::tools {
 
 int CheckCommand(int argc, char** argv);
 int BenchCommand(int argc, char** argv);
+int SegmentCommand(int argc, char** argv);
 
 }  // namespace hydra::tools

@@ -16,6 +16,8 @@ const Command kCommands[] = {
     {"check", hydra::tools::CheckCommand,
      "check MODEL REFERENCE  replay a reference, report parity"},
     {"bench", hydra::tools::BenchCommand, "bench MODEL [--reference REF] [--ticks N] [--json]"},
+    {"segment", hydra::tools::SegmentCommand,
+     "segment SCENE --from x y z qx qy qz qw --to x y z qx qy qz qw [--margin M]"},
 };
 
 int Usage(FILE* f) {
