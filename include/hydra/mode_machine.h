@@ -101,7 +101,8 @@ struct StepEvent {
   ReleaseReason release = ReleaseReason::kNone;
   LatchRejection rejection = LatchRejection::kNone;
   SegmentCheck check;            // the unsafe check behind a rejection, shortening or kUnsafe
-  std::string detail;            // message for kInvalidWaypoint, kCheckFailed, kInvalidInput
+  std::string detail;            // why, for kInvalidWaypoint, kCheckFailed, kInvalidInput, and for
+                                 // kUnsafe when the re-check itself failed
   int segment_ticks = 0;         // ticks since latching, the latching tick being 1; 0 if none
   double segment_seconds = 0.0;  // clock time since latching
 };

@@ -16,7 +16,8 @@
 // piece the earlier of contact and workspace exit, contact on a tie):
 //   kFree             nothing touched; time_of_contact = 1.0, no obstacle.
 //   kCollision        the inflated gripper touches `obstacle` at
-//                     `time_of_contact` (in [0, 1]) of piece `piece`.
+//                     `time_of_contact` (in [0, 1]) of piece `piece`; FCL may
+//                     stop up to 1e-4 of the motion bound early, never late.
 //   kStartsInContact  start-in-contact rule: the inflated gripper already
 //                     touches `obstacle` at the path's start pose (FCL reports
 //                     contact at t = 0; that includes gaps under 1e-4 of the
@@ -37,7 +38,6 @@
 // checks fail with kInvalidArgument for a non-finite pose or non-unit
 // quaternion (kUnitQuatTolerance), and with kUnsupported when FCL throws or
 // cannot handle a shape pair; callers must then treat the path as unsafe.
-// Checks are const and may run concurrently.
 #pragma once
 
 #include <memory>
@@ -84,8 +84,6 @@ class SegmentChecker {
   // kept (a violation within the margin of the start, or another verdict).
   // The stop pose is only a candidate: check the path to it before using it.
   bool StopBefore(const PosePath& path, const SegmentCheck& check, Pose* stop) const;
-
-  double margin() const;
 
  private:
   struct Impl;

@@ -93,8 +93,6 @@ struct SegmentChecker::Impl {
 SegmentChecker::SegmentChecker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SegmentChecker::~SegmentChecker() = default;
 
-double SegmentChecker::margin() const { return impl_->margin; }
-
 Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& options,
                               std::unique_ptr<SegmentChecker>* out) {
   if (!std::isfinite(options.margin) || options.margin < 0.0) {
@@ -138,54 +136,58 @@ Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& o
 }
 
 Status SegmentChecker::Impl::PieceContact(const Pose& from, const Pose& to, Contact* out) const {
-  // Broadphase: the end-effector origin stays in the box spanned by the piece's
-  // end positions, and every gripper point stays within `reach` of it.
-  fcl::Vector3d lo, hi;
-  for (int i = 0; i < 3; ++i) {
-    lo[i] = std::min(from.position[i], to.position[i]) - reach;
-    hi[i] = std::max(from.position[i], to.position[i]) + reach;
-  }
-  fcl::Transform3d box_pose = fcl::Transform3d::Identity();
-  box_pose.translation() = 0.5 * (lo + hi);
-  fcl::CollisionObjectd sweep(std::make_shared<fcl::Boxd>(hi - lo), box_pose);
-  sweep.computeAABB();
-  std::vector<const Obstacle*> candidates;
-  broadphase.collide(&sweep, &candidates, CollectCandidate);
+  const GripperPart* part = nullptr;  // the pair being checked, for error messages
+  const Obstacle* obstacle = nullptr;
+  try {
+    // Broadphase: the end-effector origin stays in the box spanned by the
+    // piece's end positions, and every gripper point stays within `reach` of it.
+    fcl::Vector3d lo, hi;
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(from.position[i], to.position[i]) - reach;
+      hi[i] = std::max(from.position[i], to.position[i]) + reach;
+    }
+    fcl::Transform3d box_pose = fcl::Transform3d::Identity();
+    box_pose.translation() = 0.5 * (lo + hi);
+    fcl::CollisionObjectd sweep(std::make_shared<fcl::Boxd>(hi - lo), box_pose);
+    sweep.computeAABB();
+    std::vector<const Obstacle*> candidates;
+    broadphase.collide(&sweep, &candidates, CollectCandidate);
 
-  fcl::ContinuousCollisionRequestd request;
-  request.ccd_solver_type = fcl::CCDC_CONSERVATIVE_ADVANCEMENT;  // the default samples 10 poses
-  request.gjk_solver_type = fcl::GST_INDEP;  // libccd over-estimates box-box distance (#508)
-  request.ccd_motion_type = fcl::CCDM_LINEAR;
-  const fcl::Transform3d ee_from = ToTransform(from), ee_to = ToTransform(to);
-  Contact best;
-  for (const GripperPart& part : gripper) {
-    for (const Obstacle* obstacle : candidates) {
-      const fcl::Transform3d& at = obstacle->object->getTransform();
-      LinearMotion part_motion(ee_from * part.in_ee, ee_to * part.in_ee, part.pivot);
-      LinearMotion still(at, at, fcl::Vector3d::Zero());
-      fcl::ContinuousCollisionResultd result;
-      double ret = 0.0;
-      try {
-        ret = fcl::continuousCollide(part.geometry.get(), &part_motion,
-                                     obstacle->object->collisionGeometry().get(), &still, request,
-                                     result);
-      } catch (const std::exception& e) {
-        return Status(StatusCode::kUnsupported, "FCL failed on gripper part \"" + part.name +
-                                                    "\" vs obstacle \"" + obstacle->name +
-                                                    "\": " + e.what());
-      }
-      if (ret < 0.0 || (result.is_collide && !std::isfinite(result.time_of_contact))) {
-        return Status(StatusCode::kUnsupported, "FCL cannot check gripper part \"" + part.name +
-                                                    "\" vs obstacle \"" + obstacle->name + "\"");
-      }
-      if (result.is_collide) {
-        const double t = std::clamp(result.time_of_contact, 0.0, 1.0);
-        if (best.obstacle == nullptr || t < best.time) best = {t, obstacle};
+    fcl::ContinuousCollisionRequestd request;
+    request.ccd_solver_type = fcl::CCDC_CONSERVATIVE_ADVANCEMENT;  // the default samples 10 poses
+    request.gjk_solver_type = fcl::GST_INDEP;  // libccd over-estimates box-box distance (#508)
+    const fcl::Transform3d ee_from = ToTransform(from), ee_to = ToTransform(to);
+    Contact best;
+    for (const GripperPart& p : gripper) {
+      part = &p;
+      for (const Obstacle* o : candidates) {
+        obstacle = o;
+        const fcl::Transform3d& at = o->object->getTransform();
+        LinearMotion part_motion(ee_from * p.in_ee, ee_to * p.in_ee, p.pivot);
+        LinearMotion still(at, at, fcl::Vector3d::Zero());
+        fcl::ContinuousCollisionResultd result;
+        const double ret =
+            fcl::continuousCollide(p.geometry.get(), &part_motion,
+                                   o->object->collisionGeometry().get(), &still, request, result);
+        if (ret < 0.0 || (result.is_collide && !std::isfinite(result.time_of_contact))) {
+          return Status(StatusCode::kUnsupported, "FCL cannot check gripper part \"" + p.name +
+                                                      "\" vs obstacle \"" + o->name + "\"");
+        }
+        if (result.is_collide) {
+          const double t = std::clamp(result.time_of_contact, 0.0, 1.0);
+          if (best.obstacle == nullptr || t < best.time) best = {t, o};
+        }
       }
     }
+    *out = best;
+    return Status::Ok();
+  } catch (const std::exception& e) {
+    std::string pair = "the broadphase";
+    if (part != nullptr && obstacle != nullptr) {
+      pair = "gripper part \"" + part->name + "\" vs obstacle \"" + obstacle->name + "\"";
+    }
+    return Status(StatusCode::kUnsupported, "FCL failed on " + pair + ": " + e.what());
   }
-  *out = best;
-  return Status::Ok();
 }
 
 Status SegmentChecker::CheckSegment(const Pose& from, const Pose& to, SegmentCheck* out) const {

@@ -364,5 +364,23 @@ TEST_F(ModeMachineTest, RotationWaypointsTurnTheArm) {
   EXPECT_NEAR(quat::AngleBetween(robot.quat_xyzw, AboutZ(0.6)), 0.0, 1e-6);
 }
 
+TEST(ModeMachineNames, EveryEnumValueHasItsLogName) {
+  EXPECT_STREQ(CommandSourceName(CommandSource::kDense), "dense");
+  EXPECT_STREQ(CommandSourceName(CommandSource::kWaypoint), "waypoint");
+  EXPECT_STREQ(CommandSourceName(CommandSource::kHold), "hold");
+  EXPECT_STREQ(ReleaseReasonName(ReleaseReason::kNone), "none");
+  EXPECT_STREQ(ReleaseReasonName(ReleaseReason::kReached), "reached");
+  EXPECT_STREQ(ReleaseReasonName(ReleaseReason::kTimeout), "timeout");
+  EXPECT_STREQ(ReleaseReasonName(ReleaseReason::kUnsafe), "unsafe");
+  EXPECT_STREQ(ReleaseReasonName(ReleaseReason::kInvalidInput), "invalid_input");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kNone), "none");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kNoWaypoint), "no_waypoint");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kInvalidWaypoint), "invalid_waypoint");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kCollision), "collision");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kStartsInContact), "starts_in_contact");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kOutsideWorkspace), "outside_workspace");
+  EXPECT_STREQ(LatchRejectionName(LatchRejection::kCheckFailed), "check_failed");
+}
+
 }  // namespace
 }  // namespace hydra
