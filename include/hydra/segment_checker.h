@@ -5,12 +5,12 @@
 // end-effector origin) on a straight line and the orientation on the shortest
 // SO(3) geodesic about that point, both at constant rate: the waypoint
 // controller's motion (WaypointController::Path gives its pieces). Every
-// gripper part is checked against the obstacles a broadphase tree (FCL
-// dynamic AABB tree, queried with the piece's swept bounding box) keeps, by
-// FCL conservative advancement with the independent GJK solver on primitive
-// shapes, so thin obstacles are not stepped over. The safety margin inflates
-// the gripper: box sides + 2·margin, sphere/capsule radius + margin, cylinder
-// radius + margin and length + 2·margin.
+// gripper part is checked against the obstacles that a broadphase tree (FCL
+// dynamic AABB tree, queried with the box the part can reach along the piece)
+// keeps, by FCL conservative advancement with the independent GJK solver on
+// primitive shapes, so thin obstacles are not stepped over. The safety margin
+// inflates the gripper: box sides + 2·margin, sphere/capsule radius + margin,
+// cylinder radius + margin and length + 2·margin.
 //
 // Verdicts, for the first violation along the path (pieces in order; within a
 // piece the earlier of contact and workspace exit, contact on a tie):
@@ -18,6 +18,7 @@
 //   kCollision        the inflated gripper touches `obstacle` at
 //                     `time_of_contact` (in [0, 1]) of piece `piece`; FCL may
 //                     stop up to 1e-4 of the motion bound early, never late.
+//                     Equal times go to the obstacle listed first.
 //   kStartsInContact  start-in-contact rule: the inflated gripper already
 //                     touches `obstacle` at the path's start pose (FCL reports
 //                     contact at t = 0; that includes gaps under 1e-4 of the

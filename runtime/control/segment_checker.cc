@@ -24,6 +24,7 @@ struct GripperPart {
   std::shared_ptr<fcl::CollisionGeometryd> geometry;  // inflated by the margin
   fcl::Transform3d in_ee;                             // part pose in the end-effector frame
   fcl::Vector3d pivot;                                // end-effector origin in the part frame
+  double reach = 0.0;  // farthest point of the part from the end-effector origin
 };
 
 struct Obstacle {
@@ -81,7 +82,7 @@ const char* SegmentVerdictName(SegmentVerdict verdict) {
 
 struct SegmentChecker::Impl {
   double margin = 0.0;
-  double reach = 0.0;  // farthest point of the inflated gripper from the end-effector origin
+  double reach = 0.0;  // the largest part reach
   std::vector<GripperPart> gripper;
   std::vector<Obstacle> obstacles;
   std::optional<Workspace> workspace;
@@ -112,8 +113,8 @@ Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& o
     if (!s.ok()) return Status(s.code(), "gripper part \"" + part.name + "\": " + s.message());
     g.in_ee = ToTransform(Normalized(part.pose));
     g.pivot = g.in_ee.inverse() * fcl::Vector3d::Zero();
-    impl->reach =
-        std::max(impl->reach, g.in_ee.translation().norm() + ReachOf(part.shape, options.margin));
+    g.reach = g.in_ee.translation().norm() + ReachOf(part.shape, options.margin);
+    impl->reach = std::max(impl->reach, g.reach);
     impl->gripper.push_back(std::move(g));
   }
   impl->obstacles.reserve(scene.obstacles.size());  // user data points into this vector
@@ -139,27 +140,28 @@ Status SegmentChecker::Impl::PieceContact(const Pose& from, const Pose& to, Cont
   const GripperPart* part = nullptr;  // the pair being checked, for error messages
   const Obstacle* obstacle = nullptr;
   try {
-    // Broadphase: the end-effector origin stays in the box spanned by the
-    // piece's end positions, and every gripper point stays within `reach` of it.
-    fcl::Vector3d lo, hi;
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min(from.position[i], to.position[i]) - reach;
-      hi[i] = std::max(from.position[i], to.position[i]) + reach;
-    }
-    fcl::Transform3d box_pose = fcl::Transform3d::Identity();
-    box_pose.translation() = 0.5 * (lo + hi);
-    fcl::CollisionObjectd sweep(std::make_shared<fcl::Boxd>(hi - lo), box_pose);
-    sweep.computeAABB();
-    std::vector<const Obstacle*> candidates;
-    broadphase.collide(&sweep, &candidates, CollectCandidate);
-
     fcl::ContinuousCollisionRequestd request;
     request.ccd_solver_type = fcl::CCDC_CONSERVATIVE_ADVANCEMENT;  // the default samples 10 poses
     request.gjk_solver_type = fcl::GST_INDEP;  // libccd over-estimates box-box distance (#508)
     const fcl::Transform3d ee_from = ToTransform(from), ee_to = ToTransform(to);
     Contact best;
+    std::vector<const Obstacle*> candidates;
     for (const GripperPart& p : gripper) {
       part = &p;
+      obstacle = nullptr;
+      // Broadphase: the end-effector origin stays in the box spanned by the
+      // piece's end positions, and every point of the part within its reach.
+      fcl::Vector3d lo, hi;
+      for (int i = 0; i < 3; ++i) {
+        lo[i] = std::min(from.position[i], to.position[i]) - p.reach;
+        hi[i] = std::max(from.position[i], to.position[i]) + p.reach;
+      }
+      fcl::Transform3d box_pose = fcl::Transform3d::Identity();
+      box_pose.translation() = 0.5 * (lo + hi);
+      fcl::CollisionObjectd sweep(std::make_shared<fcl::Boxd>(hi - lo), box_pose);
+      sweep.computeAABB();
+      candidates.clear();
+      broadphase.collide(&sweep, &candidates, CollectCandidate);
       for (const Obstacle* o : candidates) {
         obstacle = o;
         const fcl::Transform3d& at = o->object->getTransform();
@@ -175,18 +177,20 @@ Status SegmentChecker::Impl::PieceContact(const Pose& from, const Pose& to, Cont
         }
         if (result.is_collide) {
           const double t = std::clamp(result.time_of_contact, 0.0, 1.0);
-          if (best.obstacle == nullptr || t < best.time) best = {t, o};
+          // Ties go to the obstacle listed first (they are stored in scene order).
+          if (best.obstacle == nullptr || t < best.time || (t == best.time && o < best.obstacle)) {
+            best = {t, o};
+          }
         }
       }
     }
     *out = best;
     return Status::Ok();
   } catch (const std::exception& e) {
-    std::string pair = "the broadphase";
-    if (part != nullptr && obstacle != nullptr) {
-      pair = "gripper part \"" + part->name + "\" vs obstacle \"" + obstacle->name + "\"";
-    }
-    return Status(StatusCode::kUnsupported, "FCL failed on " + pair + ": " + e.what());
+    std::string where;
+    if (part != nullptr) where = " on gripper part \"" + part->name + "\"";
+    if (obstacle != nullptr) where += " vs obstacle \"" + obstacle->name + "\"";
+    return Status(StatusCode::kUnsupported, "FCL failed" + where + ": " + e.what());
   }
 }
 

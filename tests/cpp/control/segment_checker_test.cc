@@ -185,12 +185,21 @@ TEST(SegmentChecker, EveryShapePairMatchesDenseSampling) {
   }
 }
 
-// The broadphase prunes nothing it should keep: the 50-box answer equals the
-// earliest answer over 50 single-box checkers.
+// A palm and two fingers, offset from the controlled point.
+Scene HandScene() {
+  Scene s;
+  s.gripper = {Box("palm", 0.06, 0.2, 0.06, At(0, 0, 0.05)),
+               Box("finger_l", 0.02, 0.02, 0.05, At(0, 0.04, 0)),
+               Box("finger_r", 0.02, 0.02, 0.05, At(0, -0.04, 0))};
+  return s;
+}
+
+// The per-part broadphase prunes nothing it should keep: the 50-box answer
+// equals the earliest answer over 50 single-box checkers.
 TEST(SegmentChecker, BroadphaseAgreesWithCheckingEveryObstacle) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Scene scene = CubeGripperScene();
+  Scene scene = HandScene();
   for (int i = 0; i < 50; ++i) {
     scene.obstacles.push_back(Box("box" + std::to_string(i), 0.05 + 0.1 * std::fabs(u(rng)), 0.05,
                                   0.1, At(u(rng), u(rng), 0.2 * u(rng), AboutZ(3 * u(rng)))));
@@ -198,7 +207,7 @@ TEST(SegmentChecker, BroadphaseAgreesWithCheckingEveryObstacle) {
   const auto all = MakeChecker(scene);
   std::vector<std::unique_ptr<SegmentChecker>> singles;
   for (const ScenePart& box : scene.obstacles) {
-    Scene one = CubeGripperScene();
+    Scene one = HandScene();
     one.obstacles = {box};
     singles.push_back(MakeChecker(one));
   }
