@@ -10,7 +10,9 @@
 //   reached = |target.p - current.p| < pos_tolerance and angle < rot_tolerance
 // The action is [dpos, drot] in metres and radians, or divided by
 // (pos_scale, rot_scale) when normalized_output is set (robosuite's [-1, 1]).
-// It equals muse's wp_dyn with fast_dynamics up to muse's 1e-11 epsilons.
+// It equals muse's wp_dyn with fast_dynamics up to muse's 1e-11 epsilons
+// (muse tests the clipped position step against the tolerance: the same
+// whenever pos_tolerance <= max_pos_step).
 // models/waypoint_controller.py is the Python twin; tests hold them to 1e-9.
 //
 // Error contract: nothing throws. Create() rejects non-finite or non-positive
