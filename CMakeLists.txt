@@ -20,6 +20,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(Threads REQUIRED)
 
+add_subdirectory(bench)
 add_subdirectory(runtime)
 if(HYDRA_BUILD_TESTS)
   enable_testing()

@@ -44,7 +44,10 @@ add_executable(hydra-rt
   tools/check_command.cc
   tools/bench_command.cc
 )
-target_link_libraries(hydra-rt PRIVATE hydra_tools)
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 add_subdirectory(control)
+# `hydra-rt segment` is a library of its own so its tests can call it directly.
+add_library(hydra_segment_command STATIC tools/segment_command.cc)
+target_link_libraries(hydra_segment_command PUBLIC hydra_control)
+target_link_libraries(hydra-rt PRIVATE hydra_tools hydra_segment_command hydra_control_bench)

@@ -16,11 +16,3 @@ add_library(hydra_control STATIC
   waypoint_controller.cc
 )
 target_link_libraries(hydra_control PUBLIC hydra_util PRIVATE Eigen3::Eigen fcl)
-
-# The `hydra-rt segment` subcommand, linked into the hydra-rt tool.
-add_library(hydra_segment_command STATIC ${PROJECT_SOURCE_DIR}/runtime/tools/segment_command.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_control)
-target_link_libraries(hydra-rt PRIVATE hydra_segment_command)
-
-# bench/ is not added by the top-level CMakeLists; it holds the control benchmark.
-add_subdirectory(${PROJECT_SOURCE_DIR}/bench ${PROJECT_BINARY_DIR}/bench)

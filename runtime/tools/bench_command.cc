@@ -1,6 +1,7 @@
-// hydra-rt bench MODEL [--reference REF] [--ticks N] [--warmup N] [--json]
+// hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--warmup N] [--control] [--json]
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
-// bytes, peak RSS.
+// bytes, peak RSS; with --control also the segment-check and mode-machine
+// costs (bench/control_bench.h).
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "control_bench.h"
 #include "hydra/policy.h"
 #include "tools/commands.h"
 #include "tools/reference_inputs.h"
@@ -43,12 +45,40 @@ bool ParseInt(const char* s, int lo, int* out) {
   return true;
 }
 
+int ControlBench(bool json) {
+  bench::ControlBenchResult r;
+  const Status s = bench::RunControlBench(bench::ControlBenchOptions{}, &r);
+  if (!s.ok()) {
+    std::fprintf(stderr, "bench: control: %s\n", s.message().c_str());
+    return 2;
+  }
+  if (json) {
+    std::printf(
+        "{\"control\": {\"boxes\": %d, \"check_us\": {\"mean\": %.2f, \"median\": %.2f, "
+        "\"p99\": %.2f}, \"tick_us\": {\"mean\": %.2f, \"p99\": %.2f, "
+        "\"mean_no_checker\": %.3f}}}\n",
+        r.boxes, r.check_us_mean, r.check_us_median, r.check_us_p99, r.tick_us_mean, r.tick_us_p99,
+        r.tick_us_mean_no_checker);
+    return 0;
+  }
+  std::printf(
+      "control: segment check in a %d-box scene (%d gripper parts, margin %.3f m): "
+      "mean %.1f us, median %.1f us, p99 %.1f us over %d checks (%.0f%% unsafe)\n",
+      r.boxes, r.gripper_parts, r.margin, r.check_us_mean, r.check_us_median, r.check_us_p99,
+      r.checks, 100 * r.check_hit_fraction);
+  std::printf(
+      "control: mode machine tick: mean %.2f us, p99 %.2f us with the checker "
+      "(%.0f%% following); %.3f us without\n",
+      r.tick_us_mean, r.tick_us_p99, 100 * r.tick_following_fraction, r.tick_us_mean_no_checker);
+  return 0;
+}
+
 }  // namespace
 
 int BenchCommand(int argc, char** argv) {
   std::string model, reference;
   int ticks = 200, warmup = 20;
-  bool json = false;
+  bool json = false, control = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) {
       reference = argv[++i];
@@ -64,6 +94,8 @@ int BenchCommand(int argc, char** argv) {
       }
     } else if (!std::strcmp(argv[i], "--json")) {
       json = true;
+    } else if (!std::strcmp(argv[i], "--control")) {
+      control = true;
     } else if (argv[i][0] != '-' && model.empty()) {
       model = argv[i];
     } else {
@@ -71,10 +103,13 @@ int BenchCommand(int argc, char** argv) {
       return 2;
     }
   }
-  if (model.empty()) {
-    std::fprintf(stderr, "usage: hydra-rt bench MODEL [--reference REF] [--ticks N] [--json]\n");
+  if (model.empty() && !control) {
+    std::fprintf(
+        stderr,
+        "usage: hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--control] [--json]\n");
     return 2;
   }
+  if (model.empty()) return ControlBench(json);
   std::unique_ptr<Policy> policy;
   Status s = Policy::Load(model, PolicyOptions{}, &policy);
   if (!s.ok()) {
@@ -125,7 +160,7 @@ int BenchCommand(int argc, char** argv) {
                   stages[k].c_str(), st.median_ms, st.p99_ms, st.max_ms);
     }
     std::printf("}}\n");
-    return 0;
+    return control ? ControlBench(json) : 0;
   }
   std::printf("hydra-rt bench %s: %d ticks after %d warm-up, 1 thread, fast fp32 kernels\n",
               model.c_str(), ticks, warmup);
@@ -138,7 +173,7 @@ int BenchCommand(int argc, char** argv) {
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
   std::printf("weight bytes %zu, arena bytes %zu, peak RSS %.1f MiB\n", policy->weight_bytes(),
               policy->arena_bytes(), rss / 1024.0);
-  return 0;
+  return control ? ControlBench(json) : 0;
 }
 
 }  // namespace hydra::tools
