@@ -2,6 +2,12 @@
 
   python3 -m exporter.export --preset authors_84 --seed 0 --out m.hblob --reference m.href
   python3 -m exporter.export --checkpoint policy.pt --out m.hblob --reference m.href
+  python3 -m exporter.export --from robomimic model.pth --out m.hblob --reference m.href
+  python3 -m exporter.export --from muse model.pt --facts facts.json --out m.hblob \
+      --reference m.href --observations episode.npz
+
+--observations: an npz of obs/<key> arrays [T, ...] (uint8 HxWx3 frames at the
+native size, float low-dim) recorded instead of random inputs.
 """
 import argparse
 import sys
@@ -11,15 +17,19 @@ import torch
 
 from exporter.blob_format import Tensor, write_blob
 from exporter.fold import policy_tensors
+from exporter.import_muse import import_muse
+from exporter.import_robomimic import import_robomimic
+from exporter.observations import load_observations
 from exporter.reference import random_inputs, write_reference
 from models.config import ModelConfig
 from models.policy import HydraPolicy, random_policy
 
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
-                  ticks=24, seed=0):
+                  ticks=24, seed=0, source=None):
     """Write the blob; with reference_path also record a reference over
-    `observations` ({input: [T, ...] numpy}) or over `ticks` seeded random ticks."""
+    `observations` ({input: [T, ...] numpy}, described by `source`) or over
+    `ticks` seeded random ticks."""
     policy = policy.eval()
     tensors = policy_tensors(policy)
     for name, arr in tensors.items():
@@ -29,9 +39,10 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
                       [Tensor(n, a) for n, a in tensors.items()])
     ref = None
     if reference_path is not None:
-        source = "observations" if observations is not None else f"random inputs, seed {seed}"
         if observations is None:
+            source = f"random inputs, seed {seed}"
             observations = random_inputs(policy.cfg, ticks, seed)
+        source = source or "observations"
         ref = write_reference(reference_path, policy, observations, source)
     return size, ref
 
@@ -55,25 +66,57 @@ def main(argv=None):
                      "authors_84, authors_128, authors_real, robomimic_bc_rnn, low_dim")
     src.add_argument("--config", help="model config JSON -> seeded random policy")
     src.add_argument("--checkpoint", help="checkpoint written by save_checkpoint / training")
+    src.add_argument("--from", dest="source", nargs=2, metavar=("FAMILY", "CKPT"),
+                     help="import a checkpoint: robomimic CKPT.pth or muse MODEL.pt")
+    ap.add_argument("--facts", help="muse: JSON with cameras, low_dim, flush_horizon "
+                    "(see exporter/import_muse.py)")
+    ap.add_argument("--observations", help="record the reference over this npz (obs/<key>)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", required=True, help="blob path")
     ap.add_argument("--reference", help="also record a parity reference file here")
     ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
     args = ap.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
-    if args.checkpoint:
+    try:
+        policy = _source_policy(ap, args)
+        observations = None
+        if args.observations:
+            if not args.reference:
+                ap.error("--observations needs --reference")
+            observations = load_observations(args.observations, policy.cfg)
+    except ValueError as e:
+        print(f"export: {e}", file=sys.stderr)
+        return 2
+    if args.ticks < 1:
+        ap.error("--ticks must be >= 1")
+    size, ref = export_policy(policy, args.out, args.reference, observations=observations,
+                              ticks=args.ticks, seed=args.seed,
+                              source=args.observations and f"observations {args.observations}")
+    print(f"wrote {args.out}: {size} bytes")
+    if ref:
+        print(f"wrote {args.reference}: {ref['ticks']} ticks from {ref['source']}, "
+              f"hidden state reset at ticks {ref['resets']}")
+    return 0
+
+
+def _source_policy(ap, args):
+    if args.source:
+        family, path = args.source
+        if family == "robomimic":
+            policy = import_robomimic(path)
+        elif family == "muse":
+            if not args.facts:
+                ap.error("--from muse needs --facts FACTS.json")
+            policy = import_muse(path, args.facts)
+        else:
+            ap.error(f"--from: unknown family {family!r} (robomimic or muse)")
+    elif args.checkpoint:
         policy = load_checkpoint(args.checkpoint)
     else:
         cfg = ModelConfig.preset(args.preset) if args.preset else \
             ModelConfig.from_json(open(args.config).read())
         policy = random_policy(cfg, seed=args.seed)
-    if args.ticks < 1:
-        ap.error("--ticks must be >= 1")
-    size, ref = export_policy(policy, args.out, args.reference, ticks=args.ticks, seed=args.seed)
-    print(f"wrote {args.out}: {size} bytes")
-    if ref:
-        print(f"wrote {args.reference}: {ref['ticks']} ticks, resets at {ref['resets']}")
-    return 0
+    return policy
 
 
 if __name__ == "__main__":

@@ -1,0 +1,164 @@
+"""robomimic BC-RNN .pth import: layout, eval semantics, C++ parity, clear errors."""
+import json
+
+import numpy as np
+import pytest
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+import torchvision
+
+from exporter.import_robomimic import expected_shapes, import_robomimic
+from exporter.reference import random_inputs, record
+from hydra_cli import needs_hydra_rt
+from import_parity import export_and_check
+from synthetic_checkpoints import key_list, robomimic_checkpoint
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module", params=[False, True], ids=["deterministic", "gmm"])
+def checkpoint(request, tmp_path_factory):
+    path = tmp_path_factory.mktemp("rm") / "model.pth"
+    ckpt = robomimic_checkpoint(path, gmm=request.param, seed=5, temperature=0.8)
+    return path, ckpt
+
+
+def test_expected_layout_is_exactly_the_upstream_key_list(checkpoint):
+    path, ckpt = checkpoint
+    gmm = json.loads(ckpt["config"])["algo"]["gmm"]["enabled"]
+    spec = key_list("robomimic_bc_rnn_gmm_keys" if gmm else "robomimic_bc_rnn_keys")
+    policy = import_robomimic(path)
+    expected, pairs = expected_shapes(policy)
+    assert expected == {k: tuple(s) for k, s, _ in spec["state_dict"]}
+    assert sorted(pairs) == sorted(map(tuple, spec["aliased_state_dict_entries"]))
+    cfg = policy.cfg
+    assert cfg.feature_order == spec["obs_key_concat_order"]
+    assert [c.crop_offset for c in cfg.cameras] == [(4, 4), (4, 4)]
+    assert cfg.image_scale == pytest.approx(1 / 255) and not cfg.shared_trunk
+    assert cfg.keypoint_temperature == pytest.approx(0.8)
+    assert cfg.action_head == ("gmm" if gmm else "deterministic")
+
+
+def robomimic_forward(ckpt, obs):
+    """robomimic's eval forward written directly from the checkpoint's state dict."""
+    cfg = json.loads(ckpt["config"])
+    state = {k[len("policy."):]: v for k, v in ckpt["model"]["nets"].items()}
+    mods = cfg["observation"]["modalities"]["obs"]
+    keys = sorted(mods["rgb"] + mods["low_dim"])
+    crop = cfg["observation"]["encoder"]["rgb"]["obs_randomizer_kwargs"]["crop_height"]
+    rnn, gmm = cfg["algo"]["rnn"], cfg["algo"]["gmm"]["enabled"]
+
+    def sub(prefix):
+        return {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}
+
+    trunks = {}
+    for cam in mods["rgb"]:
+        trunks[cam] = nn.Sequential(*list(torchvision.models.resnet18().children())[:-2])
+        trunks[cam].load_state_dict(sub(f"nets.encoder.nets.obs.obs_nets.{cam}.nets.0.nets."))
+        trunks[cam].eval()
+    lstm = nn.LSTM(state["nets.rnn.nets.weight_ih_l0"].shape[1], rnn["hidden_dim"],
+                   rnn["num_layers"], batch_first=True)
+    lstm.load_state_dict(sub("nets.rnn.nets."))
+    head = sub("nets.rnn.per_step_net.nets.")
+    rows, hidden = [], None
+    with torch.no_grad():
+        for t in range(len(obs[keys[0]])):
+            if t % rnn["horizon"] == 0:
+                hidden = None
+            feats = []
+            for k in keys:
+                if k not in trunks:
+                    feats.append(torch.from_numpy(obs[k][t]).float()[None])
+                    continue
+                x = (torch.from_numpy(obs[k][t]).float() / 255.0).clamp(0, 1).permute(2, 0, 1)
+                o = (x.shape[1] - crop) // 2
+                f = trunks[k](x[None, :, o:o + crop, o:o + crop])
+                p = sub(f"nets.encoder.nets.obs.obs_nets.{k}.nets.")
+                att = torch.softmax(F.conv2d(f, p["1.nets.weight"], p["1.nets.bias"]).flatten(2)
+                                    / p["1.temperature"], dim=-1)
+                xy = torch.stack([(att * p["1.pos_x"]).sum(-1), (att * p["1.pos_y"]).sum(-1)], -1)
+                feats.append(torch.relu(F.linear(xy.flatten(1), p["3.weight"], p["3.bias"])))
+            y, hidden = lstm(torch.cat(feats, -1)[None], hidden)
+            y = y[0, 0]
+            if gmm:
+                means = torch.tanh(F.linear(y, head["mean.weight"], head["mean.bias"])).view(5, -1)
+                logits = F.linear(y, head["logits.weight"], head["logits.bias"])
+                rows.append({"action": means[logits.argmax()], "gmm_means": means,
+                             "gmm_logits": logits})
+            else:
+                rows.append({"action": torch.tanh(F.linear(y, head["action.weight"],
+                                                           head["action.bias"]))})
+    return {k: torch.stack([r[k] for r in rows]).numpy() for k in rows[0]}
+
+
+def test_import_reproduces_robomimic_eval_forward(checkpoint):
+    path, ckpt = checkpoint
+    policy = import_robomimic(path)
+    inputs = random_inputs(policy.cfg, 12, seed=1)
+    ours, theirs = record(policy, inputs), robomimic_forward(ckpt, inputs)
+    assert set(theirs) <= set(ours)
+    for k in theirs:
+        np.testing.assert_allclose(ours[k], theirs[k], atol=1e-5, err_msg=k)
+    assert np.ptp(ours["action"], axis=0).max() > 1e-3  # outputs depend on the inputs
+
+
+@needs_hydra_rt
+def test_imported_policy_runs_in_hydra_rt_within_1e4(checkpoint, tmp_path):
+    path, ckpt = checkpoint
+    _, _, errors, out = export_and_check(tmp_path, "--from", "robomimic", path)
+    assert errors["action"] <= 1e-4, out
+    if "gmm_logits" in errors:
+        assert errors["gmm_logits"] <= 1e-4 and errors["gmm_means"] <= 1e-4, out
+
+
+def _tamper(tmp_path, ckpt, edit):
+    nets = dict(ckpt["model"]["nets"])
+    edit(nets)
+    bad = dict(ckpt, model={"nets": nets})
+    path = tmp_path / "bad.pth"
+    torch.save(bad, path)
+    return path
+
+
+def test_missing_unexpected_and_misshaped_keys_are_listed_together(checkpoint, tmp_path):
+    _, ckpt = checkpoint
+    lstm_bias = "policy.nets.rnn.nets.bias_hh_l1"
+    feature = "policy.nets.encoder.nets.obs.obs_nets.agentview_image.nets.3.weight"
+
+    def edit(nets):
+        del nets[lstm_bias]
+        nets["policy.nets.extra.weight"] = torch.zeros(3)
+        nets[feature] = torch.zeros(64, 63)
+
+    with pytest.raises(ValueError) as e:
+        import_robomimic(_tamper(tmp_path, ckpt, edit))
+    msg = str(e.value)
+    assert f"missing key {lstm_bias[7:]}" in msg
+    assert "unexpected key nets.extra.weight" in msg
+    assert f"mis-shaped key {feature[7:]}: [64, 63], expected [64, 64]" in msg
+
+
+def test_aliases_that_disagree_are_refused(checkpoint, tmp_path):
+    _, ckpt = checkpoint
+    alias = "policy.nets.rnn.per_step_net.nets." + ("logits.bias" if "policy.nets.decoder.nets."
+                                                    "logits.bias" in ckpt["model"]["nets"]
+                                                    else "action.bias")
+
+    def edit(nets):
+        nets[alias] = nets[alias] + 1.0
+
+    with pytest.raises(ValueError, match="aliased entries hold different values"):
+        import_robomimic(_tamper(tmp_path, ckpt, edit))
+
+
+def test_position_grid_must_match_the_crop(checkpoint, tmp_path):
+    _, ckpt = checkpoint
+    key = "policy.nets.encoder.nets.obs.obs_nets.robot0_eye_in_hand_image.pool.pos_x"
+    alias = key.replace(".pool.", ".nets.1.")
+
+    def edit(nets):
+        nets[key] = nets[alias] = nets[key].flip(-1)
+
+    with pytest.raises(ValueError, match="not the 3x3 position grid that a 76x76 crop gives"):
+        import_robomimic(_tamper(tmp_path, ckpt, edit))
