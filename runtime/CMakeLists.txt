@@ -37,12 +37,14 @@ target_link_libraries(hydra_rt PUBLIC hydra_util PRIVATE opencv_core)
 add_library(hydra_tools STATIC
   tools/reference_inputs.cc
   tools/parity.cc
+  tools/npz.cc
 )
 target_link_libraries(hydra_tools PUBLIC hydra_rt)
 add_executable(hydra-rt
   tools/main.cc
   tools/check_command.cc
   tools/bench_command.cc
+  tools/run_command.cc
 )
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

@@ -5,6 +5,7 @@
 namespace hydra::tools {
 
 int CheckCommand(int argc, char** argv);
+int RunCommand(int argc, char** argv);
 int BenchCommand(int argc, char** argv);
 int SegmentCommand(int argc, char** argv);
 

@@ -1,6 +1,9 @@
 """Import a checkpoint through the exporter CLI and replay it in hydra-rt."""
 import re
 
+import numpy as np
+
+from exporter.blob_format import read_blob
 from exporter.export import main as export_main
 from hydra_cli import hydra_rt
 
@@ -18,3 +21,15 @@ def export_and_check(tmp_path, *source_args):
               for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", r.stdout, re.M)}
     assert "12 ticks: PASS" in r.stdout, r.stdout
     return blob, ref, errors, r.stdout
+
+
+def run_reference_episode(tmp_path, blob, ref):
+    """`hydra-rt run` over the reference's own inputs: (its outputs, PyTorch's outputs)."""
+    _, tensors = read_blob(ref)
+    np.savez(tmp_path / "ep.npz", **{"obs/" + k[4:]: v for k, v in tensors.items()
+                                     if k.startswith("obs.")})
+    r = hydra_rt("run", blob, "--observations", tmp_path / "ep.npz", "--out", tmp_path / "o.npz")
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "o.npz") as got:
+        ours = {k: got[k] for k in got.files}
+    return ours, {k[4:]: v for k, v in tensors.items() if k.startswith("out.")}

@@ -11,7 +11,7 @@ import torchvision
 from exporter.import_muse import expected_shapes, import_muse
 from exporter.reference import random_inputs, record
 from hydra_cli import needs_hydra_rt
-from import_parity import export_and_check
+from import_parity import export_and_check, run_reference_episode
 from synthetic_checkpoints import key_list, muse_checkpoint, muse_facts
 
 torch.set_num_threads(1)
@@ -100,10 +100,16 @@ def test_import_reproduces_the_muse_eval_step(checkpoint):
 @needs_hydra_rt
 def test_imported_policy_runs_in_hydra_rt_within_1e4(checkpoint, tmp_path):
     path, facts, _ = checkpoint
-    _, _, errors, out = export_and_check(tmp_path, "--from", "muse", path, "--facts", facts)
+    blob, ref, errors, out = export_and_check(tmp_path, "--from", "muse", path, "--facts", facts)
     for k in ("action", "mode_logits", "waypoint"):
         assert errors[k] <= 1e-4, out
     assert "12/12 ticks agree" in out
+    ours, torch_out = run_reference_episode(tmp_path, blob, ref)
+    assert sorted(ours) == ["action", "mode_logits", "waypoint"]
+    for k in ours:
+        np.testing.assert_allclose(ours[k], torch_out[k], atol=1e-4, err_msg=k)
+    np.testing.assert_array_equal(ours["mode_logits"].argmax(-1),
+                                  torch_out["mode_logits"].argmax(-1))
 
 
 def test_missing_unexpected_and_misshaped_keys_are_listed_together(checkpoint, tmp_path):

@@ -11,7 +11,7 @@ import torchvision
 from exporter.import_robomimic import expected_shapes, import_robomimic
 from exporter.reference import random_inputs, record
 from hydra_cli import needs_hydra_rt
-from import_parity import export_and_check
+from import_parity import export_and_check, run_reference_episode
 from synthetic_checkpoints import key_list, robomimic_checkpoint
 
 torch.set_num_threads(1)
@@ -106,10 +106,15 @@ def test_import_reproduces_robomimic_eval_forward(checkpoint):
 @needs_hydra_rt
 def test_imported_policy_runs_in_hydra_rt_within_1e4(checkpoint, tmp_path):
     path, ckpt = checkpoint
-    _, _, errors, out = export_and_check(tmp_path, "--from", "robomimic", path)
+    blob, ref, errors, out = export_and_check(tmp_path, "--from", "robomimic", path)
     assert errors["action"] <= 1e-4, out
+    ours, torch_out = run_reference_episode(tmp_path, blob, ref)
+    np.testing.assert_allclose(ours["action"], torch_out["action"], atol=1e-4)
     if "gmm_logits" in errors:
         assert errors["gmm_logits"] <= 1e-4 and errors["gmm_means"] <= 1e-4, out
+        assert ours["gmm_means"].shape == (12, 5, 7) and ours["gmm_logits"].shape == (12, 5)
+        np.testing.assert_array_equal(ours["gmm_logits"].argmax(-1),
+                                      torch_out["gmm_logits"].argmax(-1))
 
 
 def _tamper(tmp_path, ckpt, edit):

@@ -1,0 +1,256 @@
+#include "tools/npz.h"
+
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "util/crc32.h"
+
+namespace hydra::tools {
+namespace {
+
+constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50;
+constexpr uint32_t kZip64EndSig = 0x06064b50, kZip64LocatorSig = 0x07064b50;
+constexpr uint32_t k32 = 0xFFFFFFFFu;
+constexpr char kNpyMagic[] = "\x93NUMPY";
+
+// Bounds-checked little-endian reads over a byte buffer.
+struct Bytes {
+  const std::vector<uint8_t>& b;
+  bool Has(uint64_t off, uint64_t n) const { return off <= b.size() && n <= b.size() - off; }
+  uint64_t Le(uint64_t off, int n) const {
+    uint64_t v = 0;
+    for (int i = n - 1; i >= 0; --i) v = (v << 8) | b[off + i];
+    return v;
+  }
+};
+
+Status Corrupt(const std::string& path, const std::string& what) {
+  return Status(StatusCode::kCorrupt, path + ": not a valid .npz (" + what + ")");
+}
+
+Status ReadFile(const std::string& path, std::vector<uint8_t>* out) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
+  if (!f) return Status(StatusCode::kIoError, "cannot open " + path);
+  uint8_t chunk[1 << 16];
+  size_t n;
+  while ((n = std::fread(chunk, 1, sizeof chunk, f.get())) > 0)
+    out->insert(out->end(), chunk, chunk + n);
+  if (std::ferror(f.get())) return Status(StatusCode::kIoError, "cannot read " + path);
+  return Status::Ok();
+}
+
+// The value after `'field':` in an npy header dict, up to the next top-level comma.
+std::string HeaderField(const std::string& h, const std::string& field) {
+  const size_t k = h.find("'" + field + "'");
+  if (k == std::string::npos) return "";
+  size_t i = h.find(':', k);
+  if (i == std::string::npos) return "";
+  size_t j = ++i;
+  int depth = 0;
+  for (; j < h.size(); ++j) {
+    if (h[j] == '(') ++depth;
+    if (h[j] == ')') --depth;
+    if ((h[j] == ',' && depth == 0) || h[j] == '}') break;
+  }
+  std::string v = h.substr(i, j - i);
+  const size_t a = v.find_first_not_of(" '\""), z = v.find_last_not_of(" '\"");
+  return a == std::string::npos ? "" : v.substr(a, z - a + 1);
+}
+
+Status ParseNpy(const std::string& where, const uint8_t* p, uint64_t size, NpyArray* out) {
+  if (size < 10 || std::memcmp(p, kNpyMagic, 6) != 0)
+    return Status(StatusCode::kCorrupt, where + " is not an .npy array");
+  const int major = p[6];
+  uint64_t header_len = 0, start = 0;
+  if (major == 1) {
+    header_len = p[8] | (p[9] << 8);
+    start = 10;
+  } else if ((major == 2 || major == 3) && size >= 12) {
+    header_len = p[8] | (p[9] << 8) | (uint64_t{p[10]} << 16) | (uint64_t{p[11]} << 24);
+    start = 12;
+  } else {
+    return Status(StatusCode::kUnsupported,
+                  where + ": npy format version " + std::to_string(major) + " is not supported");
+  }
+  if (header_len > size - start) return Status(StatusCode::kCorrupt, where + ": header truncated");
+  const std::string h(reinterpret_cast<const char*>(p + start), header_len);
+  const std::string descr = HeaderField(h, "descr");
+  if (descr == "|u1" || descr == "<u1") {
+    out->dtype = "u1";
+  } else if (descr == "<f4" || descr == "<f8") {
+    out->dtype = descr.substr(1);
+  } else {
+    return Status(StatusCode::kUnsupported,
+                  where + ": dtype '" + descr + "' (only uint8, float32 and float64 are read)");
+  }
+  if (HeaderField(h, "fortran_order") != "False")
+    return Status(StatusCode::kUnsupported, where + ": Fortran-order arrays are not supported");
+  std::string shape = HeaderField(h, "shape");
+  if (shape.size() < 2 || shape.front() != '(' || shape.back() != ')')
+    return Status(StatusCode::kCorrupt, where + ": bad shape '" + shape + "'");
+  out->shape.clear();
+  shape = shape.substr(1, shape.size() - 2);
+  for (size_t i = 0; i < shape.size();) {
+    size_t j = shape.find(',', i);
+    if (j == std::string::npos) j = shape.size();
+    const std::string dim = shape.substr(i, j - i);
+    if (dim.find_first_not_of(' ') != std::string::npos) {
+      char* end = nullptr;
+      const long long d = std::strtoll(dim.c_str(), &end, 10);
+      if (d < 0 || end == dim.c_str()) return Status(StatusCode::kCorrupt, where + ": bad shape");
+      out->shape.push_back(d);
+    }
+    i = j + 1;
+  }
+  const uint64_t item = out->dtype == "u1" ? 1 : out->dtype == "f4" ? 4 : 8;
+  const uint64_t body = size - start - header_len;
+  if (out->numel() < 0 || static_cast<uint64_t>(out->numel()) > body / item)
+    return Status(StatusCode::kCorrupt,
+                  where + ": data is shorter than its shape " + out->Describe());
+  const uint8_t* data = p + start + header_len;
+  out->data.assign(data, data + out->numel() * item);
+  return Status::Ok();
+}
+
+void Put(std::vector<uint8_t>* b, uint64_t v, int n) {
+  for (int i = 0; i < n; ++i) b->push_back(static_cast<uint8_t>(v >> (8 * i)));
+}
+
+std::vector<uint8_t> NpyBytes(const NpzEntry& e) {
+  std::string shape = "(";
+  for (size_t i = 0; i < e.shape.size(); ++i)
+    shape +=
+        std::to_string(e.shape[i]) + (e.shape.size() == 1 || i + 1 < e.shape.size() ? "," : "");
+  shape += ")";
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + shape + ", }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::vector<uint8_t> b(kNpyMagic, kNpyMagic + 6);
+  b.push_back(1);
+  b.push_back(0);
+  Put(&b, header.size(), 2);
+  b.insert(b.end(), header.begin(), header.end());
+  const auto* v = reinterpret_cast<const uint8_t*>(e.values->data());
+  b.insert(b.end(), v, v + e.values->size() * sizeof(float));
+  return b;
+}
+
+}  // namespace
+
+int64_t NpyArray::numel() const {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= d;
+  return n;
+}
+
+std::string NpyArray::Describe() const {
+  std::string s = dtype + " [";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
+  std::vector<uint8_t> file;
+  Status s = ReadFile(path, &file);
+  if (!s.ok()) return s;
+  const Bytes z{file};
+  if (file.size() < 22) return Corrupt(path, "too short");
+  uint64_t end = file.size() - 22;
+  const uint64_t lowest = end > 0xFFFF ? end - 0xFFFF : 0;
+  while (z.Le(end, 4) != kEndSig) {
+    if (end == lowest) return Corrupt(path, "no end of central directory");
+    --end;
+  }
+  uint64_t count = z.Le(end + 10, 2), dir = z.Le(end + 16, 4);
+  if ((count == 0xFFFF || dir == k32) && end >= 20 && z.Le(end - 20, 4) == kZip64LocatorSig) {
+    const uint64_t e64 = z.Le(end - 20 + 8, 8);
+    if (!z.Has(e64, 56) || z.Le(e64, 4) != kZip64EndSig) return Corrupt(path, "zip64 end record");
+    count = z.Le(e64 + 32, 8);
+    dir = z.Le(e64 + 48, 8);
+  }
+  out->clear();
+  for (uint64_t i = 0, at = dir; i < count; ++i) {
+    if (!z.Has(at, 46) || z.Le(at, 4) != kCentralSig) return Corrupt(path, "central directory");
+    const uint64_t flags = z.Le(at + 8, 2), method = z.Le(at + 10, 2);
+    uint64_t csize = z.Le(at + 20, 4), usize = z.Le(at + 24, 4), local = z.Le(at + 42, 4);
+    const uint64_t name_len = z.Le(at + 28, 2), extra_len = z.Le(at + 30, 2);
+    const uint64_t comment_len = z.Le(at + 32, 2);
+    if (!z.Has(at + 46, name_len + extra_len)) return Corrupt(path, "central directory");
+    const std::string name(reinterpret_cast<const char*>(&file[at + 46]), name_len);
+    // zip64 extra field: 8-byte sizes/offset for the fields saturated above.
+    for (uint64_t x = at + 46 + name_len; x + 4 <= at + 46 + name_len + extra_len;) {
+      const uint64_t id = z.Le(x, 2), n = z.Le(x + 2, 2);
+      uint64_t f = x + 4;
+      if (id == 1) {
+        for (uint64_t* v : {&usize, &csize, &local}) {
+          if (*v != k32 || f + 8 > x + 4 + n) continue;
+          *v = z.Le(f, 8);
+          f += 8;
+        }
+      }
+      x += 4 + n;
+    }
+    if (method != 0)
+      return Status(StatusCode::kUnsupported,
+                    path + ": entry '" + name +
+                        "' is compressed (np.savez_compressed); write the file with np.savez");
+    if (flags & 1) return Status(StatusCode::kUnsupported, path + ": encrypted entry " + name);
+    if (!z.Has(local, 30) || z.Le(local, 4) != kLocalSig) return Corrupt(path, "local header");
+    const uint64_t data = local + 30 + z.Le(local + 26, 2) + z.Le(local + 28, 2);
+    if (csize != usize || !z.Has(data, csize)) return Corrupt(path, "entry '" + name + "' size");
+    std::string key = name;
+    if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
+    s = ParseNpy(path + ": '" + key + "'", &file[data], csize, &(*out)[key]);
+    if (!s.ok()) return s;
+    at += 46 + name_len + extra_len + comment_len;
+  }
+  return Status::Ok();
+}
+
+Status WriteNpz(const std::string& path, const std::vector<NpzEntry>& entries) {
+  std::vector<uint8_t> zip, dir;
+  for (const NpzEntry& e : entries) {
+    const std::vector<uint8_t> npy = NpyBytes(e);
+    const std::string name = e.key + ".npy";
+    if (npy.size() >= k32 || zip.size() >= k32)
+      return Status(StatusCode::kInvalidArgument, path + ": output larger than 4 GiB");
+    const uint32_t crc = Crc32(npy.data(), npy.size());
+    const uint64_t offset = zip.size();
+    // Local header and central entry share: version 2.0, no flags, stored,
+    // 1980-01-01 00:00, crc, sizes, name length.
+    auto common = [&](std::vector<uint8_t>* b) {
+      for (uint64_t v : {20, 0, 0, 0, 0x21}) Put(b, v, 2);  // version, flags, method, time, date
+      Put(b, crc, 4);
+      Put(b, npy.size(), 4);
+      Put(b, npy.size(), 4);
+      Put(b, name.size(), 2);
+      Put(b, 0, 2);  // extra length
+    };
+    Put(&zip, kLocalSig, 4);
+    common(&zip);
+    zip.insert(zip.end(), name.begin(), name.end());
+    zip.insert(zip.end(), npy.begin(), npy.end());
+    Put(&dir, kCentralSig, 4);
+    Put(&dir, 20, 2);  // made by
+    common(&dir);
+    for (int bytes : {2, 2, 2, 4}) Put(&dir, 0, bytes);  // comment, disk, attributes
+    Put(&dir, offset, 4);
+    dir.insert(dir.end(), name.begin(), name.end());
+  }
+  const uint64_t dir_offset = zip.size();
+  zip.insert(zip.end(), dir.begin(), dir.end());
+  Put(&zip, kEndSig, 4);
+  const uint64_t n = entries.size();
+  for (uint64_t v : {uint64_t{0}, uint64_t{0}, n, n}) Put(&zip, v, 2);  // disks, entries
+  Put(&zip, dir.size(), 4);
+  Put(&zip, dir_offset, 4);
+  Put(&zip, 0, 2);  // comment length
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "wb"), std::fclose);
+  if (!f || std::fwrite(zip.data(), 1, zip.size(), f.get()) != zip.size())
+    return Status(StatusCode::kIoError, "cannot write " + path);
+  if (std::fclose(f.release()) != 0) return Status(StatusCode::kIoError, "cannot write " + path);
+  return Status::Ok();
+}
+
+}  // namespace hydra::tools
