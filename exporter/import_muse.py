@@ -76,7 +76,11 @@ def read_facts(path):
 
 def config_from_state(state, facts):
     """ModelConfig from the facts plus everything the tensor shapes fix."""
-    cameras = [CameraSpec(**c) for c in facts["cameras"]]
+    try:
+        cameras = [CameraSpec(**c) for c in facts["cameras"]]
+    except TypeError as e:
+        raise ValueError(f"muse facts: each camera needs name, height, width, crop_height, "
+                         f"crop_width ({e})") from e
     low = [LowDimSpec(n, _size(state, f"{PROPRIO}torch_means.{n}", 0, 1))
            for n in facts["low_dim"]]
     order = facts.get("decoder_input_order", list(facts["low_dim"]) + ["img_embedding"])

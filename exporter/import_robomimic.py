@@ -52,14 +52,16 @@ def config_from_checkpoint(ckpt):
     rnn = algo["rnn"]
     _require(rnn.get("enabled") and rnn.get("rnn_type", "LSTM") == "LSTM"
              and not rnn.get("open_loop", False), "only closed-loop LSTM BC-RNN is supported")
-    _require(not rnn.get("kwargs", {}).get("bidirectional", False), "bidirectional LSTM")
+    _require(not rnn.get("kwargs", {}).get("bidirectional", False),
+             "bidirectional LSTM is not supported")
     _require(not algo.get("actor_layer_dims"), "actor_layer_dims must be empty (paper config), "
              f"got {algo.get('actor_layer_dims')}")
     modalities = obs["modalities"]
     _require(not any(modalities.get("goal", {}).values()), "goal observations are not supported")
     rgb = sorted(modalities["obs"].get("rgb", []))
     low = sorted(modalities["obs"].get("low_dim", []))
-    other = [k for m, keys in modalities["obs"].items() if m not in ("rgb", "low_dim") for k in keys]
+    other = [k for m, keys in modalities["obs"].items()
+             if m not in ("rgb", "low_dim") for k in keys]
     _require(not other, f"only rgb and low_dim observations are supported, got {other}")
     enc = obs["encoder"]["rgb"]
     core = enc["core_kwargs"]
@@ -136,11 +138,15 @@ def _temperature(ckpt_cfg, state):
 def import_robomimic(path):
     """Load a robomimic BC-RNN .pth into a HydraPolicy (eval mode)."""
     ckpt = torch.load(path, map_location="cpu")
-    nets = ckpt["model"]
-    nets = nets.get("nets", nets)
+    try:
+        nets = ckpt["model"]
+        nets = nets.get("nets", nets)
+        cfg = config_from_checkpoint(ckpt)
+    except (KeyError, TypeError) as e:
+        raise ValueError(f"robomimic checkpoint {path}: cannot read model/config/shape_metadata "
+                         f"({type(e).__name__}: {e})") from e
     state = cpu_state({k[len("policy."):]: v for k, v in nets.items() if k.startswith("policy.")})
     _require(len(state) == len(nets), "state_dict keys must all start with 'policy.'")
-    cfg = config_from_checkpoint(ckpt)
     cfg.keypoint_temperature = _temperature(cfg, state)
     policy = HydraPolicy(cfg)
     expected, pairs = expected_shapes(policy)

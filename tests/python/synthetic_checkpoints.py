@@ -22,6 +22,7 @@ def key_list(name):
 
 
 def trunk_hw(h, w):
+    """ResNet-18 output size (computed here, independently of the importer)."""
     for _ in range(5):
         h, w = (h + 1) // 2, (w + 1) // 2
     return h, w
@@ -128,7 +129,8 @@ def robomimic_checkpoint(path, gmm, seed=0, temperature=1.0):
                 "obs_randomizer_kwargs": {"crop_height": crop, "crop_width": crop,
                                           "num_crops": 1, "pos_enc": False}}}}}
     dims = spec["obs_feature_dims"]
-    shapes = {k: [3, native, native] if k in rgb else [dims[k]] for k in spec["obs_key_concat_order"]}
+    shapes = {k: [3, native, native] if k in rgb else [dims[k]]
+              for k in spec["obs_key_concat_order"]}
     ckpt = {"model": {"nets": {"policy." + k: v for k, v in state.items()}},
             "config": json.dumps(config), "algo_name": "bc",
             "env_metadata": {"env_name": "Lift", "type": 1, "env_kwargs": {}},

@@ -8,7 +8,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 import torchvision
 
-from exporter.import_muse import expected_shapes, import_muse
+from exporter.import_muse import config_from_state, expected_shapes, import_muse
 from exporter.reference import random_inputs, record
 from hydra_cli import needs_hydra_rt
 from import_parity import export_and_check, run_reference_episode
@@ -140,3 +140,16 @@ def test_facts_must_name_cameras_low_dim_and_flush_horizon(checkpoint, tmp_path)
     (tmp_path / "facts.json").write_text(json.dumps({"cameras": []}))
     with pytest.raises(ValueError, match=r"missing \['low_dim', 'flush_horizon'\]"):
         import_muse(path, tmp_path / "facts.json")
+
+
+def test_decoder_input_order_from_the_facts_places_the_image_embedding(checkpoint, tmp_path):
+    _, _, state = checkpoint
+    facts = muse_facts(tmp_path / "facts.json")
+    facts["decoder_input_order"] = ["img_embedding", "gripper_pos", "ee_position",
+                                    "ee_orientation"]
+    cfg = config_from_state(state, facts)
+    assert cfg.feature_order == ["image", "ego_image", "gripper_pos", "ee_position",
+                                 "ee_orientation"]
+    facts["decoder_input_order"] = ["ee_position", "img_embedding"]
+    with pytest.raises(ValueError, match="must list the low_dim names and img_embedding"):
+        config_from_state(state, facts)

@@ -167,3 +167,12 @@ def test_position_grid_must_match_the_crop(checkpoint, tmp_path):
 
     with pytest.raises(ValueError, match="not the 3x3 position grid that a 76x76 crop gives"):
         import_robomimic(_tamper(tmp_path, ckpt, edit))
+
+
+def test_checkpoint_without_shape_metadata_is_a_clear_error(checkpoint, tmp_path):
+    _, ckpt = checkpoint
+    bad = {k: v for k, v in ckpt.items() if k != "shape_metadata"}
+    torch.save(bad, tmp_path / "bad.pth")
+    with pytest.raises(ValueError, match="cannot read model/config/shape_metadata "
+                                         r"\(KeyError: 'shape_metadata'\)"):
+        import_robomimic(tmp_path / "bad.pth")

@@ -68,3 +68,13 @@ def test_compressed_npz_is_refused_with_the_fix(tmp_path):
                  "--out", tmp_path / "out.npz")
     assert r.returncode == 2
     assert "compressed (np.savez_compressed); write the file with np.savez" in r.stderr
+
+
+def test_truncated_npz_is_refused(tmp_path):
+    _, inputs = exported(tmp_path, "small_gmm", ticks=2)
+    np.savez(tmp_path / "ep.npz", **{"obs/" + k: v for k, v in inputs.items()})
+    data = (tmp_path / "ep.npz").read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[:len(data) // 2])
+    r = hydra_rt("run", tmp_path / "m.hblob", "--observations", tmp_path / "cut.npz",
+                 "--out", tmp_path / "out.npz")
+    assert r.returncode == 2 and "not a valid .npz" in r.stderr, r.stderr
