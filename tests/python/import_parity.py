@@ -9,7 +9,8 @@ from hydra_cli import hydra_rt
 
 
 def export_and_check(tmp_path, *source_args):
-    """Runs `exporter.export <source_args> --out --reference`, then `hydra-rt check`.
+    """Runs `exporter.export <source_args> --out --reference` (12 random ticks unless
+    source_args give --observations), then `hydra-rt check`.
 
     Returns (blob, reference, {output: max_abs_err}, check stdout)."""
     blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"

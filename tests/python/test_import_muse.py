@@ -99,8 +99,16 @@ def test_import_reproduces_the_muse_eval_step(checkpoint):
 
 @needs_hydra_rt
 def test_imported_policy_runs_in_hydra_rt_within_1e4(checkpoint, tmp_path):
+    """The user's path: import, reference over a recorded episode, check, run."""
     path, facts, _ = checkpoint
-    blob, ref, errors, out = export_and_check(tmp_path, "--from", "muse", path, "--facts", facts)
+    rng = np.random.default_rng(2)
+    episode = {f"obs/{cam}": rng.integers(0, 256, (12, 240, 320, 3), dtype=np.uint8)
+               for cam in ("image", "ego_image")}
+    episode.update({f"obs/{k}": rng.normal(size=(12, d)) * 0.3
+                    for k, d in (("ee_position", 3), ("ee_orientation", 4), ("gripper_pos", 1))})
+    np.savez(tmp_path / "episode.npz", **episode)
+    blob, ref, errors, out = export_and_check(tmp_path, "--from", "muse", path, "--facts", facts,
+                                              "--observations", tmp_path / "episode.npz")
     for k in ("action", "mode_logits", "waypoint"):
         assert errors[k] <= 1e-4, out
     assert "12/12 ticks agree" in out
