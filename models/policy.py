@@ -150,9 +150,13 @@ class HydraPolicy(nn.Module):
         return torch.cat([feats[n] for n in cfg.feature_order], dim=-1)
 
     def forward(self, obs, state=None):
-        cfg = self.cfg
         x = self.encode(obs)
         h, state = self.lstm(x, state)
+        return self.heads(h, x), state
+
+    def heads(self, h, x):
+        """LSTM output h and step input x -> the output dict (everything after the LSTM)."""
+        cfg = self.cfg
         e = self.post_lstm(h) if self.post_lstm is not None else h
         out = {}
         if cfg.action_head == "gmm":
@@ -179,7 +183,7 @@ class HydraPolicy(nn.Module):
             q = w[..., 3:7]
             q = q / (q.norm(dim=-1, keepdim=True) + 1e-8)
             out["waypoint"] = torch.cat([w[..., :3], q, w[..., 7:]], dim=-1)
-        return out, state
+        return out
 
 
 class PolicyStepper:

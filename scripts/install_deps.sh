@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config clang-format
   libeigen3-dev libopencv-dev libfcl-dev libccd-dev libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest
+  python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest python3-onnx
   libopenblas0-pthread
 )
 missing=()
@@ -17,3 +17,5 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo_cmd apt-get update
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y "${missing[@]}"
 fi
+# The ONNX Runtime benchmark peer (Node.js + onnxruntime-node) and its tests.
+bash "$(dirname "$0")/../bench/ort/setup.sh"
