@@ -56,7 +56,7 @@ def main(argv=None):
         ort = json.loads(subprocess.run(
             [sys.executable, os.path.join(REPO, "bench", "ort", "peer.py"), args.model,
              args.reference, "--ticks", str(args.ticks), "--json"],
-            check=True, capture_output=True, text=True).stdout)
+            check=True, stdout=subprocess.PIPE, text=True).stdout)
         report["ort"] = ort
         for key in ORT_RUNS:
             dtype, threads = key.split("_")

@@ -71,7 +71,8 @@ def verify(blob, onnx_path, reference, step):
     inputs = {n: ref["obs." + n] for n in config["inputs"]}
     eager = record(load_blob_policy(blob), inputs)
     eager = {k: v for k, v in eager.items() if k in step.output_names}
-    report = {"StepGraph module": max_errors(step_outputs(step, inputs, config["reset_every"]), eager)}
+    stepped = step_outputs(step, inputs, config["reset_every"])
+    report = {"StepGraph module": max_errors(stepped, eager)}
     reason = ort_node.missing()
     if reason:
         report["onnx graph in ORT"] = f"not checked: {reason}"

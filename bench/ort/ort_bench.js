@@ -94,7 +94,9 @@ async function recordPass(stepper, opts) {
   for (let t = 0; t < stepper.recorded; t++) {
     const out = await stepper.step(t);
     for (const [name, v] of Object.entries(out)) {
-      if (!stateOut.has(name)) (dumped[name] = dumped[name] || []).push(Array.from(v.data));
+      if (opts.dump && !stateOut.has(name)) {
+        (dumped[name] = dumped[name] || []).push(Array.from(v.data));
+      }
       let [lo, hi] = ranges[name] || [Infinity, -Infinity];
       for (const x of v.data) { if (x < lo) lo = x; if (x > hi) hi = x; }
       ranges[name] = [lo, hi];
