@@ -26,12 +26,14 @@ add_library(hydra_rt STATIC
   kernels/reference/tanh_reference.cc
   ${HYDRA_FAST_KERNELS}
   net/program_builder.cc
+  net/parallel_ops.cc
+  util/worker_pool.cc
   preprocess/frame_preprocess.cc
   policy.cc
 )
 target_include_directories(hydra_rt PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(hydra_rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(hydra_rt PUBLIC hydra_util PRIVATE opencv_core)
+target_link_libraries(hydra_rt PUBLIC hydra_util PRIVATE opencv_core Threads::Threads)
 
 # hydra-rt: the command-line tool.
 add_library(hydra_tools STATIC

@@ -6,9 +6,11 @@
 
 #include "hydra/arena.h"
 #include "kernels/kernels.h"
+#include "net/parallel_ops.h"
 #include "net/program.h"
 #include "preprocess/frame_preprocess.h"
 #include "util/status_macros.h"
+#include "util/worker_pool.h"
 
 namespace hydra {
 namespace {
@@ -75,9 +77,14 @@ Status Policy::RequiredArenaBytes(const std::string& path, size_t* bytes) {
 }
 
 Status Policy::Init(const PolicyOptions& options) {
-  program_ = std::make_unique<Program>();
-  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_.get()));
+  if (options.threads < 1 || options.threads > 64)
+    return Status(StatusCode::kInvalidArgument,
+                  "threads must be in [1, 64], got " + std::to_string(options.threads));
   reference_ = options.reference_kernels;
+  const int workers = reference_ ? 1 : options.threads;
+  program_ = std::make_unique<Program>();
+  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, workers, program_.get()));
+  pool_ = std::make_unique<WorkerPool>(workers);
   const std::vector<BufferLifetime> life = Lifetimes(*program_);
   const ArenaPlan plan = PlanArena(life, kAlign);
   HYDRA_RETURN_IF_ERROR(VerifyArenaPlan(life, plan, kAlign));
@@ -172,7 +179,7 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
     switch (op.kind) {
       case OpKind::kPreprocess:
         PreprocessFrame(config_.cameras[op.index], config_.image_scale, obs.images[op.index],
-                        Resolve(op.scratch.buffer, 0), y);
+                        Resolve(op.scratch.buffer, 0), y, op.rows);
         break;
       case OpKind::kConv: {
         ConvEpilogue e;
@@ -183,16 +190,15 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         if (reference_)
           ref::Conv2d(op.conv, x, op.weight, e, y);
         else
-          fast::Conv2d(op.conv, x, op.weight, e,
-                       op.scratch.valid() ? Resolve(op.scratch.buffer, 0) : nullptr, y);
+          ParallelConv(pool_.get(), op.conv, x, op.weight, e, Resolve(op.scratch.buffer, 0), y);
         break;
       }
       case OpKind::kMaxPool:
         ref::MaxPool2d(op.channels, op.height, op.width, 3, 2, 1, x, y);
         break;
       case OpKind::kSpatialSoftmax:
-        ref::SpatialSoftmax(op.channels, op.height, op.width, op.rows, config_.keypoint_temperature,
-                            x, op.weight, op.bias, y);
+        ref::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
+                            config_.keypoint_temperature, x, op.weight, op.bias, y);
         break;
       case OpKind::kLowDim:
         std::memcpy(y, obs.low_dim[op.index], sizeof(float) * op.rows);
@@ -209,7 +215,7 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         if (reference_)
           ref::Linear(op.rows, op.cols, op.weight, op.bias, xh, gates);
         else
-          fast::Linear(op.rows, op.cols, op.weight, op.bias, xh, gates);
+          ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, xh, gates);
         ref::LstmCell(hidden, gates, h, c);
         break;
       }
@@ -217,7 +223,7 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         if (reference_)
           ref::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
         else
-          fast::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
+          ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, x, y);
         Activate(op.act, op.rows, y);
         break;
       case OpKind::kGmmSelect: {

@@ -32,3 +32,5 @@ hydra_fixture_test(blob_test cpp/blob_test.cc)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
 
 add_subdirectory(cpp/control)
+hydra_test(worker_pool_test cpp/worker_pool_test.cc)
+target_link_libraries(worker_pool_test PRIVATE hydra_rt)

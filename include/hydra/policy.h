@@ -7,10 +7,10 @@
 //   s = policy->Step(obs, &out);
 //
 // Load() maps the blob, validates it (see blob.h), checks every tensor
-// against the config, builds the step program and plans one arena for all
-// activations. Step() allocates no heap memory, takes no lock and creates no
-// thread. The LSTM state lives in the Policy and is reset to zeros when
-// tick() % config().reset_every == 0, as in training.
+// against the config, builds the step program, plans one arena for all
+// activations and starts the worker threads. Step() allocates no heap
+// memory, takes no lock and creates no thread. The LSTM state lives in the Policy and is reset to
+// zeros when tick() % config().reset_every == 0, as in training.
 #pragma once
 
 #include <array>
@@ -30,10 +30,14 @@
 namespace hydra {
 
 struct Program;
+class WorkerPool;
 
 struct PolicyOptions {
   // Plain-loop reference kernels instead of the fast ones (for verification).
   bool reference_kernels = false;
+  // Threads that run one step (the caller's plus threads - 1 workers created
+  // at load). Outputs are bitwise identical for every thread count.
+  int threads = 1;
   // Optional caller-owned arena: 64-byte aligned, at least RequiredArenaBytes.
   void* arena = nullptr;
   size_t arena_bytes = 0;
@@ -85,6 +89,7 @@ class Policy {
   std::unique_ptr<Blob> blob_;
   ModelConfig config_;
   std::unique_ptr<Program> program_;
+  std::unique_ptr<WorkerPool> pool_;
   bool reference_ = false;
   std::vector<size_t> offsets_;
   uint8_t* arena_ = nullptr;

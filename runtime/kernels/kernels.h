@@ -1,7 +1,8 @@
 // Kernel signatures. Every op has a reference version (hydra::ref, plain
 // loops, one op per file under reference/) and, where speed matters, a fast
 // version (hydra::fast) that tests hold to the reference on odd shapes.
-// Tensors are dense float32: feature maps CHW, weights row-major.
+// Tensors are dense float32: feature maps [C][batch][H][W] (batch = images of
+// a shared trunk, run in one pass), weights row-major.
 #pragma once
 
 #include <cstddef>
@@ -11,12 +12,15 @@ namespace hydra {
 struct ConvShape {
   int in_channels, in_height, in_width;
   int out_channels, kernel, stride, pad;
+  int batch = 1;
   int out_height() const { return (in_height + 2 * pad - kernel) / stride + 1; }
   int out_width() const { return (in_width + 2 * pad - kernel) / stride + 1; }
-  int patch() const { return in_channels * kernel * kernel; }  // GEMM depth
+  int patch() const { return in_channels * kernel * kernel; }             // GEMM depth
+  int out_columns() const { return batch * out_height() * out_width(); }  // GEMM N
 };
 
 // out = act(conv(in, weight) + bias [+ residual]); weight [Cout, Cin, k, k].
+// The residual has the output's layout.
 struct ConvEpilogue {
   const float* bias = nullptr;      // [Cout]
   const float* residual = nullptr;  // [Cout, OH, OW] or nullptr
@@ -30,9 +34,11 @@ void Conv2d(const ConvShape& s, const float* in, const float* weight, const Conv
 void MaxPool2d(int channels, int height, int width, int kernel, int stride, int pad,
                const float* in, float* out);
 // 1x1 conv to K maps, softmax(. / temperature) over H*W, expected (x, y)
-// on linspace(-1, 1) grids; out[2k] = x_k, out[2k + 1] = y_k.
-void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
-                    const float* in, const float* weight, const float* bias, float* out);
+// on linspace(-1, 1) grids; out[2k] = x_k, out[2k + 1] = y_k. Channel c of
+// the image is the H*W plane at in + c * channel_stride.
+void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
+                    float temperature, const float* in, const float* weight, const float* bias,
+                    float* out);
 // y[n] = sum_k w[n, k] x[k] + b[n]; b may be nullptr.
 void Linear(int n, int k, const float* w, const float* b, const float* x, float* y);
 // One LSTM cell on gates = W [x; h] + b (PyTorch gate order i, f, g, o);
@@ -45,18 +51,33 @@ void Tanh(int n, float* x);
 
 namespace fast {
 
-// Rows of B in Gemm are read in whole 16-float vectors: ldb >= GemmLdb(n).
-int GemmLdb(int n);
-// C[M, N] = A[M, K] B[K, N] + bias[m] [+ R[M, N]], optional ReLU; row-major,
-// A and C (and R) have leading dimension K and N, B has ldb.
-void Gemm(int m, int n, int k, const float* a, const float* b, int ldb, const ConvEpilogue& e,
+// Gemm's B is packed panel-major: panel p holds columns [32p, 32p + 32) as
+// k rows of 32 floats (B[k][32p + j] at b[(p * K + k) * 32 + j]); columns past
+// N are padding whose values never reach C.
+constexpr int kGemmPanel = 32;
+inline int GemmPanels(int n) { return (n + kGemmPanel - 1) / kGemmPanel; }
+// C[M, N] = A[M, K] B[K, N] + bias[m] [+ R[M, N]], optional ReLU; A, C, R
+// row-major.
+void Gemm(int m, int n, int k, const float* a, const float* b_packed, const ConvEpilogue& e,
           float* c);
-// Conv as im2col (into `scratch`, ConvScratchFloats(s) floats, rows padded
-// to GemmLdb) + Gemm.
-size_t ConvScratchFloats(const ConvShape& s);
+// Rows [row0, row1) of the same product; any split gives bitwise the same C.
+void GemmRows(int row0, int row1, int n, int k, const float* a, const float* b_packed,
+              const ConvEpilogue& e, float* c);
+// Conv as im2col + Gemm. Scratch: the packed im2col matrix followed by one
+// row buffer per worker.
+size_t ConvScratchFloats(const ConvShape& s, int workers = 1);
+// im2col rows [row0, row1) of the GEMM depth into the packed matrix at
+// `scratch`, using `row_buffer` (out_columns() floats).
+void Im2colRows(const ConvShape& s, const float* in, int row0, int row1, float* scratch,
+                float* row_buffer);
+// Single-threaded conv: Im2colRows over all rows, then Gemm.
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
             float* scratch, float* out);
 void Linear(int n, int k, const float* w, const float* b, const float* x, float* y);
+// Rows [row0, row1) of Linear; row0 a multiple of 4 keeps every split bitwise
+// identical to the whole.
+void LinearRows(int row0, int row1, int k, const float* w, const float* b, const float* x,
+                float* y);
 
 }  // namespace fast
 

@@ -42,12 +42,14 @@ struct Op {
   Slot in, residual, out, scratch, scratch2;
   ConvShape conv{};
   Activation act = Activation::kNone;
-  int rows = 0, cols = 0;  // linear / LSTM: weight rows and columns
+  // linear / LSTM: weight rows and columns; preprocess: rows = plane stride;
+  // spatial softmax: rows = keypoints, cols = channel stride
+  int rows = 0, cols = 0;
   const float* weight = nullptr;
   const float* bias = nullptr;
   const float* aux = nullptr;               // waypoint std
   int index = 0;                            // camera, low-dim input or LSTM layer
-  int height = 0, width = 0, channels = 0;  // maxpool / spatial softmax input
+  int height = 0, width = 0, channels = 0;  // maxpool (channels x batch) / softmax input
 };
 
 struct Program {
@@ -59,9 +61,10 @@ struct Program {
   size_t weight_bytes = 0;
 };
 
-// Builds the program for `config`, taking weights from `blob`. Every tensor
-// the config needs must be present with the exact shape, f32 and finite;
-// a tensor the config does not use is an error too (naming it).
-Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program);
+// Builds the program for `config`, taking weights from `blob`, with scratch
+// for `workers` threads. Every tensor the config needs must be present with
+// the exact shape, f32 and finite; a tensor the config does not use is an
+// error too (naming it).
+Status BuildProgram(const ModelConfig& config, const Blob& blob, int workers, Program* program);
 
 }  // namespace hydra

@@ -9,7 +9,8 @@ namespace {
 
 class Builder {
  public:
-  Builder(const ModelConfig& c, const Blob& blob, Program* p) : c_(c), blob_(blob), p_(p) {}
+  Builder(const ModelConfig& c, const Blob& blob, int workers, Program* p)
+      : c_(c), blob_(blob), workers_(workers), p_(p) {}
 
   Status Build() {
     x_ = NewBuffer(c_.input_dim());
@@ -76,8 +77,8 @@ class Builder {
     HYDRA_RETURN_IF_ERROR(
         Weight(name + ".weight", {s.out_channels, s.in_channels, s.kernel, s.kernel}, &w));
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &b));
-    *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_height() * s.out_width());
-    const size_t scratch = fast::ConvScratchFloats(s);
+    *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
+    const size_t scratch = fast::ConvScratchFloats(s, workers_);
     Op& e = Emit(OpKind::kConv);
     e.conv = s;
     e.weight = w;
@@ -90,33 +91,40 @@ class Builder {
     return Status::Ok();
   }
 
-  // ResNet-18 trunk + SpatialSoftmax [+ Linear + ReLU] for camera `cam`,
-  // writing its feature into x_t at `x_offset`.
-  Status Encoder(int cam, int x_offset) {
-    const CameraConfig& cc = c_.cameras[cam];
-    const std::string p = "encoder" + std::to_string(c_.shared_trunk ? 0 : cam);
-    stage_ = Stage("preprocess:" + cc.name);
-    const Slot image = NewBuffer(size_t{3} * cc.crop_height * cc.crop_width);
-    {
+  // ResNet-18 trunk `trunk` run once over `cams` (a batch: the cameras of a
+  // shared trunk), then SpatialSoftmax [+ Linear + ReLU] per camera into x_t
+  // at x_offset[camera].
+  Status EncoderPass(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset) {
+    const int nb = static_cast<int>(cams.size());
+    const CameraConfig& c0 = c_.cameras[cams[0]];
+    const std::string p = "encoder" + std::to_string(trunk);
+    const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
+    const Slot image = NewBuffer(3 * nb * plane);
+    std::string names;
+    for (int b = 0; b < nb; ++b) {
+      const CameraConfig& cc = c_.cameras[cams[b]];
+      names += (b ? "+" : "") + cc.name;
+      stage_ = Stage("preprocess:" + cc.name);
       Op& op = Emit(OpKind::kPreprocess);
-      op.index = cam;
-      op.out = image;
-      op.scratch = NewBuffer(size_t{3} * cc.crop_height * cc.crop_width);
+      op.index = cams[b];
+      op.out = Slot{image.buffer, static_cast<int>(b * plane)};
+      op.rows = static_cast<int>(nb * plane);
+      op.scratch = NewBuffer(3 * plane);
     }
-    stage_ = Stage("encoder:" + cc.name);
-    int h = cc.crop_height, w = cc.crop_width;
+    stage_ = Stage("encoder:" + names);
+    int h = c0.crop_height, w = c0.crop_width;
     Slot cur;
-    ConvShape s{3, h, w, 64, 7, 2, 3};
+    ConvShape s{3, h, w, 64, 7, 2, 3, nb};
     HYDRA_RETURN_IF_ERROR(Conv(p + ".trunk.conv1", s, image, Slot{}, true, &cur));
     h = s.out_height();
     w = s.out_width();
     {
       const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
-      const Slot pooled = NewBuffer(size_t{64} * ph * pw);
+      const Slot pooled = NewBuffer(size_t{64} * nb * ph * pw);
       Op& op = Emit(OpKind::kMaxPool);
       op.in = cur;
       op.out = pooled;
-      op.channels = 64;
+      op.channels = 64 * nb;
       op.height = h;
       op.width = w;
       cur = pooled;
@@ -131,14 +139,14 @@ class Builder {
             p + ".trunk.layer" + std::to_string(layer) + "." + std::to_string(block);
         const int stride = (layer > 1 && block == 0) ? 2 : 1;
         Slot shortcut = cur;
-        ConvShape s1{ch, h, w, out_ch, 3, stride, 1};
+        ConvShape s1{ch, h, w, out_ch, 3, stride, 1, nb};
         if (stride != 1 || ch != out_ch) {
-          ConvShape sd{ch, h, w, out_ch, 1, stride, 0};
+          ConvShape sd{ch, h, w, out_ch, 1, stride, 0, nb};
           HYDRA_RETURN_IF_ERROR(Conv(bp + ".downsample", sd, cur, Slot{}, false, &shortcut));
         }
         Slot mid, out;
         HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv1", s1, cur, Slot{}, true, &mid));
-        ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1};
+        ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1, nb};
         HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv2", s2, mid, shortcut, true, &out));
         cur = out;
         ch = out_ch;
@@ -151,21 +159,23 @@ class Builder {
     HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.weight", {k, 512}, &kw));
     HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.bias", {k}, &kb));
     const bool feature = c_.keypoint_feature_dim > 0;
-    const Slot kp = feature ? NewBuffer(2 * k) : Slot{x_.buffer, x_offset};
-    {
+    for (int b = 0; b < nb; ++b) {
+      const Slot x_slot{x_.buffer, x_offset[cams[b]]};
+      const Slot kp = feature ? NewBuffer(2 * k) : x_slot;
       Op& op = Emit(OpKind::kSpatialSoftmax);
       op.weight = kw;
       op.bias = kb;
-      op.in = cur;
+      op.in = Slot{cur.buffer, b * h * w};
       op.out = kp;
       op.channels = 512;
       op.height = h;
       op.width = w;
       op.rows = k;
+      op.cols = nb * h * w;
+      if (feature)
+        HYDRA_RETURN_IF_ERROR(
+            Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp, x_slot, Activation::kRelu));
     }
-    if (feature)
-      HYDRA_RETURN_IF_ERROR(Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp,
-                                   Slot{x_.buffer, x_offset}, Activation::kRelu));
     return Status::Ok();
   }
 
@@ -201,22 +211,34 @@ class Builder {
 
   Status Encoders() {
     // x_t offsets in feature_order
+    std::vector<int> cam_offset(c_.cameras.size()), low_offset(c_.low_dim.size());
     int offset = 0;
     for (const std::string& name : c_.feature_order) {
       for (size_t i = 0; i < c_.cameras.size(); ++i)
         if (c_.cameras[i].name == name) {
-          HYDRA_RETURN_IF_ERROR(Encoder(static_cast<int>(i), offset));
+          cam_offset[i] = offset;
           offset += c_.camera_feature_dim();
         }
       for (size_t i = 0; i < c_.low_dim.size(); ++i)
         if (c_.low_dim[i].name == name) {
-          stage_ = Stage("preprocess:low_dim");
-          Op& op = Emit(OpKind::kLowDim);
-          op.index = static_cast<int>(i);
-          op.out = Slot{x_.buffer, offset};
-          op.rows = c_.low_dim[i].dim;
+          low_offset[i] = offset;
           offset += c_.low_dim[i].dim;
         }
+    }
+    if (c_.shared_trunk && !c_.cameras.empty()) {
+      std::vector<int> all(c_.cameras.size());
+      for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+      HYDRA_RETURN_IF_ERROR(EncoderPass(0, all, cam_offset));
+    } else {
+      for (size_t i = 0; i < c_.cameras.size(); ++i)
+        HYDRA_RETURN_IF_ERROR(EncoderPass(static_cast<int>(i), {static_cast<int>(i)}, cam_offset));
+    }
+    for (size_t i = 0; i < c_.low_dim.size(); ++i) {
+      stage_ = Stage("preprocess:low_dim");
+      Op& op = Emit(OpKind::kLowDim);
+      op.index = static_cast<int>(i);
+      op.out = Slot{x_.buffer, low_offset[i]};
+      op.rows = c_.low_dim[i].dim;
     }
     return Status::Ok();
   }
@@ -303,6 +325,7 @@ class Builder {
 
   const ModelConfig& c_;
   const Blob& blob_;
+  const int workers_;
   Program* p_;
   Slot x_;
   int stage_ = 0;
@@ -311,9 +334,9 @@ class Builder {
 
 }  // namespace
 
-Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program) {
+Status BuildProgram(const ModelConfig& config, const Blob& blob, int workers, Program* program) {
   *program = Program();
-  return Builder(config, blob, program).Build();
+  return Builder(config, blob, workers, program).Build();
 }
 
 }  // namespace hydra

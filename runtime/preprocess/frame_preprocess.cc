@@ -21,17 +21,17 @@ Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
 }
 
 void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& f,
-                     float* hwc_scratch, float* chw_out) {
+                     float* hwc_scratch, float* chw_out, size_t plane_stride) {
   const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3;
   const cv::Mat frame(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.data), stride);
   const cv::Mat crop =
       frame(cv::Rect(cam.crop_left(), cam.crop_top(), cam.crop_width, cam.crop_height));
   cv::Mat hwc(cam.crop_height, cam.crop_width, CV_32FC3, hwc_scratch);
   crop.convertTo(hwc, CV_32F, image_scale);
-  const size_t plane = static_cast<size_t>(cam.crop_height) * cam.crop_width;
-  cv::Mat planes[3] = {cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out),
-                       cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + plane),
-                       cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + 2 * plane)};
+  cv::Mat planes[3] = {
+      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out),
+      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + plane_stride),
+      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + 2 * plane_stride)};
   const int keep[] = {0, 0, 1, 1, 2, 2};
   const int swap[] = {0, 2, 1, 1, 2, 0};
   cv::mixChannels(&hwc, 1, planes, 3, cam.swap_channels ? swap : keep, 3);

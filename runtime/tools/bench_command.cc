@@ -1,4 +1,5 @@
-// hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--warmup N] [--control] [--json]
+// hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--warmup N] [--threads T] [--control]
+//                [--json]
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
 // costs (bench/control_bench.h).
@@ -78,6 +79,7 @@ int ControlBench(bool json) {
 int BenchCommand(int argc, char** argv) {
   std::string model, reference;
   int ticks = 200, warmup = 20;
+  PolicyOptions options;
   bool json = false, control = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) {
@@ -90,6 +92,11 @@ int BenchCommand(int argc, char** argv) {
     } else if (!std::strcmp(argv[i], "--warmup") && i + 1 < argc) {
       if (!ParseInt(argv[++i], 0, &warmup)) {
         std::fprintf(stderr, "bench: --warmup needs an integer >= 0\n");
+        return 2;
+      }
+    } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
+      if (!ParseInt(argv[++i], 1, &options.threads)) {
+        std::fprintf(stderr, "bench: --threads needs an integer >= 1\n");
         return 2;
       }
     } else if (!std::strcmp(argv[i], "--json")) {
@@ -111,7 +118,7 @@ int BenchCommand(int argc, char** argv) {
   }
   if (model.empty()) return ControlBench(json);
   std::unique_ptr<Policy> policy;
-  Status s = Policy::Load(model, PolicyOptions{}, &policy);
+  Status s = Policy::Load(model, options, &policy);
   if (!s.ok()) {
     std::fprintf(stderr, "bench: %s\n", s.message().c_str());
     return 2;
@@ -149,11 +156,12 @@ int BenchCommand(int argc, char** argv) {
   const long rss = PeakRssKiB();
   if (json) {
     std::printf(
-        "{\"model\": \"%s\", \"ticks\": %d, \"weight_bytes\": %zu, \"arena_bytes\": %zu, "
+        "{\"model\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": %zu, "
+        "\"arena_bytes\": %zu, "
         "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
         "\"max\": %.4f}, \"stages\": {",
-        model.c_str(), ticks, policy->weight_bytes(), policy->arena_bytes(), rss, tick.median_ms,
-        tick.p99_ms, tick.max_ms);
+        model.c_str(), options.threads, ticks, policy->weight_bytes(), policy->arena_bytes(), rss,
+        tick.median_ms, tick.p99_ms, tick.max_ms);
     for (size_t k = 0; k < stages.size(); ++k) {
       const Summary st = Summarize(stage_s[k]);
       std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
@@ -162,8 +170,8 @@ int BenchCommand(int argc, char** argv) {
     std::printf("}}\n");
     return control ? ControlBench(json) : 0;
   }
-  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, 1 thread, fast fp32 kernels\n",
-              model.c_str(), ticks, warmup);
+  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast fp32 kernels\n",
+              model.c_str(), ticks, warmup, options.threads);
   std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
   for (size_t k = 0; k < stages.size(); ++k) {
     const Summary st = Summarize(stage_s[k]);

@@ -34,8 +34,8 @@ class ConvTest : public ::testing::TestWithParam<ConvCase> {};
 TEST_P(ConvTest, FastMatchesReference) {
   const ConvCase c = GetParam();
   const ConvShape& s = c.shape;
-  const size_t in_n = size_t(s.in_channels) * s.in_height * s.in_width;
-  const size_t out_n = size_t(s.out_channels) * s.out_height() * s.out_width();
+  const size_t in_n = size_t(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t out_n = size_t(s.out_channels) * s.out_columns();
   const auto in = Random(in_n, 1);
   const auto w = Random(size_t(s.out_channels) * s.patch(), 2);
   const auto bias = Random(s.out_channels, 3);
@@ -52,24 +52,29 @@ TEST_P(ConvTest, FastMatchesReference) {
 
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvTest,
-    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},  // conv1-like
-                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},   // residual 3x3
-                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},  // stride 2
-                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},  // downsample
-                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},   // pointwise, 1 row
-                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true}));  // 1x1 image
+    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},       // conv1-like
+                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},        // residual 3x3
+                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},       // stride 2
+                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},       // downsample
+                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},        // pointwise, 1 row
+                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true},         // 1x1 image
+                      ConvCase{{4, 9, 7, 10, 3, 2, 1, 2}, true, true},      // batch of 2
+                      ConvCase{{3, 11, 13, 5, 7, 2, 3, 3}, false, true}));  // batch of 3
 
 TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
   for (int m : {1, 5, 6, 7, 13}) {
-    for (int n : {1, 15, 16, 17, 40}) {
+    for (int n : {1, 15, 16, 17, 31, 32, 33, 40, 70}) {
       const int k = 23;
-      const int ldb = fast::GemmLdb(n);
-      const auto a = Random(size_t(m) * k, 5), b = Random(size_t(k) * ldb, 6);
+      const auto a = Random(size_t(m) * k, 5);
+      const auto b = Random(size_t(k) * fast::GemmPanels(n) * fast::kGemmPanel, 6);
+      auto at = [&](int p, int j) {  // B[p][j] in the panel-major layout
+        return b[(size_t(j / fast::kGemmPanel) * k + p) * fast::kGemmPanel + j % fast::kGemmPanel];
+      };
       std::vector<float> got(size_t(m) * n), want(size_t(m) * n, 0.f);
       for (int i = 0; i < m; ++i)
         for (int j = 0; j < n; ++j)
-          for (int p = 0; p < k; ++p) want[i * n + j] += a[i * k + p] * b[p * ldb + j];
-      fast::Gemm(m, n, k, a.data(), b.data(), ldb, ConvEpilogue{}, got.data());
+          for (int p = 0; p < k; ++p) want[i * n + j] += a[i * k + p] * at(p, j);
+      fast::Gemm(m, n, k, a.data(), b.data(), ConvEpilogue{}, got.data());
       ExpectClose(got, want, 1e-4f);
     }
   }
@@ -97,7 +102,7 @@ TEST(SpatialSoftmax, PeakedMapGivesItsCoordinates) {
   in[1 * 5 + 3] = 100.f;
   const float w = 1.f, b = 0.f;
   float out[2];
-  ref::SpatialSoftmax(1, 3, 5, 1, 1.f, in.data(), &w, &b, out);
+  ref::SpatialSoftmax(1, 3, 5, 15, 1, 1.f, in.data(), &w, &b, out);
   EXPECT_NEAR(out[0], 0.5f, 1e-6f);
   EXPECT_NEAR(out[1], 0.0f, 1e-6f);
 }

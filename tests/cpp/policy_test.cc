@@ -31,23 +31,53 @@ std::unique_ptr<tools::ReferenceInputs> Inputs(const std::string& name, const Po
 class PolicyFixtures : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(PolicyFixtures, StepAllocatesNothingOver100Ticks) {
-  auto policy = Load(GetParam());
-  auto ref = Inputs(GetParam(), *policy);
-  Observation obs;
-  PolicyOutput out;
-  StageTimes times;
-  ref->Fill(0, &obs);
-  ASSERT_TRUE(policy->Step(obs, &out, &times).ok());  // first touch outside the count
-  hydra::testing::StartCountingAllocations();
-  bool all_ok = true;
-  for (int t = 1; t <= 100; ++t) {
-    ref->Fill(t % ref->ticks(), &obs);
-    all_ok &= policy->Step(obs, &out, &times).ok();
+  for (int threads : {1, 2}) {
+    PolicyOptions options;
+    options.threads = threads;
+    auto policy = Load(GetParam(), options);
+    auto ref = Inputs(GetParam(), *policy);
+    Observation obs;
+    PolicyOutput out;
+    StageTimes times;
+    ref->Fill(0, &obs);
+    ASSERT_TRUE(policy->Step(obs, &out, &times).ok());  // first touch outside the count
+    hydra::testing::StartCountingAllocations();
+    bool all_ok = true;
+    for (int t = 1; t <= 100; ++t) {
+      ref->Fill(t % ref->ticks(), &obs);
+      all_ok &= policy->Step(obs, &out, &times).ok();
+    }
+    const size_t allocations = hydra::testing::StopCountingAllocations();
+    EXPECT_TRUE(all_ok);
+    EXPECT_EQ(allocations, 0u) << threads << " thread(s)";
+    EXPECT_EQ(policy->tick(), 101);
   }
-  const size_t allocations = hydra::testing::StopCountingAllocations();
-  EXPECT_TRUE(all_ok);
-  EXPECT_EQ(allocations, 0u);
-  EXPECT_EQ(policy->tick(), 101);
+}
+
+TEST_P(PolicyFixtures, OutputsAreBitwiseIdenticalForAnyThreadCount) {
+  std::vector<std::vector<PolicyOutput>> runs;
+  for (int threads : {1, 2, 3}) {
+    PolicyOptions options;
+    options.threads = threads;
+    auto policy = Load(GetParam(), options);
+    auto ref = Inputs(GetParam(), *policy);
+    Observation obs;
+    runs.emplace_back();
+    for (int t = 0; t < ref->ticks(); ++t) {
+      ref->Fill(t, &obs);
+      PolicyOutput out;
+      ASSERT_TRUE(policy->Step(obs, &out).ok());
+      runs.back().push_back(out);
+    }
+  }
+  for (size_t r = 1; r < runs.size(); ++r) {
+    for (size_t t = 0; t < runs[0].size(); ++t) {
+      EXPECT_EQ(runs[r][t].action, runs[0][t].action) << "tick " << t;
+      EXPECT_EQ(runs[r][t].mode_logits, runs[0][t].mode_logits) << "tick " << t;
+      EXPECT_EQ(runs[r][t].waypoint_position, runs[0][t].waypoint_position) << "tick " << t;
+      EXPECT_EQ(runs[r][t].waypoint_quat_xyzw, runs[0][t].waypoint_quat_xyzw) << "tick " << t;
+    }
+  }
 }
 
 TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {

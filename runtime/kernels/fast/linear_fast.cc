@@ -6,10 +6,11 @@
 namespace hydra::fast {
 namespace {
 
-__attribute__((always_inline)) inline void LinearBody(int n, int k, const float* w, const float* b,
-                                                      const float* x, float* y) {
+// Rows [row0, n).
+__attribute__((always_inline)) inline void LinearBody(int row0, int n, int k, const float* w,
+                                                      const float* b, const float* x, float* y) {
   const int k16 = k - k % 16;
-  int i = 0;
+  int i = row0;
   for (; i + 4 <= n; i += 4) {
     const float* r0 = w + static_cast<size_t>(i) * k;
     const float* r1 = r0 + k;
@@ -47,8 +48,13 @@ __attribute__((always_inline)) inline void LinearBody(int n, int k, const float*
 
 }  // namespace
 
-HYDRA_ISA_DISPATCH(void, Linear, LinearBody,
-                   (int n, int k, const float* w, const float* b, const float* x, float* y),
-                   (n, k, w, b, x, y))
+HYDRA_ISA_DISPATCH(void, LinearRows, LinearBody,
+                   (int row0, int row1, int k, const float* w, const float* b, const float* x,
+                    float* y),
+                   (row0, row1, k, w, b, x, y))
+
+void Linear(int n, int k, const float* w, const float* b, const float* x, float* y) {
+  LinearRows(0, n, k, w, b, x, y);
+}
 
 }  // namespace hydra::fast

@@ -1,0 +1,39 @@
+// WorkerPool: a fixed set of threads created once (at Policy load). Run()
+// hands each of `workers()` participants (the caller is participant 0) one
+// task index and returns when all are done. Run() allocates nothing, takes no
+// lock and creates no thread: hand-off is an atomic generation counter that
+// workers spin on briefly, then sleep on with a futex.
+#pragma once
+
+#include <atomic>
+#include <thread>
+#include <vector>
+
+namespace hydra {
+
+class WorkerPool {
+ public:
+  using Task = void (*)(void* context, int index, int count);
+
+  explicit WorkerPool(int participants);  // >= 1; participants - 1 threads
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  int workers() const { return participants_; }
+  // Calls task(context, i, workers()) for every i, i = 0 on the caller.
+  void Run(Task task, void* context);
+
+ private:
+  void WorkerLoop(int index);
+
+  const int participants_;
+  std::vector<std::thread> threads_;
+  std::atomic<int> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
+  Task task_ = nullptr;
+  void* context_ = nullptr;
+};
+
+}  // namespace hydra

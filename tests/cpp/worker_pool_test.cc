@@ -1,0 +1,84 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <vector>
+
+#include "net/parallel_ops.h"
+#include "util/worker_pool.h"
+
+namespace hydra {
+namespace {
+
+struct Counts {
+  std::vector<std::atomic<int>> calls;
+  std::atomic<int> wrong_count{0};
+  explicit Counts(int n) : calls(n) {}
+};
+
+TEST(WorkerPool, EveryParticipantRunsOncePerRun) {
+  for (int participants : {1, 2, 3}) {
+    WorkerPool pool(participants);
+    ASSERT_EQ(pool.workers(), participants);
+    Counts counts(participants);
+    for (int run = 0; run < 2000; ++run)
+      pool.Run(
+          [](void* ctx, int i, int n) {
+            auto* c = static_cast<Counts*>(ctx);
+            c->calls[i].fetch_add(1);
+            if (n != static_cast<int>(c->calls.size())) c->wrong_count.fetch_add(1);
+          },
+          &counts);
+    for (auto& c : counts.calls) EXPECT_EQ(c.load(), 2000);
+    EXPECT_EQ(counts.wrong_count.load(), 0);
+  }
+}
+
+TEST(SplitRange, CoversTheRangeAtAlignedCuts) {
+  for (int total : {0, 1, 5, 6, 7, 64, 1000, 4000}) {
+    for (int count : {1, 2, 3, 4}) {
+      int expect_begin = 0;
+      for (int i = 0; i < count; ++i) {
+        int b, e;
+        SplitRange(total, 6, i, count, &b, &e);
+        EXPECT_EQ(b, expect_begin);
+        EXPECT_LE(b, e);
+        if (i + 1 < count) {
+          EXPECT_EQ(e % 6, 0);
+        }
+        expect_begin = e;
+      }
+      EXPECT_EQ(expect_begin, total);
+    }
+  }
+}
+
+TEST(ParallelKernels, AnyWorkerCountGivesBitwiseIdenticalResults) {
+  const ConvShape s{7, 11, 9, 13, 3, 2, 1, 2};
+  std::vector<float> in(size_t(s.in_channels) * s.batch * s.in_height * s.in_width);
+  std::vector<float> w(size_t(s.out_channels) * s.patch()), bias(s.out_channels);
+  for (size_t i = 0; i < in.size(); ++i) in[i] = float((i * 7919) % 101) / 50.f - 1.f;
+  for (size_t i = 0; i < w.size(); ++i) w[i] = float((i * 104729) % 97) / 48.f - 1.f;
+  for (size_t i = 0; i < bias.size(); ++i) bias[i] = 0.1f * i;
+  ConvEpilogue e;
+  e.bias = bias.data();
+  e.relu = true;
+  std::vector<std::vector<float>> outs;
+  std::vector<std::vector<float>> lin_outs;
+  for (int workers : {1, 2, 3}) {
+    WorkerPool pool(workers);
+    std::vector<float> scratch(fast::ConvScratchFloats(s, workers));
+    std::vector<float> out(size_t(s.out_channels) * s.out_columns());
+    ParallelConv(&pool, s, in.data(), w.data(), e, scratch.data(), out.data());
+    outs.push_back(out);
+    std::vector<float> y(11);  // 11 x 53 of w, x from `in`, bias from `bias`
+    ParallelLinear(&pool, 11, 53, w.data(), bias.data(), in.data(), y.data());
+    lin_outs.push_back(y);
+  }
+  EXPECT_EQ(outs[0], outs[1]);
+  EXPECT_EQ(outs[0], outs[2]);
+  EXPECT_EQ(lin_outs[0], lin_outs[1]);
+  EXPECT_EQ(lin_outs[0], lin_outs[2]);
+}
+
+}  // namespace
+}  // namespace hydra
