@@ -36,6 +36,7 @@ def build_models(model, reference, workdir):
 
 
 def accuracy(fp32, int8, reference, inputs, reset_every, workdir):
+    """Max abs errors: ORT fp32 vs the reference (PyTorch eager), ORT int8 vs ORT fp32."""
     _, ref = read_blob(reference)
     want = {k[4:]: v for k, v in ref.items() if k.startswith("out.")}
     a = ort_node.outputs(fp32, inputs, reset_every, os.path.join(workdir, "fp32_out.json"))
