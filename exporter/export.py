@@ -15,28 +15,29 @@ import sys
 import numpy as np
 import torch
 
-from exporter.blob_format import Tensor, write_blob
+from exporter.blob_format import write_blob
 from exporter.fold import policy_tensors
 from exporter.import_muse import import_muse
 from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
+from exporter.quantize import DTYPES, blob_tensors
 from exporter.reference import random_inputs, write_reference
 from models.config import ModelConfig
 from models.policy import HydraPolicy, random_policy
 
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
-                  ticks=24, seed=0, source=None):
-    """Write the blob; with reference_path also record a reference over
-    `observations` ({input: [T, ...] numpy}, described by `source`) or over
-    `ticks` seeded random ticks."""
+                  ticks=24, seed=0, source=None, dtype="f32"):
+    """Write the blob (weights in `dtype`: f32 or int8, see exporter/quantize.py);
+    with reference_path also record a reference of the float PyTorch policy
+    over `observations` ({input: [T, ...] numpy}, described by `source`) or
+    over `ticks` seeded random ticks."""
     policy = policy.eval()
     tensors = policy_tensors(policy)
     for name, arr in tensors.items():
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
-    size = write_blob(blob_path, policy.cfg.to_dict(),
-                      [Tensor(n, a) for n, a in tensors.items()])
+    size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, dtype))
     ref = None
     if reference_path is not None:
         if observations is None:
@@ -75,6 +76,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help="blob path")
     ap.add_argument("--reference", help="also record a parity reference file here")
     ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
+    ap.add_argument("--dtype", choices=DTYPES, default="f32",
+                    help="weight dtype: f32, or int8 (per-channel weights, dynamic activations)")
     args = ap.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
@@ -91,7 +94,8 @@ def main(argv=None):
         ap.error("--ticks must be >= 1")
     size, ref = export_policy(policy, args.out, args.reference, observations=observations,
                               ticks=args.ticks, seed=args.seed,
-                              source=args.observations and f"observations {args.observations}")
+                              source=args.observations and f"observations {args.observations}",
+                              dtype=args.dtype)
     print(f"wrote {args.out}: {size} bytes")
     if ref:
         print(f"wrote {args.reference}: {ref['ticks']} ticks from {ref['source']}, "

@@ -10,6 +10,9 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/gemm_f32.cc
   kernels/fast/conv2d_im2col.cc
   kernels/fast/linear_fast.cc
+  kernels/fast/conv2d_int8.cc
+  kernels/fast/linear_int8.cc
+  kernels/quantize.cc
 )
 set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi")
 add_library(hydra_rt STATIC
@@ -24,6 +27,8 @@ add_library(hydra_rt STATIC
   kernels/reference/lstm_cell_reference.cc
   kernels/reference/relu_reference.cc
   kernels/reference/tanh_reference.cc
+  kernels/reference/conv2d_int8_reference.cc
+  kernels/reference/linear_int8_reference.cc
   ${HYDRA_FAST_KERNELS}
   net/program_builder.cc
   net/parallel_ops.cc

@@ -31,7 +31,8 @@ std::vector<BufferLifetime> Lifetimes(const Program& p) {
   };
   for (size_t i = 0; i < p.ops.size(); ++i) {
     const Op& op = p.ops[i];
-    for (const Slot* s : {&op.in, &op.residual, &op.out, &op.scratch, &op.scratch2})
+    for (const Slot* s :
+         {&op.in, &op.residual, &op.out, &op.scratch, &op.scratch2, &op.quant_scratch})
       touch(*s, static_cast<int>(i));
   }
   // Outputs are read after the last op.
@@ -158,6 +159,20 @@ Status Policy::CheckObservation(const Observation& obs) const {
   return Status::Ok();
 }
 
+void Policy::RunLinear(const Op& op, const float* x, float* y) {
+  if (op.qweight != nullptr && reference_)
+    ref::LinearInt8(op.rows, op.cols, op.qweight, op.weight_scale, op.bias, x, op.unsigned_input,
+                    y);
+  else if (op.qweight != nullptr)
+    ParallelLinearInt8(pool_.get(), op.rows, op.cols, op.qweight, op.weight_scale, op.row_sums,
+                       op.bias, x, op.unsigned_input,
+                       reinterpret_cast<uint8_t*>(Resolve(op.quant_scratch.buffer, 0)), y);
+  else if (reference_)
+    ref::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
+  else
+    ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, x, y);
+}
+
 Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times) {
   HYDRA_RETURN_IF_ERROR(CheckObservation(obs));
   if (tick_ % config_.reset_every == 0) {
@@ -187,7 +202,12 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         e.relu = op.act == Activation::kRelu;
         e.residual =
             op.residual.valid() ? Resolve(op.residual.buffer, op.residual.offset) : nullptr;
-        if (reference_)
+        if (op.qweight != nullptr && reference_)
+          ref::Conv2dInt8(op.conv, x, op.qweight, op.weight_scale, e, y);
+        else if (op.qweight != nullptr)
+          ParallelConvInt8(pool_.get(), op.conv, x, op.qweight, op.weight_scale, e,
+                           reinterpret_cast<uint8_t*>(Resolve(op.scratch.buffer, 0)), y);
+        else if (reference_)
           ref::Conv2d(op.conv, x, op.weight, e, y);
         else
           ParallelConv(pool_.get(), op.conv, x, op.weight, e, Resolve(op.scratch.buffer, 0), y);
@@ -212,18 +232,12 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         float* c = c_.data() + static_cast<size_t>(op.index) * hidden;
         std::memcpy(xh, x, sizeof(float) * in_dim);
         std::memcpy(xh + in_dim, h, sizeof(float) * hidden);
-        if (reference_)
-          ref::Linear(op.rows, op.cols, op.weight, op.bias, xh, gates);
-        else
-          ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, xh, gates);
+        RunLinear(op, xh, gates);
         ref::LstmCell(hidden, gates, h, c);
         break;
       }
       case OpKind::kLinear:
-        if (reference_)
-          ref::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
-        else
-          ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, x, y);
+        RunLinear(op, x, y);
         Activate(op.act, op.rows, y);
         break;
       case OpKind::kGmmSelect: {

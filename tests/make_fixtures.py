@@ -22,14 +22,20 @@ FIXTURES = {
 }
 
 
+# int8 twins: the same policies with int8 weights (exporter/quantize.py).
+INT8 = ("small_two_camera", "small_gmm")
+
+
 def main(out_dir):
     torch.set_num_threads(1)
     os.makedirs(out_dir, exist_ok=True)
     for name, make in FIXTURES.items():
         policy = random_policy(make(), seed=3)
-        export_policy(policy, os.path.join(out_dir, name + ".hblob"),
-                      os.path.join(out_dir, name + ".href"), ticks=24, seed=5)
-        print("fixture", name)
+        for dtype in ("f32", "int8") if name in INT8 else ("f32",):
+            stem = name if dtype == "f32" else f"{name}_int8"
+            export_policy(policy, os.path.join(out_dir, stem + ".hblob"),
+                          os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype)
+            print("fixture", stem)
 
 
 if __name__ == "__main__":

@@ -29,11 +29,13 @@
 
 namespace hydra {
 
+struct Op;
 struct Program;
 class WorkerPool;
 
 struct PolicyOptions {
-  // Plain-loop reference kernels instead of the fast ones (for verification).
+  // Plain-loop reference kernels instead of the fast ones (for verification;
+  // the int8 reference kernels allocate their scratch).
   bool reference_kernels = false;
   // Threads that run one step (the caller's plus threads - 1 workers created
   // at load). Outputs are bitwise identical for every thread count.
@@ -84,6 +86,7 @@ class Policy {
   Policy();
   Status Init(const PolicyOptions& options);
   Status CheckObservation(const Observation& obs) const;
+  void RunLinear(const Op& op, const float* x, float* y);
   float* Resolve(int buffer, int offset) const;
 
   std::unique_ptr<Blob> blob_;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 namespace hydra {
 
@@ -47,6 +48,17 @@ void LstmCell(int hidden, const float* gates, float* h, float* c);
 void Relu(int n, float* x);
 void Tanh(int n, float* x);
 
+// int8 weights (per output row scale `w_scale`), activations quantized per
+// tensor at run time (kernels/quantize.h): conv inputs as uint8 (they follow
+// a ReLU), linear inputs as symmetric int8. Integer dot products, then
+// out = acc * (w_scale[row] * x_scale) + bias, then the epilogue. int8 conv
+// weights are [Cout, k, k, Cin] (input channel fastest).
+void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
+                const ConvEpilogue& e, float* out);
+// `unsigned_input`: x >= 0 (it follows a ReLU), quantized as uint8.
+void LinearInt8(int n, int k, const int8_t* w, const float* w_scale, const float* b, const float* x,
+                bool unsigned_input, float* y);
+
 }  // namespace ref
 
 namespace fast {
@@ -78,6 +90,30 @@ void Linear(int n, int k, const float* w, const float* b, const float* x, float*
 // identical to the whole.
 void LinearRows(int row0, int row1, int k, const float* w, const float* b, const float* x,
                 float* y);
+
+// int8 conv (same arithmetic as ref::Conv2dInt8): the input is quantized to
+// uint8 in pixel-major layout [batch][H][W][Cin], im2col'd with depth order
+// (ky, kx, c) into panels of 32 columns x 4 depth bytes (VNNI order: byte t
+// of column j at ((p * K/4 + q) * 32 + j % 32) * 4 + t for depth 4q + t,
+// p = j / 32), then multiplied with AVX-512 VNNI where present. Cin must be a
+// multiple of 4.
+size_t ConvInt8ScratchBytes(const ConvShape& s);
+// Channels [c0, c1) of the float CHW input into the pixel-major uint8 copy.
+void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, int c0, int c1,
+                          uint8_t* in_q);
+// Output columns [j0, j1) of the packed im2col matrix from the uint8 input.
+void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed);
+void GemmU8S8Rows(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
+                  const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
+// Whole int8 conv on one thread; scratch of ConvInt8ScratchBytes(s) bytes.
+void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
+                const ConvEpilogue& e, uint8_t* scratch, float* out);
+// Rows [row0, row1) of an int8 GEMV. x_u8 = quantized x + zero_point
+// (128 for signed int8 activations, 0 for uint8 ones); row_sums[i] = sum of
+// row i of w. y = (w . x_u8 - zero_point * row_sums) * w_scale * x_scale + b.
+void LinearInt8Rows(int row0, int row1, int k, const int8_t* w, const float* w_scale,
+                    const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
+                    const float* b, float* y);
 
 }  // namespace fast
 

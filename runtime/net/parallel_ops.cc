@@ -1,5 +1,9 @@
 #include "net/parallel_ops.h"
 
+#include <algorithm>
+
+#include "kernels/quantize.h"
+
 namespace hydra {
 namespace {
 
@@ -16,6 +20,32 @@ struct ConvJob {
 struct LinearJob {
   int n, k;
   const float *w, *b, *x;
+  float* y;
+};
+
+constexpr int kMaxWorkers = 64;
+
+struct ConvInt8Job {
+  const ConvShape* s;
+  const float* in;
+  const int8_t* weight;
+  const float* w_scale;
+  const ConvEpilogue* e;
+  uint8_t *in_q, *packed;
+  size_t input;
+  float x_scale;
+  float partial_max[kMaxWorkers];
+  float* out;
+};
+
+struct LinearInt8Job {
+  int n, k;
+  const int8_t* w;
+  const float *w_scale, *b;
+  const int32_t* row_sums;
+  const uint8_t* x;
+  int zero_point;
+  float x_scale;
   float* y;
 };
 
@@ -65,6 +95,85 @@ void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float*
         int r0, r1;
         SplitRange(j.n, kLinearRowBlock, i, count, &r0, &r1);
         fast::LinearRows(r0, r1, j.k, j.w, j.b, j.x, j.y);
+      },
+      &job);
+}
+
+void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, const int8_t* weight,
+                      const float* w_scale, const ConvEpilogue& e, uint8_t* scratch, float* out) {
+  ConvInt8Job job{};
+  job.s = &s;
+  job.in = in;
+  job.weight = weight;
+  job.w_scale = w_scale;
+  job.e = &e;
+  job.out = out;
+  job.input = static_cast<size_t>(s.in_channels) * s.batch * s.in_height * s.in_width;
+  job.in_q = scratch;
+  job.packed = scratch + job.input;
+  // Per-tensor scale: partial maxima per worker, combined in a fixed order.
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        auto& j = *static_cast<ConvInt8Job*>(ctx);
+        int b0, b1;
+        SplitRange(static_cast<int>(j.input), 1, i, n, &b0, &b1);
+        float m = 0.f;
+        for (int t = b0; t < b1; ++t) m = std::max(m, j.in[t]);
+        j.partial_max[i] = m;
+      },
+      &job);
+  float m = 0.f;
+  for (int i = 0; i < pool->workers(); ++i) m = std::max(m, job.partial_max[i]);
+  job.x_scale = m > 0.f ? m / 255.f : 1.f;  // == U8Scale of the whole tensor
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        auto& j = *static_cast<ConvInt8Job*>(ctx);
+        int c0, c1;
+        SplitRange(j.s->in_channels, 1, i, n, &c0, &c1);
+        fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, c0, c1, j.in_q);
+      },
+      &job);
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        auto& j = *static_cast<ConvInt8Job*>(ctx);
+        int j0, j1;
+        SplitRange(j.s->out_columns(), 1, i, n, &j0, &j1);
+        fast::Im2colU8Columns(*j.s, j.in_q, j0, j1, j.packed);
+      },
+      &job);
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        auto& j = *static_cast<ConvInt8Job*>(ctx);
+        int r0, r1;
+        SplitRange(j.s->out_channels, kGemmRowBlock, i, n, &r0, &r1);
+        fast::GemmU8S8Rows(r0, r1, j.s->out_columns(), j.s->patch(), j.weight, j.packed, j.w_scale,
+                           j.x_scale, *j.e, j.out);
+      },
+      &job);
+}
+
+void ParallelLinearInt8(WorkerPool* pool, int n, int k, const int8_t* w, const float* w_scale,
+                        const int32_t* row_sums, const float* b, const float* x,
+                        bool unsigned_input, uint8_t* x_scratch, float* y) {
+  float x_scale;
+  int zero_point;
+  if (unsigned_input) {
+    x_scale = U8Scale(k, x);
+    QuantizeU8(k, x, x_scale, x_scratch);
+    zero_point = 0;
+  } else {
+    x_scale = S8Scale(k, x);
+    QuantizeS8Biased(k, x, x_scale, x_scratch);
+    zero_point = 128;
+  }
+  LinearInt8Job job{n, k, w, w_scale, b, row_sums, x_scratch, zero_point, x_scale, y};
+  pool->Run(
+      [](void* ctx, int i, int count) {
+        const auto& j = *static_cast<LinearInt8Job*>(ctx);
+        int r0, r1;
+        SplitRange(j.n, kLinearRowBlock, i, count, &r0, &r1);
+        fast::LinearInt8Rows(r0, r1, j.k, j.w, j.w_scale, j.row_sums, j.x, j.zero_point, j.x_scale,
+                             j.b, j.y);
       },
       &job);
 }

@@ -18,4 +18,12 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
 void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float* b, const float* x,
                     float* y);
 
+// int8: `scratch` holds fast::ConvInt8ScratchBytes(s) bytes.
+void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, const int8_t* weight,
+                      const float* w_scale, const ConvEpilogue& e, uint8_t* scratch, float* out);
+// `x_scratch` holds k bytes; `unsigned_input`: x >= 0, quantized as uint8.
+void ParallelLinearInt8(WorkerPool* pool, int n, int k, const int8_t* w, const float* w_scale,
+                        const int32_t* row_sums, const float* b, const float* x,
+                        bool unsigned_input, uint8_t* x_scratch, float* y);
+
 }  // namespace hydra

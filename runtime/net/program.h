@@ -4,6 +4,8 @@
 // from the same list.
 #pragma once
 
+#include <cstdint>
+#include <deque>
 #include <string>
 #include <vector>
 
@@ -40,12 +42,17 @@ struct Op {
   OpKind kind = OpKind::kLinear;
   int stage = 0;  // index into Program::stage_names
   Slot in, residual, out, scratch, scratch2;
+  Slot quant_scratch;  // int8 ops: the quantized input (bytes)
   ConvShape conv{};
   Activation act = Activation::kNone;
   // linear / LSTM: weight rows and columns; preprocess: rows = plane stride;
   // spatial softmax: rows = keypoints, cols = channel stride
   int rows = 0, cols = 0;
-  const float* weight = nullptr;
+  const float* weight = nullptr;    // f32 weights, or
+  const int8_t* qweight = nullptr;  // int8 weights with per-row scales
+  const float* weight_scale = nullptr;
+  const int32_t* row_sums = nullptr;  // int8 linear: sum of each weight row
+  bool unsigned_input = false;  // int8 linear: the input follows a ReLU
   const float* bias = nullptr;
   const float* aux = nullptr;               // waypoint std
   int index = 0;                            // camera, low-dim input or LSTM layer
@@ -59,11 +66,13 @@ struct Program {
   Slot x;  // the step input x_t
   Slot action, mode_logits, waypoint, gmm_means, gmm_logits;
   size_t weight_bytes = 0;
+  std::deque<std::vector<int32_t>> row_sums;  // storage for Op::row_sums
 };
 
 // Builds the program for `config`, taking weights from `blob`, with scratch
 // for `workers` threads. Every tensor the config needs must be present with
-// the exact shape, f32 and finite; a tensor the config does not use is an
+// the exact shape and finite; weight matrices may be f32 or int8 (per-row
+// scales), everything else f32. A tensor the config does not use is an
 // error too (naming it).
 Status BuildProgram(const ModelConfig& config, const Blob& blob, int workers, Program* program);
 

@@ -43,8 +43,8 @@ class Builder {
     return p_->ops.back();
   }
 
-  // A float32 tensor with exactly `dims`, all finite.
-  Status Weight(const std::string& name, std::vector<int64_t> dims, const float** out) {
+  // The tensor `name` with exactly `dims`; marks it used.
+  Status Lookup(const std::string& name, const std::vector<int64_t>& dims, const TensorView** out) {
     const TensorView* t = blob_.Find(name);
     std::string want = "[";
     for (size_t i = 0; i < dims.size(); ++i) want += (i ? ", " : "") + std::to_string(dims[i]);
@@ -52,42 +52,97 @@ class Builder {
     if (t == nullptr)
       return Status(StatusCode::kNotFound,
                     "tensor '" + name + "' " + want + " is missing from the blob");
-    if (t->dtype != DType::kF32)
-      return Status(StatusCode::kUnsupported,
-                    "tensor '" + name + "' is " + DTypeName(t->dtype) + "; this runtime runs f32");
     bool same = t->rank == static_cast<int>(dims.size());
     for (int i = 0; same && i < t->rank; ++i) same = t->dims[i] == dims[i];
     if (!same)
       return Status(
           StatusCode::kInvalidArgument,
           "tensor '" + name + "' has shape " + t->ShapeString() + ", the config needs " + want);
-    const float* v = t->f32();
-    for (int64_t i = 0; i < t->numel(); ++i)
+    if (used_.insert(name).second) p_->weight_bytes += t->bytes + 4 * t->scale_count;
+    *out = t;
+    return Status::Ok();
+  }
+
+  static Status CheckFinite(const std::string& name, const float* v, int64_t n) {
+    for (int64_t i = 0; i < n; ++i)
       if (!std::isfinite(v[i]))
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
                                                         (std::isnan(v[i]) ? "NaN" : "Inf") +
                                                         " at element " + std::to_string(i));
-    if (used_.insert(name).second) p_->weight_bytes += t->bytes;  // shared trunks count once
-    *out = v;
     return Status::Ok();
   }
 
+  // A float32 tensor with exactly `dims`, all finite.
+  Status Weight(const std::string& name, std::vector<int64_t> dims, const float** out) {
+    const TensorView* t = nullptr;
+    HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
+    if (t->dtype != DType::kF32)
+      return Status(StatusCode::kUnsupported,
+                    "tensor '" + name + "' is " + DTypeName(t->dtype) + "; it must be f32");
+    HYDRA_RETURN_IF_ERROR(CheckFinite(name, t->f32(), t->numel()));
+    *out = t->f32();
+    return Status::Ok();
+  }
+
+  // A weight matrix: f32, or int8 with one positive finite scale per row.
+  Status Matrix(const std::string& name, std::vector<int64_t> dims, Op* op) {
+    const TensorView* t = nullptr;
+    HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
+    if (t->dtype == DType::kF32) {
+      HYDRA_RETURN_IF_ERROR(CheckFinite(name, t->f32(), t->numel()));
+      op->weight = t->f32();
+      return Status::Ok();
+    }
+    if (t->dtype != DType::kI8 || t->quant_axis != 0)
+      return Status(StatusCode::kUnsupported, "tensor '" + name + "' is " + DTypeName(t->dtype) +
+                                                  "; weight matrices must be f32 or int8 per row");
+    HYDRA_RETURN_IF_ERROR(CheckFinite(name + " scales", t->scales, t->scale_count));
+    for (size_t i = 0; i < t->scale_count; ++i)
+      if (!(t->scales[i] > 0.f))
+        return Status(StatusCode::kInvalidArgument,
+                      "tensor '" + name + "' has a non-positive scale at row " + std::to_string(i));
+    op->qweight = static_cast<const int8_t*>(t->data);
+    op->weight_scale = t->scales;
+    return Status::Ok();
+  }
+
+  // Row sums of an int8 matrix (for the unsigned-activation VNNI trick).
+  const int32_t* RowSums(const int8_t* w, int rows, int cols) {
+    std::vector<int32_t> sums(rows, 0);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) sums[i] += w[static_cast<size_t>(i) * cols + j];
+    p_->row_sums.push_back(std::move(sums));
+    return p_->row_sums.back().data();
+  }
+
+  static size_t FloatsFor(size_t bytes) { return (bytes + 3) / 4; }
+
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
-    const float *w = nullptr, *b = nullptr;
+    Op op;
+    op.kind = OpKind::kConv;
+    // f32 weights are [Cout, Cin, k, k]; int8 ones [Cout, k, k, Cin] (see kernels.h).
+    const TensorView* t = blob_.Find(name + ".weight");
+    const bool int8 = t != nullptr && t->dtype == DType::kI8;
     HYDRA_RETURN_IF_ERROR(
-        Weight(name + ".weight", {s.out_channels, s.in_channels, s.kernel, s.kernel}, &w));
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &b));
+        Matrix(name + ".weight",
+               int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.in_channels}
+                    : std::vector<int64_t>{s.out_channels, s.in_channels, s.kernel, s.kernel},
+               &op));
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
+    if (op.qweight != nullptr && s.patch() % 4 != 0)
+      return Status(StatusCode::kUnsupported,
+                    "tensor '" + name + ".weight' is int8 but its depth " +
+                        std::to_string(s.patch()) + " is not a multiple of 4; keep it f32");
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
-    const size_t scratch = fast::ConvScratchFloats(s, workers_);
-    Op& e = Emit(OpKind::kConv);
-    e.conv = s;
-    e.weight = w;
-    e.bias = b;
-    e.in = in;
-    e.residual = residual;
-    e.act = relu ? Activation::kRelu : Activation::kNone;
-    e.out = *out;
-    if (scratch > 0) e.scratch = NewBuffer(scratch);
+    op.stage = stage_;
+    op.conv = s;
+    op.in = in;
+    op.residual = residual;
+    op.act = relu ? Activation::kRelu : Activation::kNone;
+    op.out = *out;
+    op.scratch = NewBuffer(op.qweight ? FloatsFor(fast::ConvInt8ScratchBytes(s))
+                                      : fast::ConvScratchFloats(s, workers_));
+    p_->ops.push_back(op);
     return Status::Ok();
   }
 
@@ -179,18 +234,25 @@ class Builder {
     return Status::Ok();
   }
 
-  Status Linear(const std::string& name, int rows, int cols, Slot in, Slot out, Activation act) {
-    const float *w = nullptr, *b = nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".weight", {rows, cols}, &w));
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &b));
-    Op& op = Emit(OpKind::kLinear);
-    op.weight = w;
-    op.bias = b;
+  // `relu_input`: the input is a ReLU output (int8 quantizes it as uint8).
+  Status Linear(const std::string& name, int rows, int cols, Slot in, Slot out, Activation act,
+                bool relu_input = false) {
+    Op op;
+    op.kind = OpKind::kLinear;
+    op.unsigned_input = relu_input;
+    HYDRA_RETURN_IF_ERROR(Matrix(name + ".weight", {rows, cols}, &op));
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &op.bias));
+    if (op.qweight) {
+      op.row_sums = RowSums(op.qweight, rows, cols);
+      op.quant_scratch = NewBuffer(FloatsFor(cols));
+    }
+    op.stage = stage_;
     op.rows = rows;
     op.cols = cols;
     op.in = in;
     op.out = out;
     op.act = act;
+    p_->ops.push_back(op);
     return Status::Ok();
   }
 
@@ -201,12 +263,13 @@ class Builder {
     Slot cur = in;
     for (size_t j = 0; j < hidden.size(); ++j) {
       const Slot next = NewBuffer(hidden[j]);
-      HYDRA_RETURN_IF_ERROR(
-          Linear(prefix + "." + std::to_string(j), hidden[j], d, cur, next, Activation::kRelu));
+      HYDRA_RETURN_IF_ERROR(Linear(prefix + "." + std::to_string(j), hidden[j], d, cur, next,
+                                   Activation::kRelu, j > 0));
       cur = next;
       d = hidden[j];
     }
-    return Linear(prefix + "." + std::to_string(hidden.size()), out_dim, d, cur, out, last_act);
+    return Linear(prefix + "." + std::to_string(hidden.size()), out_dim, d, cur, out, last_act,
+                  !hidden.empty());
   }
 
   Status Encoders() {
@@ -249,12 +312,15 @@ class Builder {
     for (int l = 0; l < c_.lstm_layers; ++l) {
       const int in_dim = l == 0 ? c_.input_dim() : hdim;
       const std::string p = "lstm." + std::to_string(l);
-      const float *w = nullptr, *b = nullptr;
-      HYDRA_RETURN_IF_ERROR(Weight(p + ".weight", {4 * hdim, in_dim + hdim}, &w));
-      HYDRA_RETURN_IF_ERROR(Weight(p + ".bias", {4 * hdim}, &b));
-      Op& op = Emit(OpKind::kLstm);
-      op.weight = w;
-      op.bias = b;
+      Op op;
+      op.kind = OpKind::kLstm;
+      HYDRA_RETURN_IF_ERROR(Matrix(p + ".weight", {4 * hdim, in_dim + hdim}, &op));
+      HYDRA_RETURN_IF_ERROR(Weight(p + ".bias", {4 * hdim}, &op.bias));
+      if (op.qweight) {
+        op.row_sums = RowSums(op.qweight, 4 * hdim, in_dim + hdim);
+        op.quant_scratch = NewBuffer(FloatsFor(in_dim + hdim));
+      }
+      op.stage = stage_;
       op.rows = 4 * hdim;
       op.cols = in_dim + hdim;
       op.index = l;
@@ -262,6 +328,7 @@ class Builder {
       op.out = Slot{Slot::kLstmH, l * hdim};
       op.scratch = NewBuffer(in_dim + hdim);
       op.scratch2 = NewBuffer(4 * hdim);
+      p_->ops.push_back(op);
     }
     Slot e{Slot::kLstmH, (c_.lstm_layers - 1) * hdim};
     stage_ = Stage("heads");
@@ -285,8 +352,11 @@ class Builder {
       const int k = c_.gmm_modes;
       p_->gmm_means = NewBuffer(static_cast<size_t>(k) * a);
       p_->gmm_logits = NewBuffer(k);
-      HYDRA_RETURN_IF_ERROR(Linear("action.mean", k * a, zd, z, p_->gmm_means, Activation::kTanh));
-      HYDRA_RETURN_IF_ERROR(Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone));
+      const bool relu_z = !c_.action_hidden.empty();
+      HYDRA_RETURN_IF_ERROR(
+          Linear("action.mean", k * a, zd, z, p_->gmm_means, Activation::kTanh, relu_z));
+      HYDRA_RETURN_IF_ERROR(
+          Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
       Op& op = Emit(OpKind::kGmmSelect);
       op.in = p_->gmm_means;
       op.residual = p_->gmm_logits;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "kernels/kernels.h"
+#include "kernels/quantize.h"
 
 namespace hydra {
 namespace {
@@ -122,6 +123,88 @@ TEST(LstmCell, MatchesClosedForm) {
   const float cn = sig(-0.2f) * 0.7f + sig(0.3f) * std::tanh(0.5f);
   EXPECT_NEAR(c, cn, 1e-7f);
   EXPECT_NEAR(h, sig(1.f) * std::tanh(cn), 1e-7f);
+}
+
+// int8: the fast conv and GEMV hold the same integers as the reference ones.
+class ConvInt8Test : public ::testing::TestWithParam<ConvCase> {};
+
+TEST_P(ConvInt8Test, FastMatchesReference) {
+  const ConvCase c = GetParam();
+  const ConvShape& s = c.shape;
+  const size_t in_n = size_t(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t out_n = size_t(s.out_channels) * s.out_columns();
+  auto in = Random(in_n, 11);
+  for (auto& v : in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
+  std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
+  std::mt19937 rng(12);
+  for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
+  const auto scale = Random(s.out_channels, 13), bias = Random(s.out_channels, 14);
+  std::vector<float> w_scale(scale.size());
+  for (size_t i = 0; i < scale.size(); ++i) w_scale[i] = 0.01f + 0.001f * std::fabs(scale[i]);
+  const auto res = Random(out_n, 15);
+  ConvEpilogue e;
+  e.bias = bias.data();
+  e.residual = c.residual ? res.data() : nullptr;
+  e.relu = c.relu;
+  std::vector<float> want(out_n), got(out_n, NAN);
+  std::vector<uint8_t> scratch(fast::ConvInt8ScratchBytes(s), 0xAB);
+  ref::Conv2dInt8(s, in.data(), w.data(), w_scale.data(), e, want.data());
+  fast::Conv2dInt8(s, in.data(), w.data(), w_scale.data(), e, scratch.data(), got.data());
+  ExpectClose(got, want, 1e-5f);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OddShapes, ConvInt8Test,
+    ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
+                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},   // batch, stride 2
+                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},       // downsample
+                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false}));  // 1 panel of 18
+
+TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
+  for (bool unsigned_input : {false, true}) {
+    for (int n : {1, 4, 7, 13}) {
+      for (int k : {1, 63, 64, 65, 200}) {
+        std::vector<int8_t> w(size_t(n) * k);
+        std::mt19937 rng(n * 1000 + k);
+        for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
+        std::vector<float> w_scale(n, 0.02f);
+        auto x = Random(k, 16);
+        if (unsigned_input)
+          for (auto& v : x) v = std::fabs(v);
+        const auto b = Random(n, 17);
+        std::vector<int32_t> sums(n, 0);
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < k; ++j) sums[i] += w[size_t(i) * k + j];
+        std::vector<float> want(n), got(n);
+        ref::LinearInt8(n, k, w.data(), w_scale.data(), b.data(), x.data(), unsigned_input,
+                        want.data());
+        std::vector<uint8_t> xq(k);
+        float x_scale;
+        if (unsigned_input) {
+          x_scale = U8Scale(k, x.data());
+          QuantizeU8(k, x.data(), x_scale, xq.data());
+        } else {
+          x_scale = S8Scale(k, x.data());
+          QuantizeS8Biased(k, x.data(), x_scale, xq.data());
+        }
+        fast::LinearInt8Rows(0, n, k, w.data(), w_scale.data(), sums.data(), xq.data(),
+                             unsigned_input ? 0 : 128, x_scale, b.data(), got.data());
+        ExpectClose(got, want, 1e-5f);
+      }
+    }
+  }
+}
+
+TEST(Quantize, RoundsHalfAwayFromZeroAndClamps) {
+  const float x[] = {0.f, 0.49f, 0.5f, 1.5f, -0.5f, -1.5f, 300.f, -300.f};
+  int8_t s[8];
+  QuantizeS8(8, x, 1.f, s);
+  EXPECT_EQ(std::vector<int>(s, s + 8), (std::vector<int>{0, 0, 1, 2, -1, -2, 127, -127}));
+  uint8_t u[8];
+  QuantizeU8(8, x, 1.f, u);
+  EXPECT_EQ(std::vector<int>(u, u + 8), (std::vector<int>{0, 0, 1, 2, 0, 0, 255, 0}));
+  EXPECT_FLOAT_EQ(U8Scale(8, x), 300.f / 255.f);
+  EXPECT_FLOAT_EQ(S8Scale(8, x), 300.f / 127.f);
 }
 
 }  // namespace

@@ -80,6 +80,12 @@ TEST_P(PolicyFixtures, OutputsAreBitwiseIdenticalForAnyThreadCount) {
   }
 }
 
+// fp32 blobs match PyTorch to 1e-4; int8 blobs to the documented int8 bound
+// (README), with every mode decision equal.
+double Tolerance(const std::string& fixture) {
+  return fixture.find("_int8") != std::string::npos ? 5e-2 : 1e-4;
+}
+
 TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {
   for (bool reference_kernels : {false, true}) {
     PolicyOptions o;
@@ -87,7 +93,7 @@ TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {
     auto policy = Load(GetParam(), o);
     auto ref = Inputs(GetParam(), *policy);
     tools::ParityReport report;
-    ASSERT_TRUE(tools::ReplayReference(policy.get(), *ref, 1e-4, &report).ok());
+    ASSERT_TRUE(tools::ReplayReference(policy.get(), *ref, Tolerance(GetParam()), &report).ok());
     EXPECT_TRUE(report.passed()) << tools::FormatParityTable(report);
   }
 }
@@ -124,7 +130,8 @@ TEST_P(PolicyFixtures, CallerArenaGivesIdenticalOutputs) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
-                         ::testing::Values("small_two_camera", "small_gmm", "low_dim"));
+                         ::testing::Values("small_two_camera", "small_gmm", "low_dim",
+                                           "small_two_camera_int8", "small_gmm_int8"));
 
 TEST(PolicyInput, WrongImageSizeIsRejectedByName) {
   auto policy = Load("small_two_camera");

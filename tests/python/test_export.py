@@ -102,3 +102,23 @@ def test_check_reports_mismatches_and_bad_input(tmp_path):
     assert r.returncode == 2 and "cannot open" in r.stderr
     r = hydra_rt("check", ref, ref)
     assert r.returncode == 2 and "config field 'format'" in r.stderr
+
+
+# int8 (exporter/quantize.py): bounds stated in the README, measured against
+# the float PyTorch policy on its own reference.
+INT8_ACTION_BOUND, INT8_ANY_BOUND = 1e-2, 5e-2
+
+
+@needs_hydra_rt
+@pytest.mark.parametrize("preset", ["authors_84", "low_dim"])
+def test_int8_blob_stays_within_the_documented_bounds(tmp_path, preset):
+    blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
+    policy = random_policy(ModelConfig.preset(preset), seed=11)
+    size, _ = export_policy(policy, blob, ref, ticks=24, seed=12, dtype="int8")
+    _, tensors = read_blob(blob)
+    assert tensors["lstm.0.weight"].dtype == np.int8
+    r = hydra_rt("check", blob, ref, "--atol", INT8_ANY_BOUND)
+    assert r.returncode == 0, r.stdout + r.stderr
+    action = float(re.search(r"^action\s+([0-9.e+-]+)", r.stdout, re.M).group(1))
+    assert action <= INT8_ACTION_BOUND, r.stdout
+    assert "24/24 ticks agree" in r.stdout

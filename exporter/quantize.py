@@ -1,0 +1,50 @@
+"""Weight quantization for the blob.
+
+int8: weights symmetric per output channel (row), zero point 0, scale =
+max|w_row| / 127, for every conv except the first (trunk.conv1 stays f32: it
+sees raw pixels) and every Linear / LSTM matrix; the SpatialSoftmax keypoint
+projection, biases and normalization statistics stay f32. Activations are
+quantized per tensor at run time by the runtime (dynamic), so no calibration
+data is needed.
+
+int8 conv weights are stored output-channel-major with the input channel
+fastest, [Cout, kh, kw, Cin], so groups of 4 depth bytes are 4 channels of
+one pixel (the runtime's VNNI im2col reads them as one word)."""
+import numpy as np
+
+from exporter.blob_format import Tensor
+
+DTYPES = ("f32", "int8")
+
+
+def quantizable(name):
+    if not name.endswith(".weight"):
+        return False
+    if name.endswith(".trunk.conv1.weight") or ".keypoints." in name:
+        return False
+    return True
+
+
+def quantize_per_row(array):
+    """float array [rows, ...] -> (int8 array, float32 scales [rows])."""
+    rows = array.reshape(array.shape[0], -1).astype(np.float64)
+    peak = np.abs(rows).max(axis=1)
+    scales = np.where(peak > 0, peak / 127.0, 1.0)
+    q = np.clip(np.rint(rows / scales[:, None]), -127, 127).astype(np.int8)
+    return q.reshape(array.shape), scales.astype(np.float32)
+
+
+def blob_tensors(tensors, dtype="f32"):
+    """{name: float32 array} -> [Tensor] in the requested weight dtype."""
+    if dtype not in DTYPES:
+        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
+    out = []
+    for name, arr in tensors.items():
+        if dtype == "int8" and quantizable(name):
+            if arr.ndim == 4:
+                arr = np.ascontiguousarray(arr.transpose(0, 2, 3, 1))
+            q, scales = quantize_per_row(arr)
+            out.append(Tensor(name, q, scales=scales, axis=0))
+        else:
+            out.append(Tensor(name, arr))
+    return out

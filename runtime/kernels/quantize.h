@@ -1,0 +1,21 @@
+// Per-tensor dynamic activation quantization shared by the reference and the
+// fast int8 paths (one implementation, so both see the same integers).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace hydra {
+
+// Scale of a non-negative tensor as uint8: max(x) / 255 (1 when max <= 0).
+float U8Scale(size_t n, const float* x);
+// q = clamp(round(x / scale), 0, 255); negative values clamp to 0.
+void QuantizeU8(size_t n, const float* x, float scale, uint8_t* q);
+// Scale of a tensor as symmetric int8: max|x| / 127 (1 when all zero).
+float S8Scale(size_t n, const float* x);
+// q = clamp(round(x / scale), -127, 127).
+void QuantizeS8(size_t n, const float* x, float scale, int8_t* q);
+// The same values plus 128, as uint8 (the unsigned operand of VNNI).
+void QuantizeS8Biased(size_t n, const float* x, float scale, uint8_t* q);
+
+}  // namespace hydra
