@@ -1,17 +1,22 @@
-"""hydra-rt vs PyTorch on one exported model, measured in the same run.
+"""hydra-rt vs PyTorch (and ONNX Runtime) on one exported model, in one run.
 
 usage: python3 bench/compare.py MODEL REFERENCE [--hydra-rt PATH] [--ticks N] [--ort] [--json]
-Prints hydra-rt's per-stage table, then a ratio table (ratio = hydra-rt / peer
-median tick; below 1 means hydra-rt is faster). --ort adds ONNX Runtime fp32
-and int8 on 1 and 2 threads (bench/ort/peer.py; set up by bench/ort/setup.sh).
-Peers run one after another."""
+MODEL is an f32 blob; its int8 twin (exporter/quantize.py) is written beside
+it. Prints hydra-rt's per-stage table, every runtime's tick, and ratios
+(hydra-rt / peer median tick; below 1 means hydra-rt is faster). --ort adds
+ONNX Runtime fp32 and int8 on 1 and 2 threads (bench/ort/peer.py; set up by
+bench/ort/setup.sh). Runs go one after another."""
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, REPO)
+
+from exporter.quantize import quantize_blob  # noqa: E402
 ORT_RUNS = ("fp32_1t", "fp32_2t", "int8_1t", "int8_2t")  # keys of bench/ort/peer.py's JSON
 
 
@@ -39,19 +44,34 @@ def main(argv=None):
     ap.add_argument("--ort", action="store_true", help="add the ONNX Runtime peer")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    base = [args.hydra_rt, "bench", args.model, "--reference", args.reference,
-            "--ticks", str(args.ticks)]
-    table = subprocess.run(base, check=True, capture_output=True, text=True).stdout
-    ours = json.loads(subprocess.run(base + ["--json"], check=True, capture_output=True,
-                                     text=True).stdout)
+    int8_model = os.path.splitext(args.model)[0] + ".int8.hblob"
+    quantize_blob(args.model, int8_model)
+
+    def bench(model, threads, json_out=True):
+        cmd = [args.hydra_rt, "bench", model, "--reference", args.reference,
+               "--ticks", str(args.ticks), "--threads", str(threads)] + (["--json"] * json_out)
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+        return json.loads(out) if json_out else out
+
+    table = bench(args.model, 1, json_out=False)
+    ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in (("fp32", args.model),
+                                                         ("int8", int8_model)) for t in (1, 2)}
+    check = subprocess.run([args.hydra_rt, "check", int8_model, args.reference, "--atol", "1"],
+                           check=True, capture_output=True, text=True).stdout
+    int8_error = {m.group(1): float(m.group(2))
+                  for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", check, re.M)}
     peer = json.loads(subprocess.run(
         [sys.executable, os.path.join(REPO, "bench", "pytorch_peer.py"), args.model,
          args.reference, "--ticks", str(max(50, args.ticks // 2)), "--threads", "1", "--json"],
         check=True, capture_output=True, text=True).stdout)
-    rows = [("hydra-rt fp32, 1 thread", ours["tick_ms"]),
-            ("PyTorch eager, 1 thread", peer["eager"]),
-            ("PyTorch jit+optimize_for_inference, 1 thread", peer["jit_ofi"])]
-    report = {"hydra_rt": ours, "pytorch": peer}
+    rows = [(f"hydra-rt {k.replace('_', ', ').replace('1t', '1 thread').replace('2t', '2 threads')}",
+             v["tick_ms"], v["peak_rss_kib"] / 1024) for k, v in ours.items()]
+    rows += [("PyTorch eager, 1 thread", peer["eager"], None),
+             ("PyTorch jit+optimize_for_inference, 1 thread", peer["jit_ofi"], None)]
+    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peer}
+    ratios = [("hydra-rt fp32 1T / PyTorch jit+ofi 1T", ours["fp32_1t"], peer["jit_ofi"]),
+              ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
+              ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
     if args.ort:
         ort = json.loads(subprocess.run(
             [sys.executable, os.path.join(REPO, "bench", "ort", "peer.py"), args.model,
@@ -61,7 +81,9 @@ def main(argv=None):
         for key in ORT_RUNS:
             dtype, threads = key.split("_")
             rows.append((f"ONNX Runtime {dtype}, {threads[0]} thread{'s' * (threads != '1t')}",
-                         ort[key]["tick_ms"]))
+                         ort[key]["tick_ms"], ort[key]["peak_rss_mb"]))
+            ratios.append((f"hydra-rt {dtype} {threads.upper()} / ORT {dtype} {threads.upper()}",
+                           ours[key], ort[key]["tick_ms"]))
     if args.json:
         print(json.dumps(report))
         return 0
@@ -69,10 +91,16 @@ def main(argv=None):
     print(f"PyTorch {peer['torch']}, BLAS: {peer['blas']}")
     if args.ort:
         print(ort_summary(report["ort"]))
-    print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'hydra-rt/peer':>14s}")
-    for i, (name, t) in enumerate(rows):
-        ratio = f"{ours['tick_ms']['median'] / t['median']:14.2f}" if i else f"{'-':>14s}"
-        print(f"{name:48s} {t['median']:10.3f} {t['p99']:10.3f} {ratio}")
+    print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
+          ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()))
+    print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")
+    for name, t, rss in rows:
+        rss_text = f"{rss:12.0f}" if rss is not None else f"{'-':>12s}"
+        print(f"{name:48s} {t['median']:10.3f} {t['p99']:10.3f} {rss_text}")
+    print(f"\n{'ratio of median ticks (< 1: the first is faster)':48s} {'ratio':>10s}")
+    for name, a, b in ratios:
+        a_ms = a["tick_ms"]["median"] if "tick_ms" in a else a["median"]
+        print(f"{name:48s} {a_ms / b['median']:10.2f}")
     return 0
 
 

@@ -12,7 +12,7 @@ fastest, [Cout, kh, kw, Cin], so groups of 4 depth bytes are 4 channels of
 one pixel (the runtime's VNNI im2col reads them as one word)."""
 import numpy as np
 
-from exporter.blob_format import Tensor
+from exporter.blob_format import Tensor, read_blob, write_blob
 
 DTYPES = ("f32", "int8")
 
@@ -48,3 +48,12 @@ def blob_tensors(tensors, dtype="f32"):
         else:
             out.append(Tensor(name, arr))
     return out
+
+
+def quantize_blob(src, dst, dtype="int8"):
+    """Rewrites an f32 blob with `dtype` weights (same config and tensors)."""
+    config, tensors = read_blob(src)
+    if any(a.dtype != np.float32 for a in tensors.values()):
+        raise ValueError(f"{src}: already quantized")
+    return write_blob(dst, config, blob_tensors({k: np.array(v) for k, v in tensors.items()},
+                                                dtype))

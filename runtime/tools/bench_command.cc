@@ -3,8 +3,6 @@
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
 // costs (bench/control_bench.h).
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -32,10 +30,17 @@ Summary Summarize(std::vector<double> s) {
   return {1e3 * s[n / 2], 1e3 * s[p99], 1e3 * s[n - 1]};
 }
 
+// Peak resident set of this process image (VmHWM). getrusage's ru_maxrss
+// would also count the parent that forked us before exec.
 long PeakRssKiB() {
-  struct rusage u {};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss;
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return -1;
+  char line[256];
+  long kib = -1;
+  while (std::fgets(line, sizeof line, f) != nullptr)
+    if (std::sscanf(line, "VmHWM: %ld kB", &kib) == 1) break;
+  std::fclose(f);
+  return kib;
 }
 
 bool ParseInt(const char* s, int lo, int* out) {
