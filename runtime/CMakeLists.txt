@@ -14,7 +14,8 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/linear_int8.cc
   kernels/quantize.cc
 )
-set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi")
+# -Wno-maybe-uninitialized: GCC 12 flags its own AVX-512 intrinsic headers.
+set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi;-Wno-maybe-uninitialized")
 add_library(hydra_rt STATIC
   util/crc32.cc
   blob/blob_reader.cc

@@ -71,10 +71,21 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
       for (int v = 0; v < NV; ++v) acc[r][v] = _mm512_dpbusd_epi32(acc[r][v], bv[v], av);
     }
   }
+  // Epilogue in vector registers: float, scale, bias, residual, ReLU.
   for (int r = 0; r < MR; ++r) {
-    alignas(64) int32_t out[32];
-    for (int v = 0; v < NV; ++v) _mm512_store_si512(out + 16 * v, acc[r][v]);
-    Finish(i + r, col, cols, n, out, w_scale, x_scale, e, c);
+    const int row = i + r;
+    const __m512 scale = _mm512_set1_ps(w_scale[row] * x_scale);
+    const __m512 bias = _mm512_set1_ps(e.bias ? e.bias[row] : 0.f);
+    for (int v = 0; v < NV; ++v) {
+      const int left = cols - 16 * v;
+      if (left <= 0) break;
+      const __mmask16 mask = left >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << left) - 1);
+      const size_t base = static_cast<size_t>(row) * n + col + 16 * v;
+      __m512 x = _mm512_fmadd_ps(_mm512_cvtepi32_ps(acc[r][v]), scale, bias);
+      if (e.residual) x = _mm512_add_ps(x, _mm512_maskz_loadu_ps(mask, e.residual + base));
+      if (e.relu) x = _mm512_max_ps(x, _mm512_setzero_ps());
+      _mm512_mask_storeu_ps(c + base, mask, x);
+    }
   }
 }
 
@@ -125,11 +136,13 @@ void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, in
                           uint8_t* in_q) {
   const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
   const float inv = 1.f / x_scale;
-  for (int c = c0; c < c1; ++c) {
-    const float* src = in + c * pixels;  // channel c of every image: [batch][H][W]
+  constexpr int kBlock = 16;  // channels per pass: 16 read streams, 16-byte writes
+  for (int cb = c0; cb < c1; cb += kBlock) {
+    const int ce = std::min(cb + kBlock, c1);
     for (size_t i = 0; i < pixels; ++i)
-      in_q[i * s.in_channels + c] =
-          static_cast<uint8_t>(static_cast<int>(std::clamp(src[i] * inv, 0.f, 255.f) + 0.5f));
+      for (int c = cb; c < ce; ++c)  // channel c of every image: [batch][H][W]
+        in_q[i * s.in_channels + c] = static_cast<uint8_t>(
+            static_cast<int>(std::clamp(in[c * pixels + i] * inv, 0.f, 255.f) + 0.5f));
   }
 }
 
