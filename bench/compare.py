@@ -16,6 +16,8 @@ import sys
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 
+from bench.conv_flops import conv_flops  # noqa: E402
+from exporter.blob_format import read_blob  # noqa: E402
 from exporter.quantize import quantize_blob  # noqa: E402
 ORT_RUNS = ("fp32_1t", "fp32_2t", "int8_1t", "int8_2t")  # keys of bench/ort/peer.py's JSON
 
@@ -56,6 +58,9 @@ def main(argv=None):
     table = bench(args.model, 1, json_out=False)
     ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in (("fp32", args.model),
                                                          ("int8", int8_model)) for t in (1, 2)}
+    peak = json.loads(subprocess.run([args.hydra_rt, "bench", "--peak", "--json"], check=True,
+                                     capture_output=True, text=True).stdout)["gemm_peak"]
+    flops = conv_flops(read_blob(args.model)[0])
     check = subprocess.run([args.hydra_rt, "check", int8_model, args.reference, "--atol", "1"],
                            check=True, capture_output=True, text=True).stdout
     int8_error = {m.group(1): float(m.group(2))
@@ -68,7 +73,8 @@ def main(argv=None):
              v["tick_ms"], v["peak_rss_kib"] / 1024) for k, v in ours.items()]
     rows += [("PyTorch eager, 1 thread", peer["eager"], None),
              ("PyTorch jit+optimize_for_inference, 1 thread", peer["jit_ofi"], None)]
-    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peer}
+    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peer,
+              "gemm_peak": peak, "conv_gflop_per_tick": flops / 1e9}
     ratios = [("hydra-rt fp32 1T / PyTorch jit+ofi 1T", ours["fp32_1t"], peer["jit_ofi"]),
               ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
               ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
@@ -91,6 +97,13 @@ def main(argv=None):
     print(f"PyTorch {peer['torch']}, BLAS: {peer['blas']}")
     if args.ort:
         print(ort_summary(report["ort"]))
+    print(f"conv work {flops / 1e9:.2f} GFLOP per tick; GEMM kernel peak (1 thread): "
+          f"fp32 {peak['f32_gflops']:.0f} GFLOP/s, int8 {peak['int8_gops']:.0f} GOP/s")
+    for key, top in (("fp32_1t", peak["f32_gflops"]), ("int8_1t", peak["int8_gops"])):
+        enc = sum(v["median"] for k, v in ours[key]["stages"].items() if k.startswith("encoder"))
+        rate = flops / (enc * 1e-3) / 1e9
+        print(f"  hydra-rt {key.replace('_1t', '')} encoders, 1 thread: {enc:.2f} ms = "
+              f"{rate:.0f} G(FL)OP/s, {100 * rate / top:.0f}% of that peak")
     print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
           ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()))
     print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")

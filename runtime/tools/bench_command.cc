@@ -1,5 +1,6 @@
 // hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--warmup N] [--threads T] [--control]
 //                [--json]
+// hydra-rt bench --peak [--json]   fp32 / int8 GEMM kernel throughput
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
 // costs (bench/control_bench.h).
@@ -13,6 +14,7 @@
 
 #include "control_bench.h"
 #include "hydra/policy.h"
+#include "kernels/kernels.h"
 #include "tools/commands.h"
 #include "tools/reference_inputs.h"
 
@@ -79,13 +81,45 @@ int ControlBench(bool json) {
   return 0;
 }
 
+// Best-of-N throughput of the fp32 and int8 GEMM kernels on a cache-resident
+// conv-like shape (the roofline the per-stage figures are held against).
+int GemmPeak(bool json) {
+  const int m = 96, n = 256, k = 576;
+  std::vector<float> a(size_t(m) * k, 0.5f), b(size_t(k) * n, 0.25f), c(size_t(m) * n);
+  std::vector<int8_t> a8(a.size(), 3);
+  std::vector<uint8_t> b8(b.size(), 7);
+  std::vector<float> scale(m, 0.01f);
+  auto best = [](auto&& fn) {
+    double s = 1e9;
+    for (int i = 0; i < 50; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      fn();
+      s = std::min(s, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return s;
+  };
+  const double ops = 2.0 * m * n * k;
+  const double f32 = ops / best([&] { fast::Gemm(m, n, k, a.data(), b.data(), {}, c.data()); });
+  const double i8 =
+      ops / best([&] {
+        fast::GemmU8S8Rows(0, m, n, k, a8.data(), b8.data(), scale.data(), 0.1f, {}, c.data());
+      });
+  if (json)
+    std::printf("{\"gemm_peak\": {\"f32_gflops\": %.1f, \"int8_gops\": %.1f}}\n", f32 / 1e9,
+                i8 / 1e9);
+  else
+    std::printf("gemm peak (1 thread, %dx%dx%d): fp32 %.1f GFLOP/s, int8 %.1f GOP/s\n", m, n, k,
+                f32 / 1e9, i8 / 1e9);
+  return 0;
+}
+
 }  // namespace
 
 int BenchCommand(int argc, char** argv) {
   std::string model, reference;
   int ticks = 200, warmup = 20;
   PolicyOptions options;
-  bool json = false, control = false;
+  bool json = false, control = false, peak = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) {
       reference = argv[++i];
@@ -108,6 +142,8 @@ int BenchCommand(int argc, char** argv) {
       json = true;
     } else if (!std::strcmp(argv[i], "--control")) {
       control = true;
+    } else if (!std::strcmp(argv[i], "--peak")) {
+      peak = true;
     } else if (argv[i][0] != '-' && model.empty()) {
       model = argv[i];
     } else {
@@ -115,6 +151,7 @@ int BenchCommand(int argc, char** argv) {
       return 2;
     }
   }
+  if (peak) return GemmPeak(json);
   if (model.empty() && !control) {
     std::fprintf(
         stderr,

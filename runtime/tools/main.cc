@@ -17,7 +17,8 @@ const Command kCommands[] = {
      "check MODEL REFERENCE  replay a reference, report parity"},
     {"run", hydra::tools::RunCommand,
      "run MODEL --observations OBS.npz --out OUT.npz  per-tick outputs of a recorded episode"},
-    {"bench", hydra::tools::BenchCommand, "bench MODEL [--reference REF] [--ticks N] [--json]"},
+    {"bench", hydra::tools::BenchCommand,
+     "bench [MODEL] [--reference REF] [--ticks N] [--threads T] [--control] [--peak] [--json]"},
     {"segment", hydra::tools::SegmentCommand,
      "segment SCENE --from x y z qx qy qz qw --to x y z qx qy qz qw [--margin M]"},
 };
