@@ -1,8 +1,8 @@
 """hydra-rt vs PyTorch (and ONNX Runtime) on one exported model, in one run.
 
 usage: python3 bench/compare.py MODEL REFERENCE [--hydra-rt PATH] [--ticks N] [--ort] [--json]
-MODEL is an f32 blob; its int8 twin (exporter/quantize.py) is written beside
-it. Prints hydra-rt's per-stage table, every runtime's tick, and ratios
+MODEL is an f32 blob; its f16 and int8 twins (exporter/quantize.py) are
+written beside it. Prints hydra-rt's per-stage table, every runtime's tick, and ratios
 (hydra-rt / peer median tick; below 1 means hydra-rt is faster). --ort adds
 ONNX Runtime fp32 and int8 on 1 and 2 threads (bench/ort/peer.py; set up by
 bench/ort/setup.sh). Runs go one after another."""
@@ -46,8 +46,11 @@ def main(argv=None):
     ap.add_argument("--ort", action="store_true", help="add the ONNX Runtime peer")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    int8_model = os.path.splitext(args.model)[0] + ".int8.hblob"
-    quantize_blob(args.model, int8_model)
+    twins = {"fp32": args.model}
+    for dtype in ("f16", "int8"):
+        twins[dtype] = os.path.splitext(args.model)[0] + f".{dtype}.hblob"
+        quantize_blob(args.model, twins[dtype], dtype)
+    int8_model = twins["int8"]
 
     def bench(model, threads, json_out=True):
         cmd = [args.hydra_rt, "bench", model, "--reference", args.reference,
@@ -56,8 +59,7 @@ def main(argv=None):
         return json.loads(out) if json_out else out
 
     table = bench(args.model, 1, json_out=False)
-    ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in (("fp32", args.model),
-                                                         ("int8", int8_model)) for t in (1, 2)}
+    ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in twins.items() for t in (1, 2)}
     peak = json.loads(subprocess.run([args.hydra_rt, "bench", "--peak", "--json"], check=True,
                                      capture_output=True, text=True).stdout)["gemm_peak"]
     flops = conv_flops(read_blob(args.model)[0])

@@ -28,7 +28,7 @@ from models.policy import HydraPolicy, random_policy
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
                   ticks=24, seed=0, source=None, dtype="f32"):
-    """Write the blob (weights in `dtype`: f32 or int8, see exporter/quantize.py);
+    """Write the blob (weights in `dtype`: f32, f16 or int8, see exporter/quantize.py);
     with reference_path also record a reference of the float PyTorch policy
     over `observations` ({input: [T, ...] numpy}, described by `source`) or
     over `ticks` seeded random ticks."""
@@ -77,7 +77,8 @@ def main(argv=None):
     ap.add_argument("--reference", help="also record a parity reference file here")
     ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
     ap.add_argument("--dtype", choices=DTYPES, default="f32",
-                    help="weight dtype: f32, or int8 (per-channel weights, dynamic activations)")
+                    help="weight dtype: f32; f16 (Linear/LSTM matrices); or int8 "
+                    "(per-channel weights, dynamic activations); see exporter/quantize.py")
     args = ap.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:

@@ -1,5 +1,8 @@
 """Weight quantization for the blob.
 
+f16: every Linear / LSTM matrix stored as IEEE half (convs and everything
+else stay f32); the runtime widens them inside its GEMV.
+
 int8: weights symmetric per output channel (row), zero point 0, scale =
 max|w_row| / 127, for every conv except the first (trunk.conv1 stays f32: it
 sees raw pixels) and every Linear / LSTM matrix; the SpatialSoftmax keypoint
@@ -14,7 +17,7 @@ import numpy as np
 
 from exporter.blob_format import Tensor, read_blob, write_blob
 
-DTYPES = ("f32", "int8")
+DTYPES = ("f32", "f16", "int8")
 
 
 def quantizable(name):
@@ -40,7 +43,9 @@ def blob_tensors(tensors, dtype="f32"):
         raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
     out = []
     for name, arr in tensors.items():
-        if dtype == "int8" and quantizable(name):
+        if dtype == "f16" and quantizable(name) and arr.ndim == 2:
+            out.append(Tensor(name, arr.astype(np.float16)))
+        elif dtype == "int8" and quantizable(name):
             if arr.ndim == 4:
                 arr = np.ascontiguousarray(arr.transpose(0, 2, 3, 1))
             q, scales = quantize_per_row(arr)

@@ -12,6 +12,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
   kernels/fast/linear_int8.cc
+  kernels/fast/linear_f16.cc
   kernels/quantize.cc
 )
 # -Wno-maybe-uninitialized: GCC 12 flags its own AVX-512 intrinsic headers.
@@ -30,6 +31,7 @@ add_library(hydra_rt STATIC
   kernels/reference/tanh_reference.cc
   kernels/reference/conv2d_int8_reference.cc
   kernels/reference/linear_int8_reference.cc
+  kernels/reference/linear_f16_reference.cc
   ${HYDRA_FAST_KERNELS}
   net/program_builder.cc
   net/parallel_ops.cc

@@ -167,6 +167,10 @@ void Policy::RunLinear(const Op& op, const float* x, float* y) {
     ParallelLinearInt8(pool_.get(), op.rows, op.cols, op.qweight, op.weight_scale, op.row_sums,
                        op.bias, x, op.unsigned_input,
                        reinterpret_cast<uint8_t*>(Resolve(op.quant_scratch.buffer, 0)), y);
+  else if (op.hweight != nullptr && reference_)
+    ref::LinearF16(op.rows, op.cols, op.hweight, op.bias, x, y);
+  else if (op.hweight != nullptr)
+    ParallelLinearF16(pool_.get(), op.rows, op.cols, op.hweight, op.bias, x, y);
   else if (reference_)
     ref::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
   else

@@ -22,8 +22,8 @@ FIXTURES = {
 }
 
 
-# int8 twins: the same policies with int8 weights (exporter/quantize.py).
-INT8 = ("small_two_camera", "small_gmm")
+# Quantized twins: the same policies with f16 / int8 weights (exporter/quantize.py).
+QUANTIZED = ("small_two_camera", "small_gmm")
 
 
 def main(out_dir):
@@ -31,8 +31,8 @@ def main(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     for name, make in FIXTURES.items():
         policy = random_policy(make(), seed=3)
-        for dtype in ("f32", "int8") if name in INT8 else ("f32",):
-            stem = name if dtype == "f32" else f"{name}_int8"
+        for dtype in ("f32", "f16", "int8") if name in QUANTIZED else ("f32",):
+            stem = name if dtype == "f32" else f"{name}_{dtype}"
             export_policy(policy, os.path.join(out_dir, stem + ".hblob"),
                           os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype)
             print("fixture", stem)

@@ -55,6 +55,8 @@ void Tanh(int n, float* x);
 // weights are [Cout, k, k, Cin] (input channel fastest).
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, float* out);
+// f16 weights (IEEE half bit patterns), fp32 everything else.
+void LinearF16(int n, int k, const uint16_t* w, const float* b, const float* x, float* y);
 // `unsigned_input`: x >= 0 (it follows a ReLU), quantized as uint8.
 void LinearInt8(int n, int k, const int8_t* w, const float* w_scale, const float* b, const float* x,
                 bool unsigned_input, float* y);
@@ -90,6 +92,10 @@ void Linear(int n, int k, const float* w, const float* b, const float* x, float*
 // identical to the whole.
 void LinearRows(int row0, int row1, int k, const float* w, const float* b, const float* x,
                 float* y);
+
+// Rows [row0, row1) of ref::LinearF16 (same products, fixed order per row).
+void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
+                   float* y);
 
 // int8 conv (same arithmetic as ref::Conv2dInt8): the input is quantized to
 // uint8 in pixel-major layout [batch][H][W][Cin], im2col'd with depth order

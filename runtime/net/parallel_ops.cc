@@ -23,6 +23,13 @@ struct LinearJob {
   float* y;
 };
 
+struct LinearF16Job {
+  int n, k;
+  const uint16_t* w;
+  const float *b, *x;
+  float* y;
+};
+
 constexpr int kMaxWorkers = 64;
 
 struct ConvInt8Job {
@@ -95,6 +102,19 @@ void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float*
         int r0, r1;
         SplitRange(j.n, kLinearRowBlock, i, count, &r0, &r1);
         fast::LinearRows(r0, r1, j.k, j.w, j.b, j.x, j.y);
+      },
+      &job);
+}
+
+void ParallelLinearF16(WorkerPool* pool, int n, int k, const uint16_t* w, const float* b,
+                       const float* x, float* y) {
+  LinearF16Job job{n, k, w, b, x, y};
+  pool->Run(
+      [](void* ctx, int i, int count) {
+        const auto& j = *static_cast<LinearF16Job*>(ctx);
+        int r0, r1;
+        SplitRange(j.n, kLinearRowBlock, i, count, &r0, &r1);
+        fast::LinearF16Rows(r0, r1, j.k, j.w, j.b, j.x, j.y);
       },
       &job);
 }

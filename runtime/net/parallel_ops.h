@@ -18,6 +18,9 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
 void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float* b, const float* x,
                     float* y);
 
+void ParallelLinearF16(WorkerPool* pool, int n, int k, const uint16_t* w, const float* b,
+                       const float* x, float* y);
+
 // int8: `scratch` holds fast::ConvInt8ScratchBytes(s) bytes.
 void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, const int8_t* weight,
                       const float* w_scale, const ConvEpilogue& e, uint8_t* scratch, float* out);

@@ -48,11 +48,13 @@ struct Op {
   // linear / LSTM: weight rows and columns; preprocess: rows = plane stride;
   // spatial softmax: rows = keypoints, cols = channel stride
   int rows = 0, cols = 0;
-  const float* weight = nullptr;    // f32 weights, or
-  const int8_t* qweight = nullptr;  // int8 weights with per-row scales
+  // Weights: exactly one of f32, int8 (per-row scales) or f16 (linear only).
+  const float* weight = nullptr;
+  const int8_t* qweight = nullptr;
+  const uint16_t* hweight = nullptr;
   const float* weight_scale = nullptr;
   const int32_t* row_sums = nullptr;  // int8 linear: sum of each weight row
-  bool unsigned_input = false;  // int8 linear: the input follows a ReLU
+  bool unsigned_input = false;        // int8 linear: the input follows a ReLU
   const float* bias = nullptr;
   const float* aux = nullptr;               // waypoint std
   int index = 0;                            // camera, low-dim input or LSTM layer

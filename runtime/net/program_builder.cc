@@ -84,7 +84,8 @@ class Builder {
     return Status::Ok();
   }
 
-  // A weight matrix: f32, or int8 with one positive finite scale per row.
+  // A weight matrix: f32, int8 with one positive finite scale per row, or
+  // (2-d only) f16.
   Status Matrix(const std::string& name, std::vector<int64_t> dims, Op* op) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
@@ -93,9 +94,14 @@ class Builder {
       op->weight = t->f32();
       return Status::Ok();
     }
+    if (t->dtype == DType::kF16 && dims.size() == 2) {
+      op->hweight = static_cast<const uint16_t*>(t->data);
+      return Status::Ok();
+    }
     if (t->dtype != DType::kI8 || t->quant_axis != 0)
-      return Status(StatusCode::kUnsupported, "tensor '" + name + "' is " + DTypeName(t->dtype) +
-                                                  "; weight matrices must be f32 or int8 per row");
+      return Status(StatusCode::kUnsupported,
+                    "tensor '" + name + "' is " + DTypeName(t->dtype) +
+                        "; weight matrices must be f32, int8 per row or (linear) f16");
     HYDRA_RETURN_IF_ERROR(CheckFinite(name + " scales", t->scales, t->scale_count));
     for (size_t i = 0; i < t->scale_count; ++i)
       if (!(t->scales[i] > 0.f))

@@ -212,7 +212,7 @@ int BenchCommand(int argc, char** argv) {
     std::printf("}}\n");
     return control ? ControlBench(json) : 0;
   }
-  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast fp32 kernels\n",
+  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels\n",
               model.c_str(), ticks, warmup, options.threads);
   std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
   for (size_t k = 0; k < stages.size(); ++k) {

@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include "kernels/half.h"
 #include "kernels/kernels.h"
 #include "kernels/quantize.h"
 
@@ -191,6 +192,32 @@ TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
                              unsigned_input ? 0 : 128, x_scale, b.data(), got.data());
         ExpectClose(got, want, 1e-5f);
       }
+    }
+  }
+}
+
+TEST(Half, WidensEveryClassOfHalfExactly) {
+  EXPECT_EQ(HalfToFloat(0x3C00), 1.f);
+  EXPECT_EQ(HalfToFloat(0xC000), -2.f);
+  EXPECT_EQ(HalfToFloat(0x7BFF), 65504.f);
+  EXPECT_EQ(HalfToFloat(0x0001), std::ldexp(1.f, -24));  // smallest subnormal
+  EXPECT_EQ(HalfToFloat(0x03FF), std::ldexp(1023.f, -24));
+  EXPECT_TRUE(std::signbit(HalfToFloat(0x8000)) && HalfToFloat(0x8000) == 0.f);
+  EXPECT_TRUE(std::isinf(HalfToFloat(0x7C00)));
+  EXPECT_TRUE(std::isnan(HalfToFloat(0x7E00)));
+}
+
+TEST(LinearF16, FastMatchesReference) {
+  for (int n : {1, 4, 5, 13}) {
+    for (int k : {1, 15, 16, 17, 100}) {
+      std::vector<uint16_t> w(size_t(n) * k);
+      std::mt19937 rng(n * 31 + k);
+      for (auto& v : w) v = static_cast<uint16_t>(0x3000 + rng() % 0x0C00) | (rng() & 1) << 15;
+      const auto x = Random(k, 18), b = Random(n, 19);
+      std::vector<float> want(n), got(n);
+      ref::LinearF16(n, k, w.data(), b.data(), x.data(), want.data());
+      fast::LinearF16Rows(0, n, k, w.data(), b.data(), x.data(), got.data());
+      ExpectClose(got, want, 1e-5f);
     }
   }
 }

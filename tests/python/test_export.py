@@ -104,21 +104,23 @@ def test_check_reports_mismatches_and_bad_input(tmp_path):
     assert r.returncode == 2 and "config field 'format'" in r.stderr
 
 
-# int8 (exporter/quantize.py): bounds stated in the README, measured against
-# the float PyTorch policy on its own reference.
-INT8_ACTION_BOUND, INT8_ANY_BOUND = 1e-2, 5e-2
+# f16 and int8 (exporter/quantize.py): bounds stated in the README, measured
+# against the float PyTorch policy on its own reference.
+BOUNDS = {"f16": (1e-3, 1e-3), "int8": (1e-2, 5e-2)}  # (action, every output)
 
 
 @needs_hydra_rt
+@pytest.mark.parametrize("dtype", ["f16", "int8"])
 @pytest.mark.parametrize("preset", ["authors_84", "low_dim"])
-def test_int8_blob_stays_within_the_documented_bounds(tmp_path, preset):
+def test_quantized_blob_stays_within_the_documented_bounds(tmp_path, preset, dtype):
     blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
     policy = random_policy(ModelConfig.preset(preset), seed=11)
-    size, _ = export_policy(policy, blob, ref, ticks=24, seed=12, dtype="int8")
+    export_policy(policy, blob, ref, ticks=24, seed=12, dtype=dtype)
     _, tensors = read_blob(blob)
-    assert tensors["lstm.0.weight"].dtype == np.int8
-    r = hydra_rt("check", blob, ref, "--atol", INT8_ANY_BOUND)
+    assert tensors["lstm.0.weight"].dtype == {"f16": np.float16, "int8": np.int8}[dtype]
+    action_bound, any_bound = BOUNDS[dtype]
+    r = hydra_rt("check", blob, ref, "--atol", any_bound)
     assert r.returncode == 0, r.stdout + r.stderr
     action = float(re.search(r"^action\s+([0-9.e+-]+)", r.stdout, re.M).group(1))
-    assert action <= INT8_ACTION_BOUND, r.stdout
+    assert action <= action_bound, r.stdout
     assert "24/24 ticks agree" in r.stdout

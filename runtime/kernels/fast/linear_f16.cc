@@ -1,0 +1,63 @@
+// f16-weight GEMV: halves the bytes streamed per tick; AVX-512 widens 16
+// halves per instruction (vcvtph2ps), other targets use the portable widening.
+#include "kernels/fast/simd.h"
+#include "kernels/half.h"
+#include "kernels/kernels.h"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
+namespace hydra::fast {
+namespace {
+
+void RowsPortable(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
+                  float* y) {
+  for (int i = row0; i < row1; ++i) {
+    const uint16_t* r = w + static_cast<size_t>(i) * k;
+    float s = 0.f;
+    for (int j = 0; j < k; ++j) s += HalfToFloat(r[j]) * x[j];
+    y[i] = s + (b ? b[i] : 0.f);
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx512f"))) void RowsAvx512(int row0, int row1, int k, const uint16_t* w,
+                                                   const float* b, const float* x, float* y) {
+  const int k16 = k - k % 16;
+  for (int i = row0; i < row1; ++i) {
+    const uint16_t* r = w + static_cast<size_t>(i) * k;
+    __m512 acc = _mm512_setzero_ps();
+    for (int j = 0; j < k16; j += 16) {
+      const __m512 wv =
+          _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r + j)));
+      acc = _mm512_fmadd_ps(wv, _mm512_loadu_ps(x + j), acc);
+    }
+    alignas(64) float lanes[16];
+    _mm512_store_ps(lanes, acc);
+    float s = 0.f;
+    for (float v : lanes) s += v;
+    for (int j = k16; j < k; ++j) s += HalfToFloat(r[j]) * x[j];
+    y[i] = s + (b ? b[i] : 0.f);
+  }
+}
+#endif
+
+using RowsFn = void (*)(int, int, int, const uint16_t*, const float*, const float*, float*);
+
+RowsFn Select() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx512f")) return RowsAvx512;
+#endif
+  return RowsPortable;
+}
+
+}  // namespace
+
+void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
+                   float* y) {
+  static const RowsFn impl = Select();
+  impl(row0, row1, k, w, b, x, y);
+}
+
+}  // namespace hydra::fast
