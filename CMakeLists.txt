@@ -15,6 +15,11 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
 if(HYDRA_WERROR)
   add_compile_options(-Werror)
 endif()
+# Round a*b+c alike on every target: x86-64's baseline has no FMA, but GCC
+# would fuse it on aarch64, and near-ambiguous cases (a half turn in the
+# waypoint controller) then part from the Python twin. The fast kernels opt
+# back in (runtime/CMakeLists.txt).
+add_compile_options(-ffp-contract=off)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)

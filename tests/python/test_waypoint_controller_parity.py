@@ -14,6 +14,8 @@ from models.waypoint_controller import WaypointController, WaypointControllerPar
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build"))
 CASES_EXE = os.path.join(BUILD, "tests", "cpp", "control", "waypoint_controller_cases")
+# A cross build's emulator command (e.g. "qemu-aarch64 -L <sysroot>"), set by ctest.
+EMULATOR = os.environ.get("HYDRA_EMULATOR", "").split()
 
 pytestmark = pytest.mark.skipif(
     not os.access(CASES_EXE, os.X_OK),
@@ -92,8 +94,9 @@ def _line(params, *arrays):
 
 
 def _run_cpp(lines):
-    out = subprocess.run([CASES_EXE], input="\n".join(lines) + "\n", capture_output=True,
-                         text=True, check=True, timeout=120).stdout.splitlines()
+    out = subprocess.run([*EMULATOR, CASES_EXE], input="\n".join(lines) + "\n",
+                         capture_output=True, text=True, check=True,
+                         timeout=120).stdout.splitlines()
     assert len(out) == len(lines)
     return out
 

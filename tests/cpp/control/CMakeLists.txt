@@ -10,8 +10,9 @@ target_link_libraries(waypoint_controller_cases PRIVATE hydra_control)
 add_test(NAME waypoint_controller_parity
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
           ${PROJECT_SOURCE_DIR}/tests/python/test_waypoint_controller_parity.py)
+string(JOIN " " hydra_emulator ${CMAKE_CROSSCOMPILING_EMULATOR})
 set_tests_properties(waypoint_controller_parity PROPERTIES
-  ENVIRONMENT HYDRA_BUILD_DIR=${PROJECT_BINARY_DIR} TIMEOUT 300)
+  ENVIRONMENT "HYDRA_BUILD_DIR=${PROJECT_BINARY_DIR};HYDRA_EMULATOR=${hydra_emulator}" TIMEOUT 300)
 
 hydra_control_test(quaternion_test quaternion_test.cc)
 hydra_control_test(waypoint_controller_test waypoint_controller_test.cc)
