@@ -104,8 +104,9 @@ void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b,
 // p = j / 32), then multiplied with AVX-512 VNNI where present. Cin must be a
 // multiple of 4.
 size_t ConvInt8ScratchBytes(const ConvShape& s);
-// Channels [c0, c1) of the float CHW input into the pixel-major uint8 copy.
-void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, int c0, int c1,
+// Pixels [p0, p1) (over batch x H x W) of the float input into the
+// pixel-major uint8 copy.
+void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, size_t p0, size_t p1,
                           uint8_t* in_q);
 // Output columns [j0, j1) of the packed im2col matrix from the uint8 input.
 void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed);

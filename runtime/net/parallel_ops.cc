@@ -148,9 +148,11 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
   pool->Run(
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
-        int c0, c1;
-        SplitRange(j.s->in_channels, 1, i, n, &c0, &c1);
-        fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, c0, c1, j.in_q);
+        // Pixel ranges cut at multiples of 64 keep each worker's bytes on its own cache lines.
+        const int pixels = j.s->batch * j.s->in_height * j.s->in_width;
+        int p0, p1;
+        SplitRange(pixels, 64, i, n, &p0, &p1);
+        fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, p0, p1, j.in_q);
       },
       &job);
   pool->Run(

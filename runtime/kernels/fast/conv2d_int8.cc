@@ -132,14 +132,14 @@ size_t ConvInt8ScratchBytes(const ConvShape& s) {
   return input + PackedBytes(s);
 }
 
-void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, int c0, int c1,
+void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, size_t p0, size_t p1,
                           uint8_t* in_q) {
   const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
   const float inv = 1.f / x_scale;
   constexpr int kBlock = 16;  // channels per pass: 16 read streams, 16-byte writes
-  for (int cb = c0; cb < c1; cb += kBlock) {
-    const int ce = std::min(cb + kBlock, c1);
-    for (size_t i = 0; i < pixels; ++i)
+  for (int cb = 0; cb < s.in_channels; cb += kBlock) {
+    const int ce = std::min(cb + kBlock, s.in_channels);
+    for (size_t i = p0; i < p1; ++i)
       for (int c = cb; c < ce; ++c)  // channel c of every image: [batch][H][W]
         in_q[i * s.in_channels + c] = static_cast<uint8_t>(
             static_cast<int>(std::clamp(in[c * pixels + i] * inv, 0.f, 255.f) + 0.5f));
@@ -181,7 +181,8 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
   uint8_t* in_q = scratch;
   uint8_t* packed = scratch + input;
   const float x_scale = U8Scale(input, in);
-  QuantizeToPixelMajor(s, in, x_scale, 0, s.in_channels, in_q);
+  QuantizeToPixelMajor(s, in, x_scale, 0, static_cast<size_t>(s.batch) * s.in_height * s.in_width,
+                       in_q);
   Im2colU8Columns(s, in_q, 0, s.out_columns(), packed);
   GemmU8S8Rows(0, s.out_channels, s.out_columns(), s.patch(), weight, packed, w_scale, x_scale, e,
                out);
