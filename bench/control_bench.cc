@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "control/metric_action.h"
 #include "control/quaternion.h"
 #include "hydra/control_clock.h"
 #include "hydra/mode_machine.h"
@@ -85,12 +86,7 @@ Pose Near(const Pose& from, double reach, std::mt19937& rng) {
 }
 
 Pose Apply(const Pose& p, const Command& c) {
-  if (c.source == CommandSource::kHold) return p;
-  Pose next = p;
-  for (int i = 0; i < 3; ++i) next.position[i] += c.action[i];
-  next.quat_xyzw = quat::Normalized(
-      quat::Multiply(quat::FromRpy({c.action[3], c.action[4], c.action[5]}), p.quat_xyzw));
-  return next;
+  return c.source == CommandSource::kHold ? p : ApplyMetricAction(p, c.action.data());
 }
 
 // Ticks a machine through a mixed episode; per-tick microseconds.

@@ -3,7 +3,7 @@
 
 #include <array>
 
-#include "control/quaternion.h"
+#include "control/metric_action.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy_output.h"
 #include "hydra/pose.h"
@@ -28,12 +28,7 @@ inline PolicyOutput Output(int mode, const Pose& waypoint, const std::array<floa
 
 // The pose after the arm executes a metric command exactly (kHold: unchanged).
 inline Pose Apply(const Pose& p, const Command& c) {
-  if (c.source == CommandSource::kHold) return p;
-  Pose next = p;
-  for (int i = 0; i < 3; ++i) next.position[i] += c.action[i];
-  next.quat_xyzw = quat::Normalized(
-      quat::Multiply(quat::FromRpy({c.action[3], c.action[4], c.action[5]}), p.quat_xyzw));
-  return next;
+  return c.source == CommandSource::kHold ? p : ApplyMetricAction(p, c.action.data());
 }
 
 }  // namespace hydra::testing

@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include "control/metric_action.h"
 #include "control/quaternion.h"
 
 namespace hydra {
@@ -26,14 +27,6 @@ ControllerStep StepOrDie(const WaypointController& c, const Pose& from, const Po
   const Status s = c.Step(from, to, &step);
   EXPECT_TRUE(s.ok()) << s.message();
   return step;
-}
-
-// The pose after the arm executes a metric action exactly.
-Pose Apply(const Pose& p, const std::array<double, 6>& a) {
-  Pose next = p;
-  for (int i = 0; i < 3; ++i) next.position[i] += a[i];
-  next.quat_xyzw = quat::Normalized(quat::Multiply(quat::FromRpy({a[3], a[4], a[5]}), p.quat_xyzw));
-  return next;
 }
 
 TEST(WaypointController, CreateRejectsNonPositiveOrNonFiniteParameters) {
@@ -191,7 +184,7 @@ TEST(WaypointController, VisitedPosesLieOnThePath) {
       }
       EXPECT_TRUE(on_path) << "trial " << trial << " tick " << tick;
       const ControllerStep step = StepOrDie(c, p, to);
-      p = Apply(p, step.action);
+      p = ApplyMetricAction(p, step.action.data());
     }
     EXPECT_NEAR(p.position[0], to.position[0], 1e-12);
     EXPECT_NEAR(quat::AngleBetween(p.quat_xyzw, to.quat_xyzw), 0.0, 1e-7);
