@@ -11,7 +11,11 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_im2col.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
+  kernels/fast/gemm_u8s8_portable.cc
+  kernels/fast/gemm_u8s8_vnni.cc
   kernels/fast/linear_int8.cc
+  kernels/fast/linear_int8_portable.cc
+  kernels/fast/linear_int8_vnni.cc
   kernels/fast/linear_f16.cc
   kernels/quantize.cc
 )
@@ -33,6 +37,7 @@ add_library(hydra_rt STATIC
   kernels/reference/linear_int8_reference.cc
   kernels/reference/linear_f16_reference.cc
   ${HYDRA_FAST_KERNELS}
+  kernels/fast/cpu_features.cc
   net/program_builder.cc
   net/parallel_ops.cc
   util/worker_pool.cc

@@ -26,6 +26,11 @@ endfunction()
 
 hydra_test(kernels_test cpp/kernels_test.cc)
 target_link_libraries(kernels_test PRIVATE hydra_rt)
+# The same tests with the fast kernels capped at each lower instruction set.
+foreach(level baseline avx2 avx512)
+  gtest_discover_tests(kernels_test TEST_SUFFIX ".${level}" DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "HYDRA_CPU=${level}")
+endforeach()
 hydra_test(arena_test cpp/arena_test.cc)
 target_link_libraries(arena_test PRIVATE hydra_rt)
 hydra_fixture_test(blob_test cpp/blob_test.cc)

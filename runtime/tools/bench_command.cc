@@ -14,6 +14,7 @@
 
 #include "control_bench.h"
 #include "hydra/policy.h"
+#include "kernels/fast/cpu_features.h"
 #include "kernels/kernels.h"
 #include "tools/commands.h"
 #include "tools/reference_inputs.h"
@@ -198,12 +199,13 @@ int BenchCommand(int argc, char** argv) {
   const long rss = PeakRssKiB();
   if (json) {
     std::printf(
-        "{\"model\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": %zu, "
+        "{\"model\": \"%s\", \"cpu\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": "
+        "%zu, "
         "\"arena_bytes\": %zu, "
         "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
         "\"max\": %.4f}, \"stages\": {",
-        model.c_str(), options.threads, ticks, policy->weight_bytes(), policy->arena_bytes(), rss,
-        tick.median_ms, tick.p99_ms, tick.max_ms);
+        model.c_str(), fast::Cpu().name, options.threads, ticks, policy->weight_bytes(),
+        policy->arena_bytes(), rss, tick.median_ms, tick.p99_ms, tick.max_ms);
     for (size_t k = 0; k < stages.size(); ++k) {
       const Summary st = Summarize(stage_s[k]);
       std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
@@ -212,8 +214,8 @@ int BenchCommand(int argc, char** argv) {
     std::printf("}}\n");
     return control ? ControlBench(json) : 0;
   }
-  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels\n",
-              model.c_str(), ticks, warmup, options.threads);
+  std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels (%s)\n",
+              model.c_str(), ticks, warmup, options.threads, fast::Cpu().name);
   std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
   for (size_t k = 0; k < stages.size(); ++k) {
     const Summary st = Summarize(stage_s[k]);

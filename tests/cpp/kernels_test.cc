@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <random>
+#include <string>
 #include <vector>
 
+#include "kernels/fast/cpu_features.h"
 #include "kernels/half.h"
 #include "kernels/kernels.h"
 #include "kernels/quantize.h"
@@ -24,6 +27,25 @@ void ExpectClose(const std::vector<float>& a, const std::vector<float>& b, float
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i)
     ASSERT_NEAR(a[i], b[i], tol * (1.f + std::fabs(b[i]))) << "element " << i;
+}
+
+// ctest runs this file once per HYDRA_CPU cap; the cap must hold.
+TEST(CpuFeatures, HonourTheHydraCpuCap) {
+  const fast::CpuFeatures& f = fast::Cpu();
+  EXPECT_TRUE(!f.avx512 || f.avx2_fma);
+  EXPECT_TRUE(!f.avx512_vnni || f.avx512);
+  const char* cap = std::getenv("HYDRA_CPU");
+  const std::string level = cap ? cap : "";
+  if (level == "baseline") {
+    EXPECT_FALSE(f.avx2_fma || f.avx512 || f.avx512_vnni || f.dotprod);
+    EXPECT_STREQ(f.name, "baseline");
+  }
+  if (level == "avx2") {
+    EXPECT_FALSE(f.avx512 || f.avx512_vnni);
+  }
+  if (level == "avx512") {
+    EXPECT_FALSE(f.avx512_vnni);
+  }
 }
 
 struct ConvCase {

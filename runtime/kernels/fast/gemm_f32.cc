@@ -113,8 +113,8 @@ void GemmRowsBaseline(int row0, int row1, int n, int k, const float* a, const fl
 
 GemmRowsFn SelectGemmRows() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (__builtin_cpu_supports("avx512f")) return GemmRowsAvx512;
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return GemmRowsAvx2;
+  if (Cpu().avx512) return GemmRowsAvx512;
+  if (Cpu().avx2_fma) return GemmRowsAvx2;
 #endif
   return GemmRowsBaseline;
 }

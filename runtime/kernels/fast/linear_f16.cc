@@ -1,5 +1,6 @@
 // f16-weight GEMV: halves the bytes streamed per tick; AVX-512 widens 16
 // halves per instruction (vcvtph2ps), other targets use the portable widening.
+#include "kernels/fast/cpu_features.h"
 #include "kernels/fast/simd.h"
 #include "kernels/half.h"
 #include "kernels/kernels.h"
@@ -47,7 +48,7 @@ using RowsFn = void (*)(int, int, int, const uint16_t*, const float*, const floa
 
 RowsFn Select() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (__builtin_cpu_supports("avx512f")) return RowsAvx512;
+  if (Cpu().avx512) return RowsAvx512;
 #endif
   return RowsPortable;
 }

@@ -5,6 +5,8 @@
 
 #include <cstring>
 
+#include "kernels/fast/cpu_features.h"
+
 namespace hydra::fast {
 
 typedef float V16 __attribute__((vector_size(64)));
@@ -40,9 +42,9 @@ inline float SumV16(V16 v) {
   __attribute__((target("avx2,fma"))) static ret name##Avx2 params { return body args; }    \
   static ret name##Baseline params { return body args; }                                    \
   ret name params {                                                                         \
-    static ret(*const impl) params = __builtin_cpu_supports("avx512f") ? name##Avx512       \
-                                     : __builtin_cpu_supports("avx2")  ? name##Avx2         \
-                                                                       : name##Baseline;     \
+    static ret(*const impl) params = ::hydra::fast::Cpu().avx512     ? name##Avx512         \
+                                     : ::hydra::fast::Cpu().avx2_fma ? name##Avx2           \
+                                                                     : name##Baseline;      \
     return impl args;                                                                       \
   }
 #else
