@@ -5,3 +5,9 @@ target_link_libraries(hydra_control_bench PUBLIC hydra_control PRIVATE Eigen3::E
 
 add_executable(control_bench control_bench_main.cc)
 target_link_libraries(control_bench PRIVATE hydra_control_bench)
+
+# Kernel benchmark: the encoder's conv shapes, fp32 and int8 (Google Benchmark).
+find_package(benchmark REQUIRED)
+add_executable(conv_kernels_bench conv_kernels_bench.cc)
+target_include_directories(conv_kernels_bench PRIVATE ${PROJECT_SOURCE_DIR}/runtime)
+target_link_libraries(conv_kernels_bench PRIVATE hydra_rt benchmark::benchmark)

@@ -1,0 +1,128 @@
+// Google Benchmark of the encoder's convolutions, one ResNet-18 shape each
+// (the authors' layout at 84x84, both cameras in one batch): the fp32 conv,
+// the whole int8 conv, and the int8 conv's phases. Rates are GMAC/s.
+//   build/bench/conv_kernels_bench [--benchmark_filter=int8]
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "kernels/kernels.h"
+#include "kernels/quantize.h"
+
+namespace hydra {
+namespace {
+
+struct NamedShape {
+  const char* name;
+  ConvShape shape;
+};
+
+const NamedShape kShapes[] = {
+    {"conv1", {3, 84, 84, 64, 7, 2, 3, 2}},          {"layer1", {64, 21, 21, 64, 3, 1, 1, 2}},
+    {"layer2.down", {64, 21, 21, 128, 3, 2, 1, 2}},  {"layer2", {128, 11, 11, 128, 3, 1, 1, 2}},
+    {"layer3.down", {128, 11, 11, 256, 3, 2, 1, 2}}, {"layer3", {256, 6, 6, 256, 3, 1, 1, 2}},
+    {"layer4.down", {256, 6, 6, 512, 3, 2, 1, 2}},   {"layer4", {512, 3, 3, 512, 3, 1, 1, 2}},
+};
+
+struct Data {
+  std::vector<float> in, weight, bias, out, scratch, w_scale;
+  std::vector<int8_t> qweight;
+  std::vector<uint8_t> qscratch;
+};
+
+Data MakeData(const ConvShape& s) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  Data d;
+  d.in.resize(size_t(s.in_channels) * s.batch * s.in_height * s.in_width);
+  for (auto& v : d.in) v = u(rng);
+  d.weight.resize(size_t(s.out_channels) * s.patch());
+  for (auto& v : d.weight) v = u(rng) - 0.5f;
+  d.qweight.resize(d.weight.size());
+  for (auto& v : d.qweight) v = static_cast<int8_t>(int(rng() % 255) - 127);
+  d.bias.assign(s.out_channels, 0.1f);
+  d.w_scale.assign(s.out_channels, 0.01f);
+  d.out.resize(size_t(s.out_channels) * s.out_columns());
+  d.scratch.resize(fast::ConvScratchFloats(s));
+  d.qscratch.resize(fast::ConvInt8ScratchBytes(s));
+  return d;
+}
+
+double Macs(const ConvShape& s) { return double(s.out_channels) * s.patch() * s.out_columns(); }
+
+void SetRate(benchmark::State& state, const ConvShape& s) {
+  state.counters["GMAC/s"] = benchmark::Counter(
+      Macs(s) * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kIsIterationInvariant);
+}
+
+void ConvF32(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  ConvEpilogue e;
+  e.bias = d.bias.data();
+  e.relu = true;
+  for (auto _ : state)
+    fast::Conv2d(s, d.in.data(), d.weight.data(), e, d.scratch.data(), d.out.data());
+  SetRate(state, s);
+}
+
+void ConvInt8(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  ConvEpilogue e;
+  e.bias = d.bias.data();
+  e.relu = true;
+  for (auto _ : state)
+    fast::Conv2dInt8(s, d.in.data(), d.qweight.data(), d.w_scale.data(), e, d.qscratch.data(),
+                     d.out.data());
+  SetRate(state, s);
+}
+
+// The int8 conv's phases: input quantization, im2col, GEMM.
+void Int8Quantize(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  const size_t pixels = size_t(s.batch) * s.in_height * s.in_width;
+  for (auto _ : state) {
+    const float scale = U8Scale(d.in.size(), d.in.data());
+    fast::QuantizeToPixelMajor(s, d.in.data(), scale, 0, pixels, d.qscratch.data());
+  }
+}
+
+void Int8Im2col(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  const size_t input = d.in.size();
+  for (auto _ : state)
+    fast::Im2colU8Columns(s, d.qscratch.data(), 0, s.out_columns(), d.qscratch.data() + input);
+}
+
+void Int8Gemm(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  ConvEpilogue e;
+  e.bias = d.bias.data();
+  e.relu = true;
+  const uint8_t* packed = d.qscratch.data() + d.in.size();
+  for (auto _ : state)
+    fast::GemmU8S8Rows(0, s.out_channels, s.out_columns(), s.patch(), d.qweight.data(), packed,
+                       d.w_scale.data(), 0.01f, e, d.out.data());
+  SetRate(state, s);
+}
+
+int Register() {
+  for (const NamedShape& n : kShapes) {
+    const std::string name = n.name;
+    benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
+    if (n.shape.in_channels % 4) continue;  // int8 convs need Cin % 4 == 0 (conv1 stays float)
+    benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
+    benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
+    benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);
+    benchmark::RegisterBenchmark(("int8/gemm/" + name).c_str(), Int8Gemm, n.shape);
+  }
+  return 0;
+}
+
+const int registered = Register();
+
+}  // namespace
+}  // namespace hydra
+
+BENCHMARK_MAIN();
