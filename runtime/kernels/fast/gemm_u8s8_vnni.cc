@@ -4,9 +4,9 @@
 #include <immintrin.h>
 
 #include <algorithm>
-#include <cstring>
 
 #include "kernels/fast/gemm_u8s8.h"
+#include "kernels/fast/vnni_dot.h"
 
 namespace hydra::fast {
 namespace {
@@ -18,24 +18,29 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
     int i, int kq, int k, const int8_t* a, const uint8_t* panel, int col, int cols, int n,
     const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
   __m512i acc[MR][NV];
+#pragma GCC unroll 8
   for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 2
     for (int v = 0; v < NV; ++v) acc[r][v] = _mm512_setzero_si512();
   for (int q = 0; q < kq; ++q) {
     __m512i bv[NV];
+#pragma GCC unroll 2
     for (int v = 0; v < NV; ++v)
       bv[v] = _mm512_loadu_si512(panel + (static_cast<size_t>(q) * kU8Panel + 16 * v) * 4);
+#pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
-      int32_t a4;
-      std::memcpy(&a4, a + static_cast<size_t>(i + r) * k + 4 * q, 4);
-      const __m512i av = _mm512_set1_epi32(a4);
-      for (int v = 0; v < NV; ++v) acc[r][v] = _mm512_dpbusd_epi32(acc[r][v], bv[v], av);
+      const int8_t* a4 = a + static_cast<size_t>(i + r) * k + 4 * q;
+#pragma GCC unroll 2
+      for (int v = 0; v < NV; ++v) DotU8S8Broadcast(acc[r][v], bv[v], a4);
     }
   }
   // Epilogue in vector registers: float, scale, bias, residual, ReLU.
+#pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
     const int row = i + r;
     const __m512 scale = _mm512_set1_ps(w_scale[row] * x_scale);
     const __m512 bias = _mm512_set1_ps(e.bias ? e.bias[row] : 0.f);
+#pragma GCC unroll 2
     for (int v = 0; v < NV; ++v) {
       const int left = cols - 16 * v;
       if (left <= 0) break;

@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "kernels/fast/linear_int8.h"
+#include "kernels/fast/vnni_dot.h"
 
 namespace hydra::fast {
 namespace {
@@ -31,10 +32,10 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void LinearInt8RowsVnni(
     __m512i a0 = _mm512_setzero_si512(), a1 = a0, a2 = a0, a3 = a0;
     for (int j = 0; j < k64; j += 64) {
       const __m512i xv = _mm512_loadu_si512(x + j);
-      a0 = _mm512_dpbusd_epi32(a0, xv, _mm512_loadu_si512(r + j));
-      a1 = _mm512_dpbusd_epi32(a1, xv, _mm512_loadu_si512(r + k + j));
-      a2 = _mm512_dpbusd_epi32(a2, xv, _mm512_loadu_si512(r + 2 * k + j));
-      a3 = _mm512_dpbusd_epi32(a3, xv, _mm512_loadu_si512(r + 3 * k + j));
+      DotU8S8(a0, xv, r + j);
+      DotU8S8(a1, xv, r + k + j);
+      DotU8S8(a2, xv, r + 2 * k + j);
+      DotU8S8(a3, xv, r + 3 * k + j);
     }
     int32_t s[4] = {SumLanes(a0), SumLanes(a1), SumLanes(a2), SumLanes(a3)};
     for (int t = 0; t < 4; ++t) {
