@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kernels/fast/simd.h"
+
 // Rounding is half away from zero, written so the loops vectorize.
 namespace hydra {
 namespace {
@@ -12,13 +14,24 @@ inline float RoundS8(float x, float inv) {
   return static_cast<float>(static_cast<int>(v + (v >= 0.f ? 0.5f : -0.5f)));
 }
 
+__attribute__((always_inline)) inline float MaxBody(size_t n, const float* x) {
+  fast::V16 v = {};
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const fast::V16 y = fast::LoadV16(x + i);
+    v = v < y ? y : v;  // std::max lane by lane
+  }
+  float m = 0.f;
+  for (int l = 0; l < 16; ++l) m = std::max(m, v[l]);
+  for (; i < n; ++i) m = std::max(m, x[i]);
+  return m;
+}
+
 }  // namespace
 
-float U8Scale(size_t n, const float* x) {
-  float m = 0.f;
-  for (size_t i = 0; i < n; ++i) m = std::max(m, x[i]);
-  return m > 0.f ? m / 255.f : 1.f;
-}
+HYDRA_ISA_DISPATCH(float, MaxOf, MaxBody, (size_t n, const float* x), (n, x))
+
+float U8Scale(size_t n, const float* x) { return U8ScaleOfMax(MaxOf(n, x)); }
 
 void QuantizeU8(size_t n, const float* x, float scale, uint8_t* q) {
   const float inv = 1.f / scale;

@@ -7,8 +7,12 @@
 
 namespace hydra {
 
+// max(0, x[0], ..., x[n-1]).
+float MaxOf(size_t n, const float* x);
 // Scale of a non-negative tensor as uint8: max(x) / 255 (1 when max <= 0).
 float U8Scale(size_t n, const float* x);
+// The same from a MaxOf (so partial maxima can be combined first).
+inline float U8ScaleOfMax(float max) { return max > 0.f ? max / 255.f : 1.f; }
 // q = clamp(round(x / scale), 0, 255); negative values clamp to 0.
 void QuantizeU8(size_t n, const float* x, float scale, uint8_t* q);
 // Scale of a tensor as symmetric int8: max|x| / 127 (1 when all zero).

@@ -137,14 +137,12 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
         auto& j = *static_cast<ConvInt8Job*>(ctx);
         int b0, b1;
         SplitRange(static_cast<int>(j.input), 1, i, n, &b0, &b1);
-        float m = 0.f;
-        for (int t = b0; t < b1; ++t) m = std::max(m, j.in[t]);
-        j.partial_max[i] = m;
+        j.partial_max[i] = MaxOf(b1 - b0, j.in + b0);
       },
       &job);
   float m = 0.f;
   for (int i = 0; i < pool->workers(); ++i) m = std::max(m, job.partial_max[i]);
-  job.x_scale = m > 0.f ? m / 255.f : 1.f;  // == U8Scale of the whole tensor
+  job.x_scale = U8ScaleOfMax(m);  // == U8Scale of the whole tensor
   pool->Run(
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);

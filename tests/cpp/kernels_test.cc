@@ -178,10 +178,12 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
 
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvInt8Test,
-    ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
-                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},   // batch, stride 2
-                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},       // downsample
-                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false}));  // 1 panel of 18
+    ::testing::Values(
+        ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
+        ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
+        ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
+        ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
+        ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true}));   // 16x16 quantize blocks + tails
 
 TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
   for (bool unsigned_input : {false, true}) {
@@ -254,6 +256,18 @@ TEST(Quantize, RoundsHalfAwayFromZeroAndClamps) {
   EXPECT_EQ(std::vector<int>(u, u + 8), (std::vector<int>{0, 0, 1, 2, 0, 0, 255, 0}));
   EXPECT_FLOAT_EQ(U8Scale(8, x), 300.f / 255.f);
   EXPECT_FLOAT_EQ(S8Scale(8, x), 300.f / 127.f);
+}
+
+TEST(Quantize, MaxOfFindsTheMaximumAnywhere) {
+  for (size_t n : {1, 15, 16, 17, 40, 100}) {
+    for (size_t at = 0; at < n; at += 7) {
+      std::vector<float> x(n, -2.f);
+      x[n / 2] = 0.25f;
+      x[at] = 3.f + at;
+      EXPECT_EQ(MaxOf(n, x.data()), 3.f + at) << n << " " << at;
+    }
+    EXPECT_EQ(MaxOf(n, std::vector<float>(n, -1.f).data()), 0.f);
+  }
 }
 
 }  // namespace

@@ -28,20 +28,6 @@ size_t ConvInt8ScratchBytes(const ConvShape& s) {
   return input + PackedBytes(s);
 }
 
-void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, size_t p0, size_t p1,
-                          uint8_t* in_q) {
-  const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
-  const float inv = 1.f / x_scale;
-  constexpr int kBlock = 16;  // channels per pass: 16 read streams, 16-byte writes
-  for (int cb = 0; cb < s.in_channels; cb += kBlock) {
-    const int ce = std::min(cb + kBlock, s.in_channels);
-    for (size_t i = p0; i < p1; ++i)
-      for (int c = cb; c < ce; ++c)  // channel c of every image: [batch][H][W]
-        in_q[i * s.in_channels + c] = static_cast<uint8_t>(
-            static_cast<int>(std::clamp(in[c * pixels + i] * inv, 0.f, 255.f) + 0.5f));
-  }
-}
-
 void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed) {
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, c4 = s.in_channels / 4;
   const int kq = k * k * c4;
