@@ -12,6 +12,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
   kernels/fast/pixel_major_quantize.cc
+  kernels/fast/u8_im2col.cc
   kernels/fast/gemm_u8s8_portable.cc
   kernels/fast/gemm_u8s8_vnni.cc
   kernels/fast/linear_int8.cc

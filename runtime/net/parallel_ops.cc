@@ -7,7 +7,8 @@
 namespace hydra {
 namespace {
 
-constexpr int kGemmRowBlock = 6;  // the GEMM's tile height
+constexpr int kGemmRowBlock = 6;  // the fp32 GEMM's tile height
+constexpr int kInt8RowBlock = 8;  // the int8 GEMM's
 constexpr int kLinearRowBlock = 4;
 
 struct ConvJob {
@@ -156,8 +157,8 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
   pool->Run(
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
-        int j0, j1;
-        SplitRange(j.s->out_columns(), 1, i, n, &j0, &j1);
+        int j0, j1;  // 16-column blocks: whole cache lines of the packed panels
+        SplitRange(j.s->out_columns(), 16, i, n, &j0, &j1);
         fast::Im2colU8Columns(*j.s, j.in_q, j0, j1, j.packed);
       },
       &job);
@@ -165,7 +166,7 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
         int r0, r1;
-        SplitRange(j.s->out_channels, kGemmRowBlock, i, n, &r0, &r1);
+        SplitRange(j.s->out_channels, kInt8RowBlock, i, n, &r0, &r1);
         fast::GemmU8S8Rows(r0, r1, j.s->out_columns(), j.s->patch(), j.weight, j.packed, j.w_scale,
                            j.x_scale, *j.e, j.out);
       },

@@ -1,7 +1,6 @@
 // int8 convolution: the input quantized to uint8 pixel-major, im2col'd into
 // VNNI-ordered panels, multiplied by the best GEMM variant the CPU has.
 #include <algorithm>
-#include <cstring>
 
 #include "kernels/fast/cpu_features.h"
 #include "kernels/fast/gemm_u8s8.h"
@@ -26,29 +25,6 @@ GemmU8S8Fn SelectGemm() {
 size_t ConvInt8ScratchBytes(const ConvShape& s) {
   const size_t input = static_cast<size_t>(s.in_channels) * s.batch * s.in_height * s.in_width;
   return input + PackedBytes(s);
-}
-
-void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed) {
-  const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, c4 = s.in_channels / 4;
-  const int kq = k * k * c4;
-  for (int j = j0; j < j1; ++j) {
-    const int b = j / (oh * ow), y = j / ow % oh, x = j % ow;
-    uint8_t* dst = packed + (static_cast<size_t>(j / kU8Panel) * kq * kU8Panel + j % kU8Panel) * 4;
-    for (int ky = 0; ky < k; ++ky) {
-      const int iy = y * s.stride - s.pad + ky;
-      for (int kx = 0; kx < k; ++kx) {
-        const int ix = x * s.stride - s.pad + kx;
-        uint8_t* d = dst + static_cast<size_t>((ky * k + kx) * c4) * kU8Panel * 4;
-        if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) {
-          for (int q = 0; q < c4; ++q) std::memset(d + q * kU8Panel * 4, 0, 4);
-          continue;
-        }
-        const uint8_t* src =
-            in_q + ((static_cast<size_t>(b) * s.in_height + iy) * s.in_width + ix) * s.in_channels;
-        for (int q = 0; q < c4; ++q) std::memcpy(d + q * kU8Panel * 4, src + 4 * q, 4);
-      }
-    }
-  }
 }
 
 void GemmU8S8Rows(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,

@@ -1,4 +1,4 @@
-// uint8 x int8 GEMM with AVX-512 VNNI: 6-row x 32-column tiles of vpdpbusd,
+// uint8 x int8 GEMM with AVX-512 VNNI: 8-row x 32-column tiles of vpdpbusd,
 // the float epilogue done in vector registers.
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -11,7 +11,7 @@
 namespace hydra::fast {
 namespace {
 
-constexpr int kMr = 6;
+constexpr int kMr = 8;
 
 template <int MR, int NV>
 __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline void VnniTile(
@@ -61,6 +61,10 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
   int i = row0;
   for (; i + kMr <= row1; i += kMr)
     VnniTile<kMr, NV>(i, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);
+  if (i + 4 <= row1) {
+    VnniTile<4, NV>(i, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);
+    i += 4;
+  }
   for (; i < row1; ++i) VnniTile<1, NV>(i, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);
 }
 
