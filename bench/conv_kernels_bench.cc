@@ -102,8 +102,9 @@ void Int8Gemm(benchmark::State& state, ConvShape s) {
   e.relu = true;
   const uint8_t* packed = d.qscratch.data() + d.in.size();
   for (auto _ : state)
-    fast::GemmU8S8Rows(0, s.out_channels, s.out_columns(), s.patch(), d.qweight.data(), packed,
-                       d.w_scale.data(), 0.01f, e, d.out.data());
+    fast::GemmU8S8Panels(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
+                         s.patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
+                         d.out.data());
   SetRate(state, s);
 }
 

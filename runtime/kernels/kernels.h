@@ -110,8 +110,16 @@ void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, si
                           uint8_t* in_q);
 // Output columns [j0, j1) of the packed im2col matrix from the uint8 input.
 void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed);
-void GemmU8S8Rows(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
-                  const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
+// Output rows [row0, row1) x column panels [panel0, panel1) of the GEMM
+// C[M, N] = A[M, K] B[K, N] (A = int8 weights, B = packed uint8 input).
+void GemmU8S8Panels(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                    const uint8_t* b_packed, const float* w_scale, float x_scale,
+                    const ConvEpilogue& e, float* c);
+// Column panels [panel0, panel1) of the conv, each im2col'd and at once
+// multiplied by every weight row while it is still in cache.
+void Im2colGemmU8S8Panels(const ConvShape& s, const uint8_t* in_q, int panel0, int panel1,
+                          const int8_t* weight, const float* w_scale, float x_scale,
+                          const ConvEpilogue& e, uint8_t* packed, float* out);
 // Whole int8 conv on one thread; scratch of ConvInt8ScratchBytes(s) bytes.
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, uint8_t* scratch, float* out);

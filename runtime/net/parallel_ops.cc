@@ -9,6 +9,8 @@ namespace {
 
 constexpr int kGemmRowBlock = 6;  // the fp32 GEMM's tile height
 constexpr int kInt8RowBlock = 8;  // the int8 GEMM's
+// int8 convs with this many column panels per worker split by columns.
+constexpr int kPanelsPerWorker = 4;
 constexpr int kLinearRowBlock = 4;
 
 struct ConvJob {
@@ -154,6 +156,21 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
         fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, p0, p1, j.in_q);
       },
       &job);
+  const int panels = fast::GemmPanels(s.out_columns());
+  if (panels >= kPanelsPerWorker * pool->workers()) {
+    // Each worker packs its own column panels and multiplies them at once.
+    pool->Run(
+        [](void* ctx, int i, int n) {
+          auto& j = *static_cast<ConvInt8Job*>(ctx);
+          int p0, p1;
+          SplitRange(fast::GemmPanels(j.s->out_columns()), 1, i, n, &p0, &p1);
+          fast::Im2colGemmU8S8Panels(*j.s, j.in_q, p0, p1, j.weight, j.w_scale, j.x_scale, *j.e,
+                                     j.packed, j.out);
+        },
+        &job);
+    return;
+  }
+  // Few columns: pack them all, then split the weight rows.
   pool->Run(
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
@@ -167,8 +184,9 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
         auto& j = *static_cast<ConvInt8Job*>(ctx);
         int r0, r1;
         SplitRange(j.s->out_channels, kInt8RowBlock, i, n, &r0, &r1);
-        fast::GemmU8S8Rows(r0, r1, j.s->out_columns(), j.s->patch(), j.weight, j.packed, j.w_scale,
-                           j.x_scale, *j.e, j.out);
+        const int columns = j.s->out_columns();
+        fast::GemmU8S8Panels(r0, r1, 0, fast::GemmPanels(columns), columns, j.s->patch(), j.weight,
+                             j.packed, j.w_scale, j.x_scale, *j.e, j.out);
       },
       &job);
 }

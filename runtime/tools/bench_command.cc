@@ -101,10 +101,10 @@ int GemmPeak(bool json) {
   };
   const double ops = 2.0 * m * n * k;
   const double f32 = ops / best([&] { fast::Gemm(m, n, k, a.data(), b.data(), {}, c.data()); });
-  const double i8 =
-      ops / best([&] {
-        fast::GemmU8S8Rows(0, m, n, k, a8.data(), b8.data(), scale.data(), 0.1f, {}, c.data());
-      });
+  const double i8 = ops / best([&] {
+                      fast::GemmU8S8Panels(0, m, 0, fast::GemmPanels(n), n, k, a8.data(), b8.data(),
+                                           scale.data(), 0.1f, {}, c.data());
+                    });
   if (json)
     std::printf("{\"gemm_peak\": {\"f32_gflops\": %.1f, \"int8_gops\": %.1f}}\n", f32 / 1e9,
                 i8 / 1e9);

@@ -15,9 +15,9 @@ size_t PackedBytes(const ConvShape& s) {
 
 GemmU8S8Fn SelectGemm() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512_vnni) return GemmU8S8RowsVnni;
+  if (Cpu().avx512_vnni) return GemmU8S8Vnni;
 #endif
-  return GemmU8S8RowsPortable;
+  return GemmU8S8Portable;
 }
 
 }  // namespace
@@ -27,10 +27,22 @@ size_t ConvInt8ScratchBytes(const ConvShape& s) {
   return input + PackedBytes(s);
 }
 
-void GemmU8S8Rows(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
-                  const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+void GemmU8S8Panels(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                    const uint8_t* b_packed, const float* w_scale, float x_scale,
+                    const ConvEpilogue& e, float* c) {
   static const GemmU8S8Fn impl = SelectGemm();
-  impl(row0, row1, n, k, a, b_packed, w_scale, x_scale, e, c);
+  impl(row0, row1, panel0, panel1, n, k, a, b_packed, w_scale, x_scale, e, c);
+}
+
+void Im2colGemmU8S8Panels(const ConvShape& s, const uint8_t* in_q, int panel0, int panel1,
+                          const int8_t* weight, const float* w_scale, float x_scale,
+                          const ConvEpilogue& e, uint8_t* packed, float* out) {
+  const int n = s.out_columns();
+  for (int p = panel0; p < panel1; ++p) {
+    Im2colU8Columns(s, in_q, p * kU8Panel, std::min(n, (p + 1) * kU8Panel), packed);
+    GemmU8S8Panels(0, s.out_channels, p, p + 1, n, s.patch(), weight, packed, w_scale, x_scale, e,
+                   out);
+  }
 }
 
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
@@ -41,9 +53,8 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
   const float x_scale = U8Scale(input, in);
   QuantizeToPixelMajor(s, in, x_scale, 0, static_cast<size_t>(s.batch) * s.in_height * s.in_width,
                        in_q);
-  Im2colU8Columns(s, in_q, 0, s.out_columns(), packed);
-  GemmU8S8Rows(0, s.out_channels, s.out_columns(), s.patch(), weight, packed, w_scale, x_scale, e,
-               out);
+  Im2colGemmU8S8Panels(s, in_q, 0, GemmPanels(s.out_columns()), weight, w_scale, x_scale, e, packed,
+                       out);
 }
 
 }  // namespace hydra::fast

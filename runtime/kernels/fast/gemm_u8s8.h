@@ -1,4 +1,4 @@
-// The variants behind fast::GemmU8S8Rows (kernels.h), one per file, and the
+// The variants behind fast::GemmU8S8Panels (kernels.h), one per file, and the
 // float epilogue they share. Each is held to ref::Conv2dInt8 by the tests
 // (HYDRA_CPU picks which one runs).
 #pragma once
@@ -11,17 +11,18 @@ namespace hydra::fast {
 
 constexpr int kU8Panel = 32;  // columns per packed panel (kernels.h layout)
 
-using GemmU8S8Fn = void (*)(int row0, int row1, int n, int k, const int8_t* a,
-                            const uint8_t* b_packed, const float* w_scale, float x_scale,
-                            const ConvEpilogue& e, float* c);
+using GemmU8S8Fn = void (*)(int row0, int row1, int panel0, int panel1, int n, int k,
+                            const int8_t* a, const uint8_t* b_packed, const float* w_scale,
+                            float x_scale, const ConvEpilogue& e, float* c);
 
-void GemmU8S8RowsPortable(int row0, int row1, int n, int k, const int8_t* a,
-                          const uint8_t* b_packed, const float* w_scale, float x_scale,
-                          const ConvEpilogue& e, float* c);
+void GemmU8S8Portable(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                      const uint8_t* b_packed, const float* w_scale, float x_scale,
+                      const ConvEpilogue& e, float* c);
 #if defined(__x86_64__) && defined(__GNUC__)
 // AVX-512 VNNI (vpdpbusd).
-void GemmU8S8RowsVnni(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
-                      const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
+void GemmU8S8Vnni(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                  const uint8_t* b_packed, const float* w_scale, float x_scale,
+                  const ConvEpilogue& e, float* c);
 #endif
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,

@@ -5,10 +5,11 @@
 
 namespace hydra::fast {
 
-void GemmU8S8RowsPortable(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b,
-                          const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+void GemmU8S8Portable(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                      const uint8_t* b, const float* w_scale, float x_scale, const ConvEpilogue& e,
+                      float* c) {
   const int kq = k / 4;
-  for (int p = 0; p < GemmPanels(n); ++p) {
+  for (int p = panel0; p < panel1; ++p) {
     const uint8_t* panel = b + static_cast<size_t>(p) * kq * kU8Panel * 4;
     const int cols = std::min(kU8Panel, n - p * kU8Panel);
     for (int i = row0; i < row1; ++i) {

@@ -70,11 +70,11 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
 
 }  // namespace
 
-__attribute__((target("avx512f,avx512bw,avx512vnni"))) void GemmU8S8RowsVnni(
-    int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b, const float* w_scale,
-    float x_scale, const ConvEpilogue& e, float* c) {
+__attribute__((target("avx512f,avx512bw,avx512vnni"))) void GemmU8S8Vnni(
+    int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a, const uint8_t* b,
+    const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
   const int kq = k / 4;
-  for (int p = 0; p < GemmPanels(n); ++p) {
+  for (int p = panel0; p < panel1; ++p) {
     const uint8_t* panel = b + static_cast<size_t>(p) * kq * kU8Panel * 4;
     const int col = p * kU8Panel, cols = std::min(kU8Panel, n - col);
     if (cols > 16)
