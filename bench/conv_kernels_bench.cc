@@ -78,6 +78,14 @@ void ConvInt8(benchmark::State& state, ConvShape s) {
   SetRate(state, s);
 }
 
+// The fp32 conv's im2col phase.
+void F32Im2col(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  float* row =
+      d.scratch.data() + size_t(s.patch()) * fast::GemmPanels(s.out_columns()) * fast::kGemmPanel;
+  for (auto _ : state) fast::Im2colRows(s, d.in.data(), 0, s.patch(), d.scratch.data(), row);
+}
+
 // The int8 conv's phases: input quantization, im2col, GEMM.
 void Int8Quantize(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
@@ -112,6 +120,7 @@ int Register() {
   for (const NamedShape& n : kShapes) {
     const std::string name = n.name;
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
+    benchmark::RegisterBenchmark(("f32/im2col/" + name).c_str(), F32Im2col, n.shape);
     if (n.shape.in_channels % 4) continue;  // int8 convs need Cin % 4 == 0 (conv1 stays float)
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
