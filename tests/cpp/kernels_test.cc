@@ -76,14 +76,16 @@ TEST_P(ConvTest, FastMatchesReference) {
 
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvTest,
-    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},       // conv1-like
-                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},        // residual 3x3
-                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},       // stride 2
-                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},       // downsample
-                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},        // pointwise, 1 row
-                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true},         // 1x1 image
-                      ConvCase{{4, 9, 7, 10, 3, 2, 1, 2}, true, true},      // batch of 2
-                      ConvCase{{3, 11, 13, 5, 7, 2, 3, 3}, false, true}));  // batch of 3
+    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},     // conv1-like
+                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},      // residual 3x3
+                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},     // stride 2
+                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},     // downsample
+                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},      // pointwise, 1 row
+                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true},       // 1x1 image
+                      ConvCase{{4, 9, 7, 10, 3, 2, 1, 2}, true, true},    // batch of 2
+                      ConvCase{{3, 11, 13, 5, 7, 2, 3, 3}, false, true},  // batch of 3
+                      ConvCase{{3, 20, 37, 5, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
+                      ConvCase{{9, 5, 40, 6, 1, 2, 0}, true, false}));    // 1x1 / 2, rows of 20
 
 TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
   for (int m : {1, 5, 6, 7, 13}) {
