@@ -19,6 +19,8 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/linear_int8_portable.cc
   kernels/fast/linear_int8_vnni.cc
   kernels/fast/linear_f16.cc
+  kernels/fast/maxpool_fast.cc
+  kernels/fast/spatial_softmax_fast.cc
   kernels/quantize.cc
 )
 # -Wno-maybe-uninitialized: GCC 12 flags its own AVX-512 intrinsic headers.

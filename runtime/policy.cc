@@ -218,11 +218,19 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         break;
       }
       case OpKind::kMaxPool:
-        ref::MaxPool2d(op.channels, op.height, op.width, 3, 2, 1, x, y);
+        if (reference_)
+          ref::MaxPool2d(op.channels, op.height, op.width, 3, 2, 1, x, y);
+        else
+          fast::MaxPool3x3s2(op.channels, op.height, op.width, Resolve(op.scratch.buffer, 0), x, y);
         break;
       case OpKind::kSpatialSoftmax:
-        ref::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
-                            config_.keypoint_temperature, x, op.weight, op.bias, y);
+        if (reference_)
+          ref::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
+                              config_.keypoint_temperature, x, op.weight, op.bias, y);
+        else
+          fast::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
+                               config_.keypoint_temperature, x, op.weight, op.bias,
+                               Resolve(op.scratch.buffer, 0), y);
         break;
       case OpKind::kLowDim:
         std::memcpy(y, obs.low_dim[op.index], sizeof(float) * op.rows);

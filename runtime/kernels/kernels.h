@@ -93,6 +93,15 @@ void Linear(int n, int k, const float* w, const float* b, const float* x, float*
 void LinearRows(int row0, int row1, int k, const float* w, const float* b, const float* x,
                 float* y);
 
+// ref::MaxPool2d with kernel 3, stride 2, pad 1; `row_max` holds `width`
+// floats.
+void MaxPool3x3s2(int planes, int height, int width, float* row_max, const float* in, float* out);
+// ref::SpatialSoftmax with the keypoint conv computed once into `logits`
+// (keypoints * height * width floats).
+void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
+                    float temperature, const float* in, const float* weight, const float* bias,
+                    float* logits, float* out);
+
 // Rows [row0, row1) of ref::LinearF16 (same products, fixed order per row).
 void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
                    float* y);

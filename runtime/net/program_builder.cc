@@ -188,6 +188,7 @@ class Builder {
       op.channels = 64 * nb;
       op.height = h;
       op.width = w;
+      op.scratch = NewBuffer(w);  // the fast kernel's row maxima
       cur = pooled;
       h = ph;
       w = pw;
@@ -233,6 +234,7 @@ class Builder {
       op.width = w;
       op.rows = k;
       op.cols = nb * h * w;
+      op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);  // the fast kernel's logits
       if (feature)
         HYDRA_RETURN_IF_ERROR(
             Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp, x_slot, Activation::kRelu));

@@ -140,6 +140,32 @@ TEST(MaxPool, PadsWithMinusInfinity) {
   EXPECT_EQ(out, (std::vector<float>{-1, -1, -1, -1}));
 }
 
+TEST(MaxPool, FastMatchesReferenceOnOddSizes) {
+  for (auto [h, w] : {std::pair{1, 1}, {2, 3}, {5, 4}, {7, 9}, {42, 42}, {13, 40}}) {
+    const int planes = 3, oh = (h - 1) / 2 + 1, ow = (w - 1) / 2 + 1;
+    const auto in = Random(size_t(planes) * h * w, 21);
+    std::vector<float> want(size_t(planes) * oh * ow), got(want.size(), NAN), row(w);
+    ref::MaxPool2d(planes, h, w, 3, 2, 1, in.data(), want.data());
+    fast::MaxPool3x3s2(planes, h, w, row.data(), in.data(), got.data());
+    EXPECT_EQ(got, want) << h << "x" << w;
+  }
+}
+
+TEST(SpatialSoftmax, FastMatchesReference) {
+  for (auto [h, w] : {std::pair{1, 1}, {3, 3}, {3, 5}, {7, 9}}) {
+    const int channels = 19, keypoints = 5, batch = 2;
+    const size_t stride = size_t(batch) * h * w;  // the second image of a batch
+    const auto in = Random(channels * stride, 22), wt = Random(keypoints * channels, 23),
+               b = Random(keypoints, 24);
+    std::vector<float> want(2 * keypoints), got(2 * keypoints, NAN), logits(keypoints * h * w);
+    ref::SpatialSoftmax(channels, h, w, stride, keypoints, 0.7f, in.data() + h * w, wt.data(),
+                        b.data(), want.data());
+    fast::SpatialSoftmax(channels, h, w, stride, keypoints, 0.7f, in.data() + h * w, wt.data(),
+                         b.data(), logits.data(), got.data());
+    ExpectClose(got, want, 1e-5f);
+  }
+}
+
 TEST(LstmCell, MatchesClosedForm) {
   const float gates[4] = {0.3f, -0.2f, 0.5f, 1.0f};  // i f g o, hidden 1
   float h = 0.f, c = 0.7f;

@@ -1,18 +1,9 @@
 #include <cmath>
 
 #include "kernels/kernels.h"
+#include "kernels/linspace.h"
 
 namespace hydra::ref {
-namespace {
-
-// numpy.linspace(-1, 1, n)[i] in float64, rounded to float32 as the exporter does.
-float Linspace(int i, int n) {
-  if (n == 1) return -1.f;
-  if (i == n - 1) return 1.f;
-  return static_cast<float>(-1.0 + i * (2.0 / (n - 1)));
-}
-
-}  // namespace
 
 void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
                     float temperature, const float* in, const float* weight, const float* bias,
