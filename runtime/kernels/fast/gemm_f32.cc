@@ -57,6 +57,15 @@ __attribute__((always_inline)) inline void Store(int row0, int col0, int n,
   }
 }
 
+// One MR-row tile at row i.
+template <int MR, int NV>
+__attribute__((always_inline)) inline void Rows(int i, int col0, int n, int k, const float* a,
+                                                const float* b, const ConvEpilogue& e, float* c,
+                                                V16 (&acc)[kMr][2]) {
+  Tile<MR, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
+  Store<MR, NV>(i, col0, n, acc, e, c);
+}
+
 // Columns [col0, col0 + 16 * NV) of rows [row0, row1); `b` points at the
 // panel (plus 16 for its second half).
 template <int NV>
@@ -65,13 +74,22 @@ __attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, i
                                                  const ConvEpilogue& e, float* c) {
   V16 acc[kMr][2];
   int i = row0;
-  for (; i + kMr <= row1; i += kMr) {
-    Tile<kMr, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
-    Store<kMr, NV>(i, col0, n, acc, e, c);
-  }
-  for (; i < row1; ++i) {
-    Tile<1, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
-    Store<1, NV>(i, col0, n, acc, e, c);
+  for (; i + kMr <= row1; i += kMr) Rows<kMr, NV>(i, col0, n, k, a, b, e, c, acc);
+  // The remaining rows as one shorter tile: enough accumulators in flight
+  // to keep the FMA pipes busy (a 1-row tile runs at a quarter of the rate).
+  switch (row1 - i) {
+    case 5:
+      return Rows<5, NV>(i, col0, n, k, a, b, e, c, acc);
+    case 4:
+      return Rows<4, NV>(i, col0, n, k, a, b, e, c, acc);
+    case 3:
+      return Rows<3, NV>(i, col0, n, k, a, b, e, c, acc);
+    case 2:
+      return Rows<2, NV>(i, col0, n, k, a, b, e, c, acc);
+    case 1:
+      return Rows<1, NV>(i, col0, n, k, a, b, e, c, acc);
+    default:
+      return;
   }
 }
 
