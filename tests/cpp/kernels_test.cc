@@ -179,9 +179,10 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvInt8Test,
     ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
-                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},   // batch, stride 2
-                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},       // downsample
-                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false}));  // 1 panel of 18
+                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
+                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
+                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
+                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true}));     // depth 1188, 24 columns
 
 TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
   for (bool unsigned_input : {false, true}) {

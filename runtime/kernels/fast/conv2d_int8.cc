@@ -17,6 +17,7 @@ size_t PackedBytes(const ConvShape& s) {
 GemmU8S8Fn SelectGemm() {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (Cpu().avx512_vnni) return GemmU8S8RowsVnni;
+  if (Cpu().avx2_fma) return GemmU8S8RowsAvx2;
 #endif
   return GemmU8S8RowsPortable;
 }

@@ -22,6 +22,9 @@ void GemmU8S8RowsPortable(int row0, int row1, int n, int k, const int8_t* a,
 // AVX-512 VNNI (vpdpbusd).
 void GemmU8S8RowsVnni(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
                       const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
+// AVX2 + FMA (vpmaddwd on int16-widened operands, exact).
+void GemmU8S8RowsAvx2(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
+                      const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
 #endif
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,
