@@ -10,6 +10,7 @@ namespace {
 LinearInt8Fn Select() {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (Cpu().avx512_vnni) return LinearInt8RowsVnni;
+  if (Cpu().avx2_fma) return LinearInt8RowsAvx2;
 #endif
   return LinearInt8RowsPortable;
 }

@@ -19,6 +19,10 @@ void LinearInt8RowsPortable(int row0, int row1, int k, const int8_t* w, const fl
 void LinearInt8RowsVnni(int row0, int row1, int k, const int8_t* w, const float* w_scale,
                         const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
                         const float* b, float* y);
+// AVX2 + FMA (vpmaddwd on int16-widened operands, exact), four rows per pass.
+void LinearInt8RowsAvx2(int row0, int row1, int k, const int8_t* w, const float* w_scale,
+                        const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
+                        const float* b, float* y);
 #endif
 
 // y[i] from the dot product of row i with x_u8 (which carries zero_point).
