@@ -12,7 +12,8 @@ namespace hydra::fast {
 namespace {
 
 constexpr int kMr = 4;
-constexpr int kChunk = 256;  // depth quads of weights widened to int16 at a time
+constexpr int kChunk = 256;        // depth quads of weights widened to int16 at a time
+constexpr int kNv = kU8Panel / 8;  // 8-column vectors per panel
 
 // Rows [i, i + MR) of a, depth quads [q0, q0 + nq), sign-extended to int16.
 template <int MR>
@@ -31,13 +32,15 @@ __attribute__((target("avx2,fma"), always_inline)) inline void WidenRows(int i, 
   }
 }
 
-// acc[r][v] += rows r of w times columns [8 v, 8 v + 8) of b over depth quads
-// [0, nq). Out of line: GCC then keeps the accumulators in registers.
+// acc[r][v0 + v] += row r of w times columns [8 v, 8 v + 8) of b (a panel
+// advanced to column 8 v0) over depth quads [0, nq). Out of line: GCC then
+// keeps the accumulators in registers.
 template <int MR, int NV>
 __attribute__((target("avx2,fma"), noinline)) void Accumulate(int nq,
                                                               const int16_t (*w)[kChunk * 4],
-                                                              const uint8_t* b,
-                                                              __m256i (&acc)[MR][NV]) {
+                                                              const uint8_t* b, __m256i (*acc)[kNv],
+                                                              int v0) {
+  // Bytes (t0, t1) and (t2, t3) of each column's depth quad as int16 pairs.
   const __m256i lo_bytes =
       _mm256_setr_epi8(0, -1, 1, -1, 4, -1, 5, -1, 8, -1, 9, -1, 12, -1, 13, -1, 0, -1, 1, -1, 4,
                        -1, 5, -1, 8, -1, 9, -1, 12, -1, 13, -1);
@@ -46,7 +49,7 @@ __attribute__((target("avx2,fma"), noinline)) void Accumulate(int nq,
                        -1, 7, -1, 10, -1, 11, -1, 14, -1, 15, -1);
   __m256i s[MR][NV];
   for (int r = 0; r < MR; ++r)
-    for (int v = 0; v < NV; ++v) s[r][v] = acc[r][v];
+    for (int v = 0; v < NV; ++v) s[r][v] = acc[r][v0 + v];
   for (int q = 0; q < nq; ++q) {
     __m256i lo[NV], hi[NV];
     for (int v = 0; v < NV; ++v) {
@@ -67,32 +70,35 @@ __attribute__((target("avx2,fma"), noinline)) void Accumulate(int nq,
     }
   }
   for (int r = 0; r < MR; ++r)
-    for (int v = 0; v < NV; ++v) acc[r][v] = s[r][v];
+    for (int v = 0; v < NV; ++v) acc[r][v0 + v] = s[r][v];
 }
 
-// Columns [col, col + cols) (cols <= 8 * NV, within one panel) of rows
-// [i, i + MR). `b` is the panel advanced to column col.
-template <int MR, int NV>
-__attribute__((target("avx2,fma"), always_inline)) inline void Avx2Tile(
-    int i, int kq, int k, const int8_t* a, const uint8_t* b, int col, int cols, int n,
+// Rows [i, i + MR) across one panel's `cols` columns (8 per vector), each
+// chunk of weights widened once for the whole panel.
+template <int MR>
+__attribute__((target("avx2,fma"), always_inline)) inline void Avx2Rows(
+    int i, int kq, int k, const int8_t* a, const uint8_t* panel, int col, int cols, int n,
     const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
   alignas(32) int16_t w[MR][kChunk * 4];
-  __m256i acc[MR][NV];
+  __m256i acc[MR][kNv];
   for (int r = 0; r < MR; ++r)
-    for (int v = 0; v < NV; ++v) acc[r][v] = _mm256_setzero_si256();
+    for (int v = 0; v < kNv; ++v) acc[r][v] = _mm256_setzero_si256();
+  const int nv = (cols + 7) / 8;
   for (int q0 = 0; q0 < kq; q0 += kChunk) {
     const int nq = std::min(kChunk, kq - q0);
     WidenRows<MR>(i, q0, nq, k, a, w);
-    Accumulate<MR, NV>(nq, w, b + static_cast<size_t>(q0) * kU8Panel * 4, acc);
+    const uint8_t* b = panel + static_cast<size_t>(q0) * kU8Panel * 4;
+    for (int v = 0; v + 2 <= nv; v += 2) Accumulate<MR, 2>(nq, w, b + 32 * v, acc, v);
+    if (nv % 2) Accumulate<MR, 1>(nq, w, b + 32 * (nv - 1), acc, nv - 1);
   }
+  // Epilogue in vector registers: float, scale, bias, residual, ReLU.
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (int r = 0; r < MR; ++r) {
     const int row = i + r;
     const __m256 scale = _mm256_set1_ps(w_scale[row] * x_scale);
     const __m256 bias = _mm256_set1_ps(e.bias ? e.bias[row] : 0.f);
-    for (int v = 0; v < NV; ++v) {
+    for (int v = 0; v < nv; ++v) {
       const int left = cols - 8 * v;
-      if (left <= 0) break;
       const __m256i mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(left), lane);
       const size_t base = static_cast<size_t>(row) * n + col + 8 * v;
       __m256 x = _mm256_fmadd_ps(_mm256_cvtepi32_ps(acc[r][v]), scale, bias);
@@ -105,20 +111,6 @@ __attribute__((target("avx2,fma"), always_inline)) inline void Avx2Tile(
       else
         _mm256_maskstore_ps(c + base, mask, x);
     }
-  }
-}
-
-// Rows [i, i + MR) across one panel's `cols` columns, 16 at a time.
-template <int MR>
-__attribute__((target("avx2,fma"), always_inline)) inline void Avx2Rows(
-    int i, int kq, int k, const int8_t* a, const uint8_t* panel, int col, int cols, int n,
-    const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
-  for (int h = 0; h < cols; h += 16) {
-    const int left = std::min(16, cols - h);
-    if (left > 8)
-      Avx2Tile<MR, 2>(i, kq, k, a, panel + 4 * h, col + h, left, n, w_scale, x_scale, e, c);
-    else
-      Avx2Tile<MR, 1>(i, kq, k, a, panel + 4 * h, col + h, left, n, w_scale, x_scale, e, c);
   }
 }
 
