@@ -16,6 +16,7 @@ size_t PackedBytes(const ConvShape& s) {
 GemmU8S8Fn SelectGemm() {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (Cpu().avx512_vnni) return GemmU8S8Vnni;
+  if (Cpu().avx2_fma) return GemmU8S8Avx2;
 #endif
   return GemmU8S8Portable;
 }

@@ -23,6 +23,10 @@ void GemmU8S8Portable(int row0, int row1, int panel0, int panel1, int n, int k, 
 void GemmU8S8Vnni(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
                   const uint8_t* b_packed, const float* w_scale, float x_scale,
                   const ConvEpilogue& e, float* c);
+// AVX2 + FMA (vpmaddwd on int16-widened operands, exact).
+void GemmU8S8Avx2(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                  const uint8_t* b_packed, const float* w_scale, float x_scale,
+                  const ConvEpilogue& e, float* c);
 #endif
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,
