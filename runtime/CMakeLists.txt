@@ -13,6 +13,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_int8.cc
   kernels/fast/gemm_u8s8_portable.cc
   kernels/fast/gemm_u8s8_vnni.cc
+  kernels/fast/gemm_u8s8_dot.cc
   kernels/fast/linear_int8.cc
   kernels/fast/linear_int8_portable.cc
   kernels/fast/linear_int8_vnni.cc

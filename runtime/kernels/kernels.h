@@ -101,8 +101,8 @@ void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b,
 // uint8 in pixel-major layout [batch][H][W][Cin], im2col'd with depth order
 // (ky, kx, c) into panels of 32 columns x 4 depth bytes (VNNI order: byte t
 // of column j at ((p * K/4 + q) * 32 + j % 32) * 4 + t for depth 4q + t,
-// p = j / 32), then multiplied with AVX-512 VNNI where present. Cin must be a
-// multiple of 4.
+// p = j / 32), then multiplied with AVX-512 VNNI or aarch64 SDOT where
+// present. Cin must be a multiple of 4.
 size_t ConvInt8ScratchBytes(const ConvShape& s);
 // Pixels [p0, p1) (over batch x H x W) of the float input into the
 // pixel-major uint8 copy.

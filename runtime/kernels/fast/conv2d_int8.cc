@@ -18,6 +18,9 @@ GemmU8S8Fn SelectGemm() {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (Cpu().avx512_vnni) return GemmU8S8RowsVnni;
 #endif
+#if defined(__aarch64__)
+  if (Cpu().dotprod) return GemmU8S8RowsDot;
+#endif
   return GemmU8S8RowsPortable;
 }
 

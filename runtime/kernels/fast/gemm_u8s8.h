@@ -23,6 +23,11 @@ void GemmU8S8RowsPortable(int row0, int row1, int n, int k, const int8_t* a,
 void GemmU8S8RowsVnni(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
                       const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
 #endif
+#if defined(__aarch64__)
+// SDOT (dotprod); call only when Cpu().dotprod.
+void GemmU8S8RowsDot(int row0, int row1, int n, int k, const int8_t* a, const uint8_t* b_packed,
+                     const float* w_scale, float x_scale, const ConvEpilogue& e, float* c);
+#endif
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,
 // residual, ReLU.

@@ -1,4 +1,4 @@
-// uint8 x int8 GEMM in plain loops: the fallback on CPUs without VNNI.
+// uint8 x int8 GEMM in plain loops: the fallback on CPUs without VNNI or SDOT.
 #include <algorithm>
 
 #include "kernels/fast/gemm_u8s8.h"
