@@ -17,6 +17,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/linear_int8.cc
   kernels/fast/linear_int8_portable.cc
   kernels/fast/linear_int8_vnni.cc
+  kernels/fast/linear_int8_dot.cc
   kernels/fast/linear_f16.cc
   kernels/quantize.cc
 )

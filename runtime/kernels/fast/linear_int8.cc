@@ -11,6 +11,9 @@ LinearInt8Fn Select() {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (Cpu().avx512_vnni) return LinearInt8RowsVnni;
 #endif
+#if defined(__aarch64__)
+  if (Cpu().dotprod) return LinearInt8RowsDot;
+#endif
   return LinearInt8RowsPortable;
 }
 

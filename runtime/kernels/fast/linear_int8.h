@@ -20,6 +20,12 @@ void LinearInt8RowsVnni(int row0, int row1, int k, const int8_t* w, const float*
                         const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
                         const float* b, float* y);
 #endif
+#if defined(__aarch64__)
+// SDOT (dotprod), four rows per pass; call only when Cpu().dotprod.
+void LinearInt8RowsDot(int row0, int row1, int k, const int8_t* w, const float* w_scale,
+                       const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
+                       const float* b, float* y);
+#endif
 
 // y[i] from the dot product of row i with x_u8 (which carries zero_point).
 inline float FinishLinearInt8(int i, int32_t dot_biased, const float* w_scale,
