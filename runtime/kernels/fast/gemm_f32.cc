@@ -1,9 +1,11 @@
-// Register-blocked fp32 GEMM on panel-major B: 6-row x (16 * NV)-column
+// Register-blocked fp32 GEMM on panel-major B: MR-row x (NV vectors)-column
 // output tiles, B rows loaded as vectors, A entries broadcast, fused bias /
-// residual / ReLU epilogue. NV = 2 on AVX-512 (12 zmm accumulators), 1 elsewhere (12 ymm on
-// AVX2). Each output element is one dot product in k order whatever the tile
-// or row range, so results do not depend on how rows are split.
+// residual / ReLU epilogue. x86: 6 rows of 16-float vectors, NV = 2 on AVX-512
+// (12 zmm accumulators), 1 elsewhere (12 ymm on AVX2). aarch64: 5 rows of
+// 4-float vectors, NV = 4. Each output element is one dot product in k order
+// whatever the tile or row range, so results do not depend on how rows are split.
 #include <algorithm>
+#include <cstring>
 
 #include "kernels/fast/simd.h"
 #include "kernels/kernels.h"
@@ -11,19 +13,42 @@
 namespace hydra::fast {
 namespace {
 
+#if defined(__aarch64__)
+// One q register (GCC lowers 16-float vectors through memory on NEON). A 5 x 16
+// tile holds 20 accumulators, 4 B and 5 A registers of the 32; 6 rows would spill.
+typedef float Vec __attribute__((vector_size(16)));
+constexpr int kMr = 5;
+constexpr int kBaselineNv = 4;
+#else
+using Vec = V16;
 constexpr int kMr = 6;
-constexpr int kLanes = 16;
+constexpr int kBaselineNv = 1;
+#endif
+constexpr int kLanes = sizeof(Vec) / sizeof(float);
+
+inline Vec LoadVec(const float* p) {
+  Vec v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+// Loads n < kLanes floats, zero-filling the rest.
+inline Vec LoadPartialVec(const float* p, int n) {
+  Vec v = {};
+  std::memcpy(&v, p, sizeof(float) * n);
+  return v;
+}
+inline void StoreVec(float* p, Vec v) { std::memcpy(p, &v, sizeof(v)); }
 
 // Lanes past the last column compute on padding and are never stored.
 template <int MR, int NV>
 __attribute__((always_inline)) inline void Tile(int k, const float* a, int lda, const float* b,
-                                                V16 (&acc)[kMr][2]) {
+                                                Vec (&acc)[kMr][NV]) {
   for (int i = 0; i < MR; ++i)
-    for (int v = 0; v < NV; ++v) acc[i][v] = V16{};
+    for (int v = 0; v < NV; ++v) acc[i][v] = Vec{};
   for (int p = 0; p < k; ++p) {
-    V16 bv[NV];
+    Vec bv[NV];
     for (int v = 0; v < NV; ++v)
-      bv[v] = LoadV16(b + static_cast<size_t>(p) * kGemmPanel + v * kLanes);
+      bv[v] = LoadVec(b + static_cast<size_t>(p) * kGemmPanel + v * kLanes);
     for (int i = 0; i < MR; ++i) {
       const float ai = a[static_cast<size_t>(i) * lda + p];
       for (int v = 0; v < NV; ++v) acc[i][v] += ai * bv[v];
@@ -33,7 +58,7 @@ __attribute__((always_inline)) inline void Tile(int k, const float* a, int lda, 
 
 template <int MR, int NV>
 __attribute__((always_inline)) inline void Store(int row0, int col0, int n,
-                                                 const V16 (&acc)[kMr][2], const ConvEpilogue& e,
+                                                 const Vec (&acc)[kMr][NV], const ConvEpilogue& e,
                                                  float* c) {
   for (int i = 0; i < MR; ++i) {
     for (int v = 0; v < NV; ++v) {
@@ -41,29 +66,29 @@ __attribute__((always_inline)) inline void Store(int row0, int col0, int n,
       const int nr = std::min(kLanes, n - col);
       if (nr <= 0) break;
       const size_t base = static_cast<size_t>(row0 + i) * n + col;
-      V16 x = acc[i][v];
+      Vec x = acc[i][v];
       if (e.bias) x += e.bias[row0 + i];
       if (e.residual)
-        x += nr == kLanes ? LoadV16(e.residual + base) : LoadPartialV16(e.residual + base, nr);
-      if (e.relu) x = x < 0.f ? V16{} : x;
+        x += nr == kLanes ? LoadVec(e.residual + base) : LoadPartialVec(e.residual + base, nr);
+      if (e.relu) x = x < 0.f ? Vec{} : x;
       if (nr == kLanes) {
-        StoreV16(c + base, x);
+        StoreVec(c + base, x);
       } else {
         float tmp[kLanes];
-        StoreV16(tmp, x);
+        StoreVec(tmp, x);
         std::copy(tmp, tmp + nr, c + base);
       }
     }
   }
 }
 
-// Columns [col0, col0 + 16 * NV) of rows [row0, row1); `b` points at the
-// panel (plus 16 for its second half).
+// Columns [col0, col0 + NV * kLanes) of rows [row0, row1); `b` points at
+// column col0 of its panel.
 template <int NV>
 __attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, int n, int k,
                                                  const float* a, const float* b,
                                                  const ConvEpilogue& e, float* c) {
-  V16 acc[kMr][2];
+  Vec acc[kMr][NV];
   int i = row0;
   for (; i + kMr <= row1; i += kMr) {
     Tile<kMr, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
@@ -75,19 +100,19 @@ __attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, i
   }
 }
 
+// Strips of NV vectors across the panels; a last strip that fits one vector
+// computes only that one.
 template <int NV>
 __attribute__((always_inline)) inline void GemmRowsBody(int row0, int row1, int n, int k,
                                                         const float* a, const float* b,
                                                         const ConvEpilogue& e, float* c) {
-  for (int p = 0; p < GemmPanels(n); ++p) {
-    const float* panel = b + static_cast<size_t>(p) * k * kGemmPanel;
-    const int col0 = p * kGemmPanel;
-    if (NV == 2 && col0 + kLanes < n) {
-      Strip<2>(row0, row1, col0, n, k, a, panel, e, c);
-    } else {
-      Strip<1>(row0, row1, col0, n, k, a, panel, e, c);
-      if (col0 + kLanes < n) Strip<1>(row0, row1, col0 + kLanes, n, k, a, panel + kLanes, e, c);
-    }
+  for (int col = 0; col < n; col += NV * kLanes) {
+    const float* strip =
+        b + static_cast<size_t>(col / kGemmPanel) * k * kGemmPanel + col % kGemmPanel;
+    if (n - col <= kLanes)
+      Strip<1>(row0, row1, col, n, k, a, strip, e, c);
+    else
+      Strip<NV>(row0, row1, col, n, k, a, strip, e, c);
   }
 }
 
@@ -108,7 +133,7 @@ __attribute__((target("avx2,fma"))) void GemmRowsAvx2(int row0, int row1, int n,
 #endif
 void GemmRowsBaseline(int row0, int row1, int n, int k, const float* a, const float* b,
                       const ConvEpilogue& e, float* c) {
-  GemmRowsBody<1>(row0, row1, n, k, a, b, e, c);
+  GemmRowsBody<kBaselineNv>(row0, row1, n, k, a, b, e, c);
 }
 
 GemmRowsFn SelectGemmRows() {
