@@ -16,10 +16,12 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/gemm_u8s8_portable.cc
   kernels/fast/gemm_u8s8_vnni.cc
   kernels/fast/gemm_u8s8_avx2.cc
+  kernels/fast/gemm_u8s8_dot.cc
   kernels/fast/linear_int8.cc
   kernels/fast/linear_int8_portable.cc
   kernels/fast/linear_int8_vnni.cc
   kernels/fast/linear_int8_avx2.cc
+  kernels/fast/linear_int8_dot.cc
   kernels/fast/linear_f16.cc
   kernels/fast/maxpool_fast.cc
   kernels/fast/spatial_softmax_fast.cc

@@ -18,6 +18,9 @@ GemmU8S8Fn SelectGemm() {
   if (Cpu().avx512_vnni) return GemmU8S8Vnni;
   if (Cpu().avx2_fma) return GemmU8S8Avx2;
 #endif
+#if defined(__aarch64__)
+  if (Cpu().dotprod) return GemmU8S8Dot;
+#endif
   return GemmU8S8Portable;
 }
 

@@ -28,6 +28,12 @@ void GemmU8S8Avx2(int row0, int row1, int panel0, int panel1, int n, int k, cons
                   const uint8_t* b_packed, const float* w_scale, float x_scale,
                   const ConvEpilogue& e, float* c);
 #endif
+#if defined(__aarch64__)
+// SDOT (dotprod); call only when Cpu().dotprod.
+void GemmU8S8Dot(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
+                 const uint8_t* b_packed, const float* w_scale, float x_scale,
+                 const ConvEpilogue& e, float* c);
+#endif
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,
 // residual, ReLU.

@@ -1,4 +1,5 @@
-// uint8 x int8 GEMM in plain loops: the fallback on CPUs without VNNI or AVX2.
+// uint8 x int8 GEMM in plain loops: the fallback on CPUs without VNNI, AVX2
+// or SDOT.
 #include <algorithm>
 
 #include "kernels/fast/gemm_u8s8.h"

@@ -12,6 +12,9 @@ LinearInt8Fn Select() {
   if (Cpu().avx512_vnni) return LinearInt8RowsVnni;
   if (Cpu().avx2_fma) return LinearInt8RowsAvx2;
 #endif
+#if defined(__aarch64__)
+  if (Cpu().dotprod) return LinearInt8RowsDot;
+#endif
   return LinearInt8RowsPortable;
 }
 
