@@ -1,9 +1,11 @@
 // Register-blocked fp32 GEMM on panel-major B: MR-row x (NV vectors)-column
 // output tiles, B rows loaded as vectors, A entries broadcast, fused bias /
-// residual / ReLU epilogue. x86: 6 rows of 16-float vectors, NV = 2 on AVX-512
-// (12 zmm accumulators), 1 elsewhere (12 ymm on AVX2). aarch64: 5 rows of
-// 4-float vectors, NV = 4. Each output element is one dot product in k order
-// whatever the tile or row range, so results do not depend on how rows are split.
+// residual / ReLU epilogue. Each variant uses the machine's own vector width
+// (GCC lowers wider vectors through memory): AVX-512 6 x 2 zmm, AVX2 6 x 2
+// ymm (12 accumulators each), aarch64 5 x 4 q (20 of the 32 registers), x86
+// baseline 4 x 2 xmm. Each output element is one dot product in k order
+// whatever the tile or row range, so results do not depend on how rows are
+// split.
 #include <algorithm>
 #include <cstring>
 
@@ -13,42 +15,44 @@
 namespace hydra::fast {
 namespace {
 
-#if defined(__aarch64__)
-// One q register (GCC lowers 16-float vectors through memory on NEON). A 5 x 16
-// tile holds 20 accumulators, 4 B and 5 A registers of the 32; 6 rows would spill.
-typedef float Vec __attribute__((vector_size(16)));
-constexpr int kMr = 5;
-constexpr int kBaselineNv = 4;
-#else
-using Vec = V16;
-constexpr int kMr = 6;
-constexpr int kBaselineNv = 1;
-#endif
-constexpr int kLanes = sizeof(Vec) / sizeof(float);
+typedef float V4 __attribute__((vector_size(16)));
+typedef float V8 __attribute__((vector_size(32)));
 
-inline Vec LoadVec(const float* p) {
-  Vec v;
+template <typename V>
+constexpr int kLanes = sizeof(V) / sizeof(float);
+
+template <typename V>
+inline V LoadVec(const float* p) {
+  V v;
   std::memcpy(&v, p, sizeof(v));
   return v;
 }
-// Loads n < kLanes floats, zero-filling the rest.
-inline Vec LoadPartialVec(const float* p, int n) {
-  Vec v = {};
+// Loads n < lanes floats, zero-filling the rest.
+template <typename V>
+inline V LoadPartialVec(const float* p, int n) {
+  V v = {};
   std::memcpy(&v, p, sizeof(float) * n);
   return v;
 }
-inline void StoreVec(float* p, Vec v) { std::memcpy(p, &v, sizeof(v)); }
+template <typename V>
+inline void StoreVec(float* p, V v) {
+  std::memcpy(p, &v, sizeof(v));
+}
+
+// Tile accumulators: room for the full MR_MAX rows, the first MR in use.
+template <typename V, int MR_MAX, int NV>
+using Acc = V[MR_MAX][NV];
 
 // Lanes past the last column compute on padding and are never stored.
-template <int MR, int NV>
+template <typename V, int MR, int MR_MAX, int NV>
 __attribute__((always_inline)) inline void Tile(int k, const float* a, int lda, const float* b,
-                                                Vec (&acc)[kMr][NV]) {
+                                                Acc<V, MR_MAX, NV>& acc) {
   for (int i = 0; i < MR; ++i)
-    for (int v = 0; v < NV; ++v) acc[i][v] = Vec{};
+    for (int v = 0; v < NV; ++v) acc[i][v] = V{};
   for (int p = 0; p < k; ++p) {
-    Vec bv[NV];
+    V bv[NV];
     for (int v = 0; v < NV; ++v)
-      bv[v] = LoadVec(b + static_cast<size_t>(p) * kGemmPanel + v * kLanes);
+      bv[v] = LoadVec<V>(b + static_cast<size_t>(p) * kGemmPanel + v * kLanes<V>);
     for (int i = 0; i < MR; ++i) {
       const float ai = a[static_cast<size_t>(i) * lda + p];
       for (int v = 0; v < NV; ++v) acc[i][v] += ai * bv[v];
@@ -56,25 +60,26 @@ __attribute__((always_inline)) inline void Tile(int k, const float* a, int lda, 
   }
 }
 
-template <int MR, int NV>
+template <typename V, int MR, int MR_MAX, int NV>
 __attribute__((always_inline)) inline void Store(int row0, int col0, int n,
-                                                 const Vec (&acc)[kMr][NV], const ConvEpilogue& e,
-                                                 float* c) {
+                                                 const Acc<V, MR_MAX, NV>& acc,
+                                                 const ConvEpilogue& e, float* c) {
+  constexpr int kL = kLanes<V>;
   for (int i = 0; i < MR; ++i) {
     for (int v = 0; v < NV; ++v) {
-      const int col = col0 + v * kLanes;
-      const int nr = std::min(kLanes, n - col);
+      const int col = col0 + v * kL;
+      const int nr = std::min(kL, n - col);
       if (nr <= 0) break;
       const size_t base = static_cast<size_t>(row0 + i) * n + col;
-      Vec x = acc[i][v];
+      V x = acc[i][v];
       if (e.bias) x += e.bias[row0 + i];
       if (e.residual)
-        x += nr == kLanes ? LoadVec(e.residual + base) : LoadPartialVec(e.residual + base, nr);
-      if (e.relu) x = x < 0.f ? Vec{} : x;
-      if (nr == kLanes) {
+        x += nr == kL ? LoadVec<V>(e.residual + base) : LoadPartialVec<V>(e.residual + base, nr);
+      if (e.relu) x = x < 0.f ? V{} : x;
+      if (nr == kL) {
         StoreVec(c + base, x);
       } else {
-        float tmp[kLanes];
+        float tmp[kL];
         StoreVec(tmp, x);
         std::copy(tmp, tmp + nr, c + base);
       }
@@ -83,54 +88,55 @@ __attribute__((always_inline)) inline void Store(int row0, int col0, int n,
 }
 
 // One MR-row tile at row i.
-template <int MR, int NV>
+template <typename V, int MR, int MR_MAX, int NV>
 __attribute__((always_inline)) inline void Rows(int i, int col0, int n, int k, const float* a,
                                                 const float* b, const ConvEpilogue& e, float* c,
-                                                Vec (&acc)[kMr][NV]) {
-  Tile<MR, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
-  Store<MR, NV>(i, col0, n, acc, e, c);
+                                                Acc<V, MR_MAX, NV>& acc) {
+  Tile<V, MR, MR_MAX, NV>(k, a + static_cast<size_t>(i) * k, k, b, acc);
+  Store<V, MR, MR_MAX, NV>(i, col0, n, acc, e, c);
 }
 
-// Columns [col0, col0 + NV * kLanes) of rows [row0, row1); `b` points at
-// column col0 of its panel.
-template <int NV>
-__attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, int n, int k,
-                                                 const float* a, const float* b,
-                                                 const ConvEpilogue& e, float* c) {
-  Vec acc[kMr][NV];
-  int i = row0;
-  for (; i + kMr <= row1; i += kMr) Rows<kMr, NV>(i, col0, n, k, a, b, e, c, acc);
-  // The remaining rows as one shorter tile: enough accumulators in flight
-  // to keep the FMA pipes busy (a 1-row tile runs at a quarter of the rate).
-  switch (row1 - i) {
-    case 5:
-      return Rows<5, NV>(i, col0, n, k, a, b, e, c, acc);
-    case 4:
-      return Rows<4, NV>(i, col0, n, k, a, b, e, c, acc);
-    case 3:
-      return Rows<3, NV>(i, col0, n, k, a, b, e, c, acc);
-    case 2:
-      return Rows<2, NV>(i, col0, n, k, a, b, e, c, acc);
-    case 1:
-      return Rows<1, NV>(i, col0, n, k, a, b, e, c, acc);
-    default:
-      return;
+// The `rows` < MR_MAX rows left after the full tiles, as one shorter tile:
+// enough accumulators in flight to keep the FMA pipes busy (a 1-row tile
+// runs at a fraction of the rate).
+template <typename V, int MR, int MR_MAX, int NV>
+__attribute__((always_inline)) inline void Remainder(int rows, int i, int col0, int n, int k,
+                                                     const float* a, const float* b,
+                                                     const ConvEpilogue& e, float* c,
+                                                     Acc<V, MR_MAX, NV>& acc) {
+  if constexpr (MR > 0) {
+    if (rows == MR) return Rows<V, MR, MR_MAX, NV>(i, col0, n, k, a, b, e, c, acc);
+    Remainder<V, MR - 1, MR_MAX, NV>(rows, i, col0, n, k, a, b, e, c, acc);
   }
 }
 
-// Strips of NV vectors across the panels; a last strip that fits one vector
-// computes only that one.
-template <int NV>
+// Columns [col0, col0 + NV * lanes) of rows [row0, row1); `b` points at
+// column col0 of its panel.
+template <typename V, int MR_MAX, int NV>
+__attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, int n, int k,
+                                                 const float* a, const float* b,
+                                                 const ConvEpilogue& e, float* c) {
+  Acc<V, MR_MAX, NV> acc;
+  int i = row0;
+  for (; i + MR_MAX <= row1; i += MR_MAX)
+    Rows<V, MR_MAX, MR_MAX, NV>(i, col0, n, k, a, b, e, c, acc);
+  Remainder<V, MR_MAX - 1, MR_MAX, NV>(row1 - i, i, col0, n, k, a, b, e, c, acc);
+}
+
+// Strips of NV vectors across the panels (NV * lanes divides the panel
+// width); a last strip that fits one vector computes only that one.
+template <typename V, int MR_MAX, int NV>
 __attribute__((always_inline)) inline void GemmRowsBody(int row0, int row1, int n, int k,
                                                         const float* a, const float* b,
                                                         const ConvEpilogue& e, float* c) {
-  for (int col = 0; col < n; col += NV * kLanes) {
+  static_assert(kGemmPanel % (NV * kLanes<V>) == 0, "strips must not straddle panels");
+  for (int col = 0; col < n; col += NV * kLanes<V>) {
     const float* strip =
         b + static_cast<size_t>(col / kGemmPanel) * k * kGemmPanel + col % kGemmPanel;
-    if (n - col <= kLanes)
-      Strip<1>(row0, row1, col, n, k, a, strip, e, c);
+    if (n - col <= kLanes<V>)
+      Strip<V, MR_MAX, 1>(row0, row1, col, n, k, a, strip, e, c);
     else
-      Strip<NV>(row0, row1, col, n, k, a, strip, e, c);
+      Strip<V, MR_MAX, NV>(row0, row1, col, n, k, a, strip, e, c);
   }
 }
 
@@ -141,17 +147,21 @@ using GemmRowsFn = void (*)(int, int, int, int, const float*, const float*, cons
 __attribute__((target("avx512f,avx512bw,avx512vl,fma"))) void GemmRowsAvx512(
     int row0, int row1, int n, int k, const float* a, const float* b, const ConvEpilogue& e,
     float* c) {
-  GemmRowsBody<2>(row0, row1, n, k, a, b, e, c);
+  GemmRowsBody<V16, 6, 2>(row0, row1, n, k, a, b, e, c);
 }
 __attribute__((target("avx2,fma"))) void GemmRowsAvx2(int row0, int row1, int n, int k,
                                                       const float* a, const float* b,
                                                       const ConvEpilogue& e, float* c) {
-  GemmRowsBody<1>(row0, row1, n, k, a, b, e, c);
+  GemmRowsBody<V8, 6, 2>(row0, row1, n, k, a, b, e, c);
 }
 #endif
 void GemmRowsBaseline(int row0, int row1, int n, int k, const float* a, const float* b,
                       const ConvEpilogue& e, float* c) {
-  GemmRowsBody<kBaselineNv>(row0, row1, n, k, a, b, e, c);
+#if defined(__aarch64__)
+  GemmRowsBody<V4, 5, 4>(row0, row1, n, k, a, b, e, c);
+#else
+  GemmRowsBody<V4, 4, 2>(row0, row1, n, k, a, b, e, c);
+#endif
 }
 
 GemmRowsFn SelectGemmRows() {
