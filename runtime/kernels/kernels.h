@@ -74,9 +74,10 @@ inline int GemmPanels(int n) { return (n + kGemmPanel - 1) / kGemmPanel; }
 // row-major.
 void Gemm(int m, int n, int k, const float* a, const float* b_packed, const ConvEpilogue& e,
           float* c);
-// Rows [row0, row1) of the same product; any split gives bitwise the same C.
-void GemmRows(int row0, int row1, int n, int k, const float* a, const float* b_packed,
-              const ConvEpilogue& e, float* c);
+// Rows [row0, row1) x column panels [panel0, panel1) of the same product;
+// any split gives bitwise the same C.
+void GemmF32Panels(int row0, int row1, int panel0, int panel1, int n, int k, const float* a,
+                   const float* b_packed, const ConvEpilogue& e, float* c);
 // Conv as im2col + Gemm. Scratch: the packed im2col matrix followed by one
 // row buffer per worker.
 size_t ConvScratchFloats(const ConvShape& s, int workers = 1);

@@ -9,7 +9,7 @@ namespace {
 
 constexpr int kGemmRowBlock = 6;  // the fp32 GEMM's tile height
 constexpr int kInt8RowBlock = 8;  // the int8 GEMM's
-// int8 convs with this many column panels per worker split by columns.
+// Convs with this many column panels per worker split the GEMM by columns.
 constexpr int kPanelsPerWorker = 4;
 constexpr int kLinearRowBlock = 4;
 
@@ -89,9 +89,16 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
   pool->Run(
       [](void* ctx, int i, int n) {
         const ConvJob& j = *static_cast<ConvJob*>(ctx);
-        int r0, r1;
-        SplitRange(j.s->out_channels, kGemmRowBlock, i, n, &r0, &r1);
-        fast::GemmRows(r0, r1, j.s->out_columns(), j.s->patch(), j.weight, j.scratch, *j.e, j.out);
+        const int columns = j.s->out_columns(), panels = fast::GemmPanels(columns);
+        // Enough panels: each worker multiplies its own (they stay in its
+        // cache); else all panels, split by weight rows.
+        int r0 = 0, r1 = j.s->out_channels, p0 = 0, p1 = panels;
+        if (panels >= kPanelsPerWorker * n)
+          SplitRange(panels, 1, i, n, &p0, &p1);
+        else
+          SplitRange(j.s->out_channels, kGemmRowBlock, i, n, &r0, &r1);
+        fast::GemmF32Panels(r0, r1, p0, p1, columns, j.s->patch(), j.weight, j.scratch, *j.e,
+                            j.out);
       },
       &job);
 }

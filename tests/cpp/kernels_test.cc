@@ -102,6 +102,14 @@ TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
           for (int p = 0; p < k; ++p) want[i * n + j] += a[i * k + p] * at(p, j);
       fast::Gemm(m, n, k, a.data(), b.data(), ConvEpilogue{}, got.data());
       ExpectClose(got, want, 1e-4f);
+      // Any split into row ranges x panel ranges gives bitwise the same C.
+      std::vector<float> pieces(got.size(), NAN);
+      const int panels = fast::GemmPanels(n), rows = m / 2, cut = panels / 2;
+      for (auto [r0, r1] : {std::pair{0, rows}, {rows, m}})
+        for (auto [p0, p1] : {std::pair{0, cut}, {cut, panels}})
+          fast::GemmF32Panels(r0, r1, p0, p1, n, k, a.data(), b.data(), ConvEpilogue{},
+                              pieces.data());
+      EXPECT_EQ(pieces, got) << m << "x" << n;
     }
   }
 }

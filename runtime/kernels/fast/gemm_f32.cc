@@ -126,11 +126,12 @@ __attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, i
 // Strips of NV vectors across the panels (NV * lanes divides the panel
 // width); a last strip that fits one vector computes only that one.
 template <typename V, int MR_MAX, int NV>
-__attribute__((always_inline)) inline void GemmRowsBody(int row0, int row1, int n, int k,
-                                                        const float* a, const float* b,
-                                                        const ConvEpilogue& e, float* c) {
+__attribute__((always_inline)) inline void GemmBody(int row0, int row1, int panel0, int panel1,
+                                                    int n, int k, const float* a, const float* b,
+                                                    const ConvEpilogue& e, float* c) {
   static_assert(kGemmPanel % (NV * kLanes<V>) == 0, "strips must not straddle panels");
-  for (int col = 0; col < n; col += NV * kLanes<V>) {
+  const int end = std::min(n, panel1 * kGemmPanel);
+  for (int col = panel0 * kGemmPanel; col < end; col += NV * kLanes<V>) {
     const float* strip =
         b + static_cast<size_t>(col / kGemmPanel) * k * kGemmPanel + col % kGemmPanel;
     if (n - col <= kLanes<V>)
@@ -140,49 +141,49 @@ __attribute__((always_inline)) inline void GemmRowsBody(int row0, int row1, int 
   }
 }
 
-using GemmRowsFn = void (*)(int, int, int, int, const float*, const float*, const ConvEpilogue&,
-                            float*);
+using GemmFn = void (*)(int, int, int, int, int, int, const float*, const float*,
+                        const ConvEpilogue&, float*);
 
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx512f,avx512bw,avx512vl,fma"))) void GemmRowsAvx512(
-    int row0, int row1, int n, int k, const float* a, const float* b, const ConvEpilogue& e,
-    float* c) {
-  GemmRowsBody<V16, 6, 2>(row0, row1, n, k, a, b, e, c);
+__attribute__((target("avx512f,avx512bw,avx512vl,fma"))) void GemmAvx512(
+    int row0, int row1, int panel0, int panel1, int n, int k, const float* a, const float* b,
+    const ConvEpilogue& e, float* c) {
+  GemmBody<V16, 6, 2>(row0, row1, panel0, panel1, n, k, a, b, e, c);
 }
-__attribute__((target("avx2,fma"))) void GemmRowsAvx2(int row0, int row1, int n, int k,
-                                                      const float* a, const float* b,
-                                                      const ConvEpilogue& e, float* c) {
-  GemmRowsBody<V8, 6, 2>(row0, row1, n, k, a, b, e, c);
+__attribute__((target("avx2,fma"))) void GemmAvx2(int row0, int row1, int panel0, int panel1, int n,
+                                                  int k, const float* a, const float* b,
+                                                  const ConvEpilogue& e, float* c) {
+  GemmBody<V8, 6, 2>(row0, row1, panel0, panel1, n, k, a, b, e, c);
 }
 #endif
-void GemmRowsBaseline(int row0, int row1, int n, int k, const float* a, const float* b,
-                      const ConvEpilogue& e, float* c) {
+void GemmBaseline(int row0, int row1, int panel0, int panel1, int n, int k, const float* a,
+                  const float* b, const ConvEpilogue& e, float* c) {
 #if defined(__aarch64__)
-  GemmRowsBody<V4, 5, 4>(row0, row1, n, k, a, b, e, c);
+  GemmBody<V4, 5, 4>(row0, row1, panel0, panel1, n, k, a, b, e, c);
 #else
-  GemmRowsBody<V4, 4, 2>(row0, row1, n, k, a, b, e, c);
+  GemmBody<V4, 4, 2>(row0, row1, panel0, panel1, n, k, a, b, e, c);
 #endif
 }
 
-GemmRowsFn SelectGemmRows() {
+GemmFn SelectGemm() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return GemmRowsAvx512;
-  if (Cpu().avx2_fma) return GemmRowsAvx2;
+  if (Cpu().avx512) return GemmAvx512;
+  if (Cpu().avx2_fma) return GemmAvx2;
 #endif
-  return GemmRowsBaseline;
+  return GemmBaseline;
 }
 
 }  // namespace
 
-void GemmRows(int row0, int row1, int n, int k, const float* a, const float* b_packed,
-              const ConvEpilogue& e, float* c) {
-  static const GemmRowsFn impl = SelectGemmRows();
-  impl(row0, row1, n, k, a, b_packed, e, c);
+void GemmF32Panels(int row0, int row1, int panel0, int panel1, int n, int k, const float* a,
+                   const float* b_packed, const ConvEpilogue& e, float* c) {
+  static const GemmFn impl = SelectGemm();
+  impl(row0, row1, panel0, panel1, n, k, a, b_packed, e, c);
 }
 
 void Gemm(int m, int n, int k, const float* a, const float* b_packed, const ConvEpilogue& e,
           float* c) {
-  GemmRows(0, m, n, k, a, b_packed, e, c);
+  GemmF32Panels(0, m, 0, GemmPanels(n), n, k, a, b_packed, e, c);
 }
 
 }  // namespace hydra::fast
