@@ -67,17 +67,26 @@ def main(argv=None):
                            check=True, capture_output=True, text=True).stdout
     int8_error = {m.group(1): float(m.group(2))
                   for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", check, re.M)}
-    peer = json.loads(subprocess.run(
+    peers = {t: json.loads(subprocess.run(
         [sys.executable, os.path.join(REPO, "bench", "pytorch_peer.py"), args.model,
-         args.reference, "--ticks", str(max(50, args.ticks // 2)), "--threads", "1", "--json"],
-        check=True, capture_output=True, text=True).stdout)
+         args.reference, "--ticks", str(max(50, args.ticks // 2)), "--threads", str(t), "--json"],
+        check=True, capture_output=True, text=True).stdout) for t in (1, 2)}
+    peer = peers[1]
     rows = [(f"hydra-rt {k.replace('_', ', ').replace('1t', '1 thread').replace('2t', '2 threads')}",
              v["tick_ms"], v["peak_rss_kib"] / 1024) for k, v in ours.items()]
-    rows += [("PyTorch eager, 1 thread", peer["eager"], None),
-             ("PyTorch jit+optimize_for_inference, 1 thread", peer["jit_ofi"], None)]
-    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peer,
+    rows += [("PyTorch eager, 1 thread", peer["eager"], None)]
+    for t, p in peers.items():
+        threads = f"{t} thread{'s' * (t > 1)}"
+        rows += [(f"PyTorch jit+optimize_for_inference, {threads}", p["jit_ofi"], None),
+                 (f"PyTorch quantize_dynamic+jit+ofi, {threads}", p["dynamic_int8_jit_ofi"], None)]
+    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peers,
               "gemm_peak": peak, "conv_gflop_per_tick": flops / 1e9}
     ratios = [("hydra-rt fp32 1T / PyTorch jit+ofi 1T", ours["fp32_1t"], peer["jit_ofi"]),
+              ("hydra-rt fp32 2T / PyTorch jit+ofi 2T", ours["fp32_2t"], peers[2]["jit_ofi"]),
+              ("hydra-rt int8 1T / PyTorch quantize_dynamic 1T", ours["int8_1t"],
+               peer["dynamic_int8_jit_ofi"]),
+              ("hydra-rt int8 2T / PyTorch quantize_dynamic 2T", ours["int8_2t"],
+               peers[2]["dynamic_int8_jit_ofi"]),
               ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
               ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
     if args.ort:

@@ -1,5 +1,6 @@
 """PyTorch peer for `hydra-rt bench`: the same blob, the same inputs, one tick
-at a time with the LSTM state carried, eager and torch.jit + optimize_for_inference.
+at a time with the LSTM state carried: eager, torch.jit + optimize_for_inference,
+and quantize_dynamic (int8 Linear / LSTM weights) + jit + optimize_for_inference.
 
 usage: python3 bench/pytorch_peer.py MODEL REFERENCE [--ticks N] [--threads T] [--json]"""
 import argparse
@@ -75,8 +76,15 @@ def main(argv=None):
     results = {"blas": blas_library(), "threads": args.threads, "torch": torch.__version__}
     with torch.no_grad():
         example = ([x[0] for x in inputs], zeros, zeros)
-        jit = torch.jit.optimize_for_inference(torch.jit.trace(tick_module, example, check_trace=False))
-        for label, module in (("eager", tick_module), ("jit_ofi", jit)):
+        def jit_ofi(module):
+            return torch.jit.optimize_for_inference(
+                torch.jit.trace(module, example, check_trace=False))
+
+        dynamic = torch.ao.quantization.quantize_dynamic(
+            tick_module, {torch.nn.Linear, torch.nn.LSTM}, dtype=torch.qint8)
+        modules = (("eager", tick_module), ("jit_ofi", jit_ofi(tick_module)),
+                   ("dynamic_int8_jit_ofi", jit_ofi(dynamic)))
+        for label, module in modules:
             state = {"h": zeros, "c": zeros}
 
             def step(t, module=module, state=state):
