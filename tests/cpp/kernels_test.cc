@@ -218,9 +218,9 @@ INSTANTIATE_TEST_SUITE_P(
                       ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
                       ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
                       ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
-                      ConvCase{
-                          {36, 7, 9, 9, 3, 1, 1, 2}, true, true},  // 16x16 quantize blocks + tails
-                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true}));  // depth 1188, 24 columns
+                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},     // quantize tails
+                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},       // depth 1188, 24 cols
+                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true}));      // 4 cols, depth 144
 
 TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
   for (bool unsigned_input : {false, true}) {

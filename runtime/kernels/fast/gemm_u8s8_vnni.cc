@@ -4,6 +4,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cstring>
 
 #include "kernels/fast/gemm_u8s8.h"
 #include "kernels/fast/vnni_dot.h"
@@ -68,6 +69,76 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
   for (; i < row1; ++i) VnniTile<1, NV>(i, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);
 }
 
+// A few columns (a panel's last ones) as dot products along the depth: each
+// column's bytes copied out of the panel, then four weight rows at a time
+// against them in full 64-byte vectors, however few the columns. The
+// integers are exact, so the outputs equal the lane tiles'.
+constexpr int kTailColumns = 4;
+constexpr int kTailMaxDepth = 9 * 512;  // the deepest ResNet-18 conv
+
+// R weight rows from row i against the T extracted columns.
+template <int R, int T>
+__attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline void TailRows(
+    int i, int k, const int8_t* a, const uint8_t (&column)[T][kTailMaxDepth], int col, int n,
+    const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+  const int k64 = k - k % 64;
+  __m512i acc[R][T];
+#pragma GCC unroll 4
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 4
+    for (int t = 0; t < T; ++t) acc[r][t] = _mm512_setzero_si512();
+  for (int d = 0; d < k64; d += 64) {
+    __m512i cv[T];
+#pragma GCC unroll 4
+    for (int t = 0; t < T; ++t) cv[t] = _mm512_load_si512(column[t] + d);
+#pragma GCC unroll 4
+    for (int r = 0; r < R; ++r)
+#pragma GCC unroll 4
+      for (int t = 0; t < T; ++t) DotU8S8(acc[r][t], cv[t], a + static_cast<size_t>(i + r) * k + d);
+  }
+#pragma GCC unroll 4
+  for (int r = 0; r < R; ++r) {
+    const int8_t* ar = a + static_cast<size_t>(i + r) * k;
+    int32_t sums[T];
+#pragma GCC unroll 4
+    for (int t = 0; t < T; ++t) {
+      sums[t] = SumLanes(acc[r][t]);
+      for (int d = k64; d < k; ++d) sums[t] += int32_t{column[t][d]} * ar[d];
+    }
+    FinishU8S8Row(i + r, col, T, n, sums, w_scale, x_scale, e, c);
+  }
+}
+
+template <int T>
+__attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline void TailDots(
+    int row0, int row1, int kq, int k, const int8_t* a, const uint8_t* panel, int first, int col,
+    int n, const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+  alignas(64) uint8_t column[T][kTailMaxDepth];
+  for (int t = 0; t < T; ++t)
+    for (int q = 0; q < kq; ++q)
+      std::memcpy(column[t] + 4 * q, panel + (static_cast<size_t>(q) * kU8Panel + first + t) * 4,
+                  4);
+  int i = row0;
+  for (; i + 4 <= row1; i += 4) TailRows<4, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
+  for (; i < row1; ++i) TailRows<1, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
+}
+
+// Columns [first, first + count) of a panel, count <= kTailColumns.
+__attribute__((target("avx512f,avx512bw,avx512vnni"))) void TailColumns(
+    int count, int row0, int row1, int kq, int k, const int8_t* a, const uint8_t* panel, int first,
+    int col, int n, const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+  switch (count) {
+    case 1:
+      return TailDots<1>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    case 2:
+      return TailDots<2>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    case 3:
+      return TailDots<3>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    default:
+      return TailDots<4>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+  }
+}
+
 }  // namespace
 
 __attribute__((target("avx512f,avx512bw,avx512vnni"))) void GemmU8S8Vnni(
@@ -77,7 +148,14 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void GemmU8S8Vnni(
   for (int p = panel0; p < panel1; ++p) {
     const uint8_t* panel = b + static_cast<size_t>(p) * kq * kU8Panel * 4;
     const int col = p * kU8Panel, cols = std::min(kU8Panel, n - col);
-    if (cols > 16)
+    // A panel of 16 + a few (or only a few) columns: the few as dot products
+    // instead of a mostly idle 16-lane vector.
+    const int tail = cols > 16 ? cols - 16 : cols;
+    if (tail <= kTailColumns && k <= kTailMaxDepth) {
+      if (cols > 16) VnniPanel<1>(row0, row1, kq, k, a, panel, col, 16, n, w_scale, x_scale, e, c);
+      TailColumns(tail, row0, row1, kq, k, a, panel, cols - tail, col + cols - tail, n, w_scale,
+                  x_scale, e, c);
+    } else if (cols > 16)
       VnniPanel<2>(row0, row1, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);
     else
       VnniPanel<1>(row0, row1, kq, k, a, panel, col, cols, n, w_scale, x_scale, e, c);

@@ -9,18 +9,6 @@
 #include "kernels/fast/vnni_dot.h"
 
 namespace hydra::fast {
-namespace {
-
-// Horizontal sum (GCC 12's _mm512_reduce_add_epi32 trips -Wmaybe-uninitialized).
-__attribute__((target("avx512f"))) inline int32_t SumLanes(__m512i v) {
-  alignas(64) int32_t lanes[16];
-  _mm512_store_si512(lanes, v);
-  int32_t s = 0;
-  for (int32_t x : lanes) s += x;
-  return s;
-}
-
-}  // namespace
 
 __attribute__((target("avx512f,avx512bw,avx512vnni"))) void LinearInt8RowsVnni(
     int row0, int row1, int k, const int8_t* w, const float* w_scale, const int32_t* row_sums,

@@ -24,5 +24,15 @@ __attribute__((target("avx512f,avx512vnni"), always_inline)) inline void DotU8S8
           : "v"(u8), "m"(*static_cast<const int32_t*>(s8x4)));
 }
 
+// Sum of the 16 int32 lanes (GCC 12's _mm512_reduce_add_epi32 trips
+// -Wmaybe-uninitialized).
+__attribute__((target("avx512f"), always_inline)) inline int32_t SumLanes(__m512i v) {
+  alignas(64) int32_t lanes[16];
+  _mm512_store_si512(lanes, v);
+  int32_t s = 0;
+  for (int32_t x : lanes) s += x;
+  return s;
+}
+
 }  // namespace hydra::fast
 #endif
