@@ -89,7 +89,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
   for (int m : {1, 5, 6, 7, 13}) {
-    for (int n : {1, 15, 16, 17, 31, 32, 33, 40, 70}) {
+    for (int n : {1, 15, 16, 17, 18, 31, 32, 33, 40, 70}) {
       const int k = 23;
       const auto a = Random(size_t(m) * k, 5);
       const auto b = Random(size_t(k) * fast::GemmPanels(n) * fast::kGemmPanel, 6);

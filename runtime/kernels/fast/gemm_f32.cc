@@ -123,8 +123,55 @@ __attribute__((always_inline)) inline void Strip(int row0, int row1, int col0, i
   Remainder<V, MR_MAX - 1, MR_MAX, NV>(row1 - i, i, col0, n, k, a, b, e, c, acc);
 }
 
+// The matrix's last T columns (T <= 2, col..col+T of the panel at `b`) as
+// dot products along k, four rows at a time, in full vectors however few the
+// columns; each column copied out of the panel first.
+constexpr int kTailColumns = 2;
+constexpr int kTailMaxDepth = 9 * 512;  // the deepest ResNet-18 conv
+
+template <typename V, int R, int T>
+__attribute__((always_inline)) inline void TailRows(int i, int col, int n, int k, const float* a,
+                                                    const float (&column)[T][kTailMaxDepth],
+                                                    const ConvEpilogue& e, float* c) {
+  constexpr int kL = kLanes<V>;
+  const int kv = k - k % kL;
+  V acc[R][T] = {};
+  for (int d = 0; d < kv; d += kL) {
+    V cv[T];
+    for (int t = 0; t < T; ++t) cv[t] = LoadVec<V>(column[t] + d);
+    for (int r = 0; r < R; ++r) {
+      const V av = LoadVec<V>(a + static_cast<size_t>(i + r) * k + d);
+      for (int t = 0; t < T; ++t) acc[r][t] += av * cv[t];
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int t = 0; t < T; ++t) {
+      float s = 0.f;
+      for (int l = 0; l < kL; ++l) s += acc[r][t][l];
+      for (int d = kv; d < k; ++d) s += a[static_cast<size_t>(i + r) * k + d] * column[t][d];
+      const size_t at = static_cast<size_t>(i + r) * n + col + t;
+      if (e.bias) s += e.bias[i + r];
+      if (e.residual) s += e.residual[at];
+      c[at] = (e.relu && s < 0.f) ? 0.f : s;
+    }
+}
+
+template <typename V, int T>
+__attribute__((always_inline)) inline void TailColumns(int row0, int row1, int col, int n, int k,
+                                                       const float* a, const float* b,
+                                                       const ConvEpilogue& e, float* c) {
+  alignas(64) float column[T][kTailMaxDepth];
+  for (int t = 0; t < T; ++t)
+    for (int d = 0; d < k; ++d) column[t][d] = b[static_cast<size_t>(d) * kGemmPanel + t];
+  int i = row0;
+  for (; i + 4 <= row1; i += 4) TailRows<V, 4, T>(i, col, n, k, a, column, e, c);
+  for (; i < row1; ++i) TailRows<V, 1, T>(i, col, n, k, a, column, e, c);
+}
+
 // Strips of NV vectors across the panels (NV * lanes divides the panel
-// width); a last strip that fits one vector computes only that one.
+// width); a last strip that fits one vector computes only that one, and a
+// last strip of one vector + 1 or 2 columns (layer4 at 84x84: 18 columns)
+// computes those columns as dot products.
 template <typename V, int MR_MAX, int NV>
 __attribute__((always_inline)) inline void GemmBody(int row0, int row1, int panel0, int panel1,
                                                     int n, int k, const float* a, const float* b,
@@ -134,10 +181,18 @@ __attribute__((always_inline)) inline void GemmBody(int row0, int row1, int pane
   for (int col = panel0 * kGemmPanel; col < end; col += NV * kLanes<V>) {
     const float* strip =
         b + static_cast<size_t>(col / kGemmPanel) * k * kGemmPanel + col % kGemmPanel;
-    if (n - col <= kLanes<V>)
+    const int tail = n - col - kLanes<V>;
+    if (NV > 1 && tail > 0 && tail <= kTailColumns && k <= kTailMaxDepth) {
       Strip<V, MR_MAX, 1>(row0, row1, col, n, k, a, strip, e, c);
-    else
+      if (tail == 1)
+        TailColumns<V, 1>(row0, row1, col + kLanes<V>, n, k, a, strip + kLanes<V>, e, c);
+      else
+        TailColumns<V, 2>(row0, row1, col + kLanes<V>, n, k, a, strip + kLanes<V>, e, c);
+    } else if (n - col <= kLanes<V>) {
+      Strip<V, MR_MAX, 1>(row0, row1, col, n, k, a, strip, e, c);
+    } else {
       Strip<V, MR_MAX, NV>(row0, row1, col, n, k, a, strip, e, c);
+    }
   }
 }
 
