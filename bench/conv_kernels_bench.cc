@@ -40,7 +40,7 @@ Data MakeData(const ConvShape& s) {
   for (auto& v : d.in) v = u(rng);
   d.weight.resize(size_t(s.out_channels) * s.patch());
   for (auto& v : d.weight) v = u(rng) - 0.5f;
-  d.qweight.resize(d.weight.size());
+  d.qweight.resize(size_t(s.out_channels) * s.int8_patch());
   for (auto& v : d.qweight) v = static_cast<int8_t>(int(rng() % 255) - 127);
   d.bias.assign(s.out_channels, 0.1f);
   d.w_scale.assign(s.out_channels, 0.01f);
@@ -111,7 +111,7 @@ void Int8Gemm(benchmark::State& state, ConvShape s) {
   const uint8_t* packed = d.qscratch.data() + d.in.size();
   for (auto _ : state)
     fast::GemmU8S8Panels(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
-                         s.patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
+                         s.int8_patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
                          d.out.data());
   SetRate(state, s);
 }
@@ -121,7 +121,6 @@ int Register() {
     const std::string name = n.name;
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
     benchmark::RegisterBenchmark(("f32/im2col/" + name).c_str(), F32Im2col, n.shape);
-    if (n.shape.in_channels % 4) continue;  // int8 convs need Cin % 4 == 0 (conv1 stays float)
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
     benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);

@@ -4,15 +4,16 @@ f16: every Linear / LSTM matrix stored as IEEE half (convs and everything
 else stay f32); the runtime widens them inside its GEMV.
 
 int8: weights symmetric per output channel (row), zero point 0, scale =
-max|w_row| / 127, for every conv except the first (trunk.conv1 stays f32: it
-sees raw pixels) and every Linear / LSTM matrix; the SpatialSoftmax keypoint
-projection, biases and normalization statistics stay f32. Activations are
+max|w_row| / 127, for every conv and every Linear / LSTM matrix; the
+SpatialSoftmax keypoint projection, biases and normalization statistics stay
+f32. Activations are
 quantized per tensor at run time by the runtime (dynamic), so no calibration
 data is needed.
 
 int8 conv weights are stored output-channel-major with the input channel
-fastest, [Cout, kh, kw, Cin], so groups of 4 depth bytes are 4 channels of
-one pixel (the runtime's VNNI im2col reads them as one word)."""
+fastest, [Cout, kh, kw, Cin4], Cin4 = Cin rounded up to 4 with zero weights
+(the first conv's 3 colours become 4), so groups of 4 depth bytes are 4
+channels of one pixel (the runtime's VNNI im2col reads them as one word)."""
 import numpy as np
 
 from exporter.blob_format import Tensor, read_blob, write_blob
@@ -23,7 +24,7 @@ DTYPES = ("f32", "f16", "int8")
 def quantizable(name):
     if not name.endswith(".weight"):
         return False
-    if name.endswith(".trunk.conv1.weight") or ".keypoints." in name:
+    if ".keypoints." in name:
         return False
     return True
 
@@ -46,8 +47,10 @@ def blob_tensors(tensors, dtype="f32"):
         if dtype == "f16" and quantizable(name) and arr.ndim == 2:
             out.append(Tensor(name, arr.astype(np.float16)))
         elif dtype == "int8" and quantizable(name):
-            if arr.ndim == 4:
-                arr = np.ascontiguousarray(arr.transpose(0, 2, 3, 1))
+            if arr.ndim == 4:  # [Cout, Cin, kh, kw] -> [Cout, kh, kw, Cin4]
+                pad = -arr.shape[1] % 4
+                arr = np.ascontiguousarray(
+                    np.pad(arr, ((0, 0), (0, pad), (0, 0), (0, 0))).transpose(0, 2, 3, 1))
             q, scales = quantize_per_row(arr)
             out.append(Tensor(name, q, scales=scales, axis=0))
         else:

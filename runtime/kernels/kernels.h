@@ -18,6 +18,10 @@ struct ConvShape {
   int out_width() const { return (in_width + 2 * pad - kernel) / stride + 1; }
   int patch() const { return in_channels * kernel * kernel; }             // GEMM depth
   int out_columns() const { return batch * out_height() * out_width(); }  // GEMM N
+  // int8 convs: input channels padded with zeros to a multiple of 4 (whole
+  // 4-byte groups), and the GEMM depth over them.
+  int int8_channels() const { return (in_channels + 3) / 4 * 4; }
+  int int8_patch() const { return int8_channels() * kernel * kernel; }
 };
 
 // out = act(conv(in, weight) + bias [+ residual]); weight [Cout, Cin, k, k].
@@ -52,7 +56,8 @@ void Tanh(int n, float* x);
 // tensor at run time (kernels/quantize.h): conv inputs as uint8 (they follow
 // a ReLU), linear inputs as symmetric int8. Integer dot products, then
 // out = acc * (w_scale[row] * x_scale) + bias, then the epilogue. int8 conv
-// weights are [Cout, k, k, Cin] (input channel fastest).
+// weights are [Cout, k, k, int8_channels()] (input channel fastest, zero
+// padding channels past Cin).
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, float* out);
 // f16 weights (IEEE half bit patterns), fp32 everything else.
@@ -108,11 +113,12 @@ void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b,
                    float* y);
 
 // int8 conv (same arithmetic as ref::Conv2dInt8): the input is quantized to
-// uint8 in pixel-major layout [batch][H][W][Cin], im2col'd with depth order
-// (ky, kx, c) into panels of 32 columns x 4 depth bytes (VNNI order: byte t
-// of column j at ((p * K/4 + q) * 32 + j % 32) * 4 + t for depth 4q + t,
-// p = j / 32), then multiplied with AVX-512 VNNI (else AVX2) or aarch64 SDOT
-// where present. Cin must be a multiple of 4.
+// uint8 in pixel-major layout [batch][H][W][C4] (C4 = int8_channels(), the
+// padding channels 0), im2col'd with depth order (ky, kx, c) into panels of
+// 32 columns x 4 depth bytes (VNNI order: byte t of column j at
+// ((p * K/4 + q) * 32 + j % 32) * 4 + t for depth 4q + t, p = j / 32,
+// K = int8_patch()), then multiplied with AVX-512 VNNI (else AVX2) or aarch64
+// SDOT where present.
 size_t ConvInt8ScratchBytes(const ConvShape& s);
 // Pixels [p0, p1) (over batch x H x W) of the float input into the
 // pixel-major uint8 copy.

@@ -138,9 +138,10 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
   job.w_scale = w_scale;
   job.e = &e;
   job.out = out;
-  job.input = static_cast<size_t>(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t input_pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
+  job.input = s.in_channels * input_pixels;
   job.in_q = scratch;
-  job.packed = scratch + job.input;
+  job.packed = scratch + s.int8_channels() * input_pixels;
   // Per-tensor scale: partial maxima per worker, combined in a fixed order.
   pool->Run(
       [](void* ctx, int i, int n) {
@@ -192,8 +193,8 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
         int r0, r1;
         SplitRange(j.s->out_channels, kInt8RowBlock, i, n, &r0, &r1);
         const int columns = j.s->out_columns();
-        fast::GemmU8S8Panels(r0, r1, 0, fast::GemmPanels(columns), columns, j.s->patch(), j.weight,
-                             j.packed, j.w_scale, j.x_scale, *j.e, j.out);
+        fast::GemmU8S8Panels(r0, r1, 0, fast::GemmPanels(columns), columns, j.s->int8_patch(),
+                             j.weight, j.packed, j.w_scale, j.x_scale, *j.e, j.out);
       },
       &job);
 }

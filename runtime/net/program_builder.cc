@@ -126,19 +126,15 @@ class Builder {
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
     Op op;
     op.kind = OpKind::kConv;
-    // f32 weights are [Cout, Cin, k, k]; int8 ones [Cout, k, k, Cin] (see kernels.h).
+    // f32 weights are [Cout, Cin, k, k]; int8 ones [Cout, k, k, Cin padded to 4] (kernels.h).
     const TensorView* t = blob_.Find(name + ".weight");
     const bool int8 = t != nullptr && t->dtype == DType::kI8;
     HYDRA_RETURN_IF_ERROR(
         Matrix(name + ".weight",
-               int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.in_channels}
+               int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
                     : std::vector<int64_t>{s.out_channels, s.in_channels, s.kernel, s.kernel},
                &op));
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
-    if (op.qweight != nullptr && s.patch() % 4 != 0)
-      return Status(StatusCode::kUnsupported,
-                    "tensor '" + name + ".weight' is int8 but its depth " +
-                        std::to_string(s.patch()) + " is not a multiple of 4; keep it f32");
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
     op.stage = stage_;
     op.conv = s;

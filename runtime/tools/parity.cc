@@ -8,6 +8,22 @@
 namespace hydra::tools {
 namespace {
 
+int ArgMax(const float* x, int n) {
+  int best = 0;
+  for (int i = 1; i < n; ++i)
+    if (x[i] > x[best]) best = i;
+  return best;
+}
+
+// Reference logits' best minus second best.
+float TopGap(const float* x, int n) {
+  const int best = ArgMax(x, n);
+  float second = -INFINITY;
+  for (int i = 0; i < n; ++i)
+    if (i != best) second = std::fmax(second, x[i]);
+  return x[best] - second;
+}
+
 void Compare(const float* got, const float* want, int n, int tick, OutputError* e) {
   for (int i = 0; i < n; ++i) {
     const double d = std::fabs(static_cast<double>(got[i]) - want[i]);
@@ -24,7 +40,7 @@ void Compare(const float* got, const float* want, int n, int tick, OutputError* 
 bool ParityReport::passed() const {
   for (const auto& o : outputs)
     if (!o.ok()) return false;
-  return mode_mismatch_ticks.empty() && ticks > 0;
+  return mode_mismatch_ticks.empty() && gmm_mismatch_ticks.empty() && ticks > 0;
 }
 
 Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolerance,
@@ -59,6 +75,11 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
     err.tolerance = tolerance;
     report->outputs.push_back(err);
   }
+  const float *ref_means = nullptr, *ref_logits = nullptr;
+  if (c.gmm) {
+    ref_means = want[expected.size() - 2];
+    ref_logits = want[expected.size() - 1];
+  }
   policy->Reset();
   Observation obs;
   PolicyOutput out;
@@ -70,6 +91,20 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
       const int w = expected[k].width;
       const float* row = want[k] + static_cast<size_t>(t) * w;
       const std::string name = expected[k].name;
+      if (name == "action" && c.gmm) {
+        const int modes = c.gmm_modes;
+        const float* logits = ref_logits + static_cast<size_t>(t) * modes;
+        const int ref_choice = ArgMax(logits, modes), choice = ArgMax(policy->gmm_logits(), modes);
+        ++report->gmm_ticks;
+        if (choice != ref_choice) {
+          if (TopGap(logits, modes) <= tolerance) {
+            ++report->gmm_near_ties;
+            row = ref_means + (static_cast<size_t>(t) * modes + choice) * c.action_dim;
+          } else {
+            report->gmm_mismatch_ticks.push_back(t);
+          }
+        }
+      }
       float wp[8];
       const float* got = nullptr;
       if (name == "action") got = out.action.data();
@@ -108,6 +143,15 @@ std::string FormatParityTable(const ParityReport& r) {
     std::snprintf(line, sizeof line, "%-12s %d/%d ticks agree%34s\n", "mode",
                   r.mode_ticks - static_cast<int>(r.mode_mismatch_ticks.size()), r.mode_ticks,
                   r.mode_mismatch_ticks.empty() ? "ok" : "MISMATCH");
+    s += line;
+  }
+  if (r.gmm_ticks > 0) {
+    const int ties = r.gmm_near_ties, wrong = static_cast<int>(r.gmm_mismatch_ticks.size());
+    char text[96];
+    std::snprintf(text, sizeof text, "%d/%d ticks agree, %d near tie%s", r.gmm_ticks - ties - wrong,
+                  r.gmm_ticks, ties, ties == 1 ? "" : "s");
+    std::snprintf(line, sizeof line, "%-12s %-46s%s\n", "gmm choice", text,
+                  wrong == 0 ? "ok" : "MISMATCH");
     s += line;
   }
   std::snprintf(line, sizeof line, "%d ticks: %s\n", r.ticks, r.passed() ? "PASS" : "FAIL");

@@ -24,6 +24,12 @@ struct ParityReport {
   std::vector<OutputError> outputs;
   int mode_ticks = 0;  // ticks with a mode decision to compare
   std::vector<int> mode_mismatch_ticks;
+  // GMM heads: the component whose mean is the action. Where the reference's
+  // two best logits are within the tolerance either is a correct choice (a
+  // near tie), and the action is held to the mean of the one chosen.
+  int gmm_ticks = 0;
+  int gmm_near_ties = 0;
+  std::vector<int> gmm_mismatch_ticks;
   bool passed() const;
 };
 

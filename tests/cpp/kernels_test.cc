@@ -194,7 +194,7 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
   auto in = Random(in_n, 11);
   for (auto& v : in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
-  std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
+  std::vector<int8_t> w(size_t(s.out_channels) * s.int8_patch());
   std::mt19937 rng(12);
   for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
   const auto scale = Random(s.out_channels, 13), bias = Random(s.out_channels, 14);
@@ -215,12 +215,13 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvInt8Test,
     ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
-                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
-                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
-                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
-                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},     // quantize tails
-                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},       // depth 1188, 24 cols
-                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true}));      // 4 cols, depth 144
+                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},   // batch, stride 2
+                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},       // downsample
+                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},    // 1 panel of 18
+                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},      // quantize tails
+                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},        // depth 1188, 24 cols
+                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true},         // 4 cols, depth 144
+                      ConvCase{{3, 21, 19, 8, 7, 2, 3, 2}, false, true}));  // conv1: Cin 3 -> 4
 
 TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
   for (bool unsigned_input : {false, true}) {

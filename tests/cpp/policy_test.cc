@@ -88,6 +88,22 @@ double Tolerance(const std::string& fixture) {
   return 1e-4;
 }
 
+// small_gmm_int8 picks another component than PyTorch on one tick whose two
+// best reference logits are 0.0019 apart: a near tie at the int8 tolerance,
+// a mismatch at a tolerance below that gap.
+TEST(Parity, GmmChoiceFlipIsANearTieOnlyWithinTheTolerance) {
+  auto policy = Load("small_gmm_int8", PolicyOptions{});
+  auto ref = Inputs("small_gmm_int8", *policy);
+  tools::ParityReport loose, tight;
+  ASSERT_TRUE(tools::ReplayReference(policy.get(), *ref, 5e-2, &loose).ok());
+  ASSERT_TRUE(tools::ReplayReference(policy.get(), *ref, 1e-3, &tight).ok());
+  EXPECT_EQ(loose.gmm_ticks, 24);
+  EXPECT_GE(loose.gmm_near_ties, 1);
+  EXPECT_TRUE(loose.gmm_mismatch_ticks.empty());
+  EXPECT_FALSE(tight.gmm_mismatch_ticks.empty());
+  EXPECT_FALSE(tight.passed());
+}
+
 TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {
   for (bool reference_kernels : {false, true}) {
     PolicyOptions o;

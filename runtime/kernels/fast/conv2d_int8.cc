@@ -10,7 +10,7 @@ namespace hydra::fast {
 namespace {
 
 size_t PackedBytes(const ConvShape& s) {
-  return static_cast<size_t>(s.patch()) * GemmPanels(s.out_columns()) * kU8Panel;
+  return static_cast<size_t>(s.int8_patch()) * GemmPanels(s.out_columns()) * kU8Panel;
 }
 
 GemmU8S8Fn SelectGemm() {
@@ -27,7 +27,7 @@ GemmU8S8Fn SelectGemm() {
 }  // namespace
 
 size_t ConvInt8ScratchBytes(const ConvShape& s) {
-  const size_t input = static_cast<size_t>(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t input = static_cast<size_t>(s.int8_channels()) * s.batch * s.in_height * s.in_width;
   return input + PackedBytes(s);
 }
 
@@ -44,19 +44,18 @@ void Im2colGemmU8S8Panels(const ConvShape& s, const uint8_t* in_q, int panel0, i
   const int n = s.out_columns();
   for (int p = panel0; p < panel1; ++p) {
     Im2colU8Columns(s, in_q, p * kU8Panel, std::min(n, (p + 1) * kU8Panel), packed);
-    GemmU8S8Panels(0, s.out_channels, p, p + 1, n, s.patch(), weight, packed, w_scale, x_scale, e,
-                   out);
+    GemmU8S8Panels(0, s.out_channels, p, p + 1, n, s.int8_patch(), weight, packed, w_scale, x_scale,
+                   e, out);
   }
 }
 
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, uint8_t* scratch, float* out) {
-  const size_t input = static_cast<size_t>(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
   uint8_t* in_q = scratch;
-  uint8_t* packed = scratch + input;
-  const float x_scale = U8Scale(input, in);
-  QuantizeToPixelMajor(s, in, x_scale, 0, static_cast<size_t>(s.batch) * s.in_height * s.in_width,
-                       in_q);
+  uint8_t* packed = scratch + s.int8_channels() * pixels;
+  const float x_scale = U8Scale(s.in_channels * pixels, in);
+  QuantizeToPixelMajor(s, in, x_scale, 0, pixels, in_q);
   Im2colGemmU8S8Panels(s, in_q, 0, GemmPanels(s.out_columns()), weight, w_scale, x_scale, e, packed,
                        out);
 }

@@ -26,8 +26,16 @@ void QuantizePortable(const ConvShape& s, const float* in, float inv, size_t p0,
     const int ce = std::min(cb + kBlock, c1);
     for (size_t i = p0; i < p1; ++i)
       for (int c = cb; c < ce; ++c)  // channel c of every image: [batch][H][W]
-        in_q[i * s.in_channels + c] = QuantizeOne(in[c * pixels + i], inv);
+        in_q[i * s.int8_channels() + c] = QuantizeOne(in[c * pixels + i], inv);
   }
+}
+
+// The padding channels of pixels [p0, p1).
+void ZeroPadding(const ConvShape& s, size_t p0, size_t p1, uint8_t* in_q) {
+  const int c4 = s.int8_channels();
+  if (c4 == s.in_channels) return;
+  for (size_t i = p0; i < p1; ++i)
+    std::fill(in_q + i * c4 + s.in_channels, in_q + (i + 1) * c4, uint8_t{0});
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -73,7 +81,7 @@ __attribute__((target("avx512f"))) void QuantizeAvx512(const ConvShape& s, const
       }
       Transpose16x16(r);
       for (int p = 0; p < 16; ++p)
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(in_q + (i + p) * channels + cb), r[p]);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(in_q + (i + p) * s.int8_channels() + cb), r[p]);
     }
   }
   QuantizePortable(s, in, inv, p0, i, c16, channels, in_q);  // channel tail
@@ -87,9 +95,13 @@ void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, si
                           uint8_t* in_q) {
   const float inv = 1.f / x_scale;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return QuantizeAvx512(s, in, inv, p0, p1, in_q);
+  if (Cpu().avx512) {
+    QuantizeAvx512(s, in, inv, p0, p1, in_q);
+    return ZeroPadding(s, p0, p1, in_q);
+  }
 #endif
   QuantizePortable(s, in, inv, p0, p1, 0, s.in_channels, in_q);
+  ZeroPadding(s, p0, p1, in_q);
 }
 
 }  // namespace hydra::fast

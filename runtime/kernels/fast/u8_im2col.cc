@@ -18,7 +18,11 @@ namespace {
 struct Geometry {
   int oh, ow, k, c4, kq;
   explicit Geometry(const ConvShape& s)
-      : oh(s.out_height()), ow(s.out_width()), k(s.kernel), c4(s.in_channels / 4), kq(k * k * c4) {}
+      : oh(s.out_height()),
+        ow(s.out_width()),
+        k(s.kernel),
+        c4(s.int8_channels() / 4),
+        kq(k * k * c4) {}
   // Where column j's window starts: image, top row, left column.
   struct Window {
     int b, y0, x0;
@@ -30,7 +34,8 @@ struct Geometry {
   static const uint8_t* Source(const ConvShape& s, const uint8_t* in_q, Window w, int ky, int kx) {
     const int iy = w.y0 + ky, ix = w.x0 + kx;
     if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) return nullptr;
-    return in_q + ((static_cast<size_t>(w.b) * s.in_height + iy) * s.in_width + ix) * s.in_channels;
+    return in_q +
+           ((static_cast<size_t>(w.b) * s.in_height + iy) * s.in_width + ix) * s.int8_channels();
   }
   // Panel row of depth quad 0 of tap (ky, kx) at column j.
   uint8_t* Dest(uint8_t* packed, int j, int ky, int kx) const {

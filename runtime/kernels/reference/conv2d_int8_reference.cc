@@ -12,6 +12,7 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
   const float x_scale = U8Scale(in_n, in);
   QuantizeU8(in_n, in, x_scale, q.data());
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, nb = s.batch;
+  const int c4 = s.int8_channels();  // the weights' channel stride
   for (int co = 0; co < s.out_channels; ++co) {
     const float scale = w_scale[co] * x_scale;
     for (int b = 0; b < nb; ++b) {
@@ -25,7 +26,7 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
               for (int kx = 0; kx < k; ++kx) {
                 const int ix = x * s.stride - s.pad + kx;
                 if (ix < 0 || ix >= s.in_width) continue;
-                acc += int32_t{weight[((co * k + ky) * k + kx) * s.in_channels + ci]} *
+                acc += int32_t{weight[((co * k + ky) * k + kx) * c4 + ci]} *
                        int32_t{q[((ci * nb + b) * s.in_height + iy) * s.in_width + ix]};
               }
             }
