@@ -2,6 +2,7 @@
 // AVX-512 quantizes 16 channels x 16 pixels at a time and transposes the
 // bytes in registers; other CPUs run the plain loop. Same rounding in both.
 #include <algorithm>
+#include <cstring>
 
 #include "kernels/fast/cpu_features.h"
 #include "kernels/kernels.h"
@@ -67,25 +68,38 @@ __attribute__((target("avx512f"))) void QuantizeAvx512(const ConvShape& s, const
                                                        float inv, size_t p0, size_t p1,
                                                        uint8_t* in_q) {
   const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
-  const int channels = s.in_channels, c16 = channels - channels % 16;
+  const int channels = s.in_channels;
   const __m512 vinv = _mm512_set1_ps(inv), lo = _mm512_setzero_ps(), hi = _mm512_set1_ps(255.f),
                half = _mm512_set1_ps(0.5f);
+  const int c4 = s.int8_channels();
   size_t i = p0;
   for (; i + 16 <= p1; i += 16) {
-    for (int cb = 0; cb < c16; cb += 16) {
+    // Blocks of 16 channels; the last one may be partial (its missing rows
+    // are zero, which also fills the padding channels).
+    for (int cb = 0; cb < channels; cb += 16) {
+      const int rows = std::min(16, channels - cb);
       __m128i r[16];
       for (int c = 0; c < 16; ++c) {
+        if (c >= rows) {
+          r[c] = _mm_setzero_si128();
+          continue;
+        }
         __m512 v = _mm512_mul_ps(_mm512_loadu_ps(in + (cb + c) * pixels + i), vinv);
         v = _mm512_add_ps(_mm512_min_ps(_mm512_max_ps(v, lo), hi), half);
         r[c] = _mm512_cvtusepi32_epi8(_mm512_cvttps_epi32(v));
       }
       Transpose16x16(r);
-      for (int p = 0; p < 16; ++p)
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(in_q + (i + p) * s.int8_channels() + cb), r[p]);
+      const int bytes = std::min(16, c4 - cb);
+      for (int p = 0; p < 16; ++p) {
+        uint8_t* dst = in_q + (i + p) * c4 + cb;
+        if (bytes == 16)
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), r[p]);
+        else
+          std::memcpy(dst, &r[p], bytes);
+      }
     }
   }
-  QuantizePortable(s, in, inv, p0, i, c16, channels, in_q);  // channel tail
-  QuantizePortable(s, in, inv, i, p1, 0, channels, in_q);    // pixel tail
+  QuantizePortable(s, in, inv, i, p1, 0, channels, in_q);  // pixel tail
 }
 #endif
 

@@ -108,6 +108,39 @@ __attribute__((target("avx512f"))) void Block16Avx512(const ConvShape& s, const 
       }
     }
 }
+
+// The same when a whole kernel row of taps fits one vector (k * c4 <= 16,
+// e.g. the first conv: 7 taps x 1 quad): its depth quads are one contiguous
+// run of input pixels, so each column loads the run (expanded past the image
+// edge with zeros) and one transpose serves all k taps of the row.
+__attribute__((target("avx512f"))) void Block16RowsAvx512(const ConvShape& s, const Geometry& g,
+                                                          const uint8_t* in_q, int j,
+                                                          uint8_t* packed) {
+  Geometry::Window w[16];
+  for (int c = 0; c < 16; ++c) w[c] = g.WindowOf(s, j + c);
+  const int run = g.k * g.c4;
+  const size_t pixel = static_cast<size_t>(g.c4) * 4;
+  for (int ky = 0; ky < g.k; ++ky) {
+    __m512i r[16];
+    for (int c = 0; c < 16; ++c) {
+      const int iy = w[c].y0 + ky;
+      const int kx0 = std::max(0, -w[c].x0), kx1 = std::min(g.k, s.in_width - w[c].x0);
+      if (iy < 0 || iy >= s.in_height || kx0 >= kx1) {
+        r[c] = _mm512_setzero_si512();
+        continue;
+      }
+      const uint8_t* first =
+          in_q +
+          ((static_cast<size_t>(w[c].b) * s.in_height + iy) * s.in_width + w[c].x0 + kx0) * pixel;
+      const int n = (kx1 - kx0) * g.c4;
+      const __m512i v = _mm512_maskz_loadu_epi32(static_cast<__mmask16>((1u << n) - 1), first);
+      r[c] = _mm512_maskz_expand_epi32(static_cast<__mmask16>(((1u << n) - 1) << (kx0 * g.c4)), v);
+    }
+    Transpose16x16Dwords(r);
+    uint8_t* d = g.Dest(packed, j, ky, 0);
+    for (int q = 0; q < run; ++q) _mm512_storeu_si512(d + q * kU8Panel * 4, r[q]);
+  }
+}
 #endif
 
 }  // namespace
@@ -118,7 +151,12 @@ void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, ui
   if (Cpu().avx512) {
     const int a0 = std::min(j1, (j0 + 15) / 16 * 16), a1 = std::max(a0, j1 / 16 * 16);
     ColumnsPortable(s, g, in_q, j0, a0, packed);
-    for (int j = a0; j < a1; j += 16) Block16Avx512(s, g, in_q, j, packed);
+    for (int j = a0; j < a1; j += 16) {
+      if (g.k * g.c4 <= 16)
+        Block16RowsAvx512(s, g, in_q, j, packed);
+      else
+        Block16Avx512(s, g, in_q, j, packed);
+    }
     ColumnsPortable(s, g, in_q, a1, j1, packed);
     return;
   }
