@@ -70,10 +70,11 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
 }
 
 // A few columns (a panel's last ones) as dot products along the depth: each
-// column's bytes copied out of the panel, then four weight rows at a time
-// against them in full 64-byte vectors, however few the columns. The
+// column's bytes copied out of the panel, then 4 (or, past 4 columns, 2)
+// weight rows at a time against them in full 64-byte vectors, however few the
+// columns. The
 // integers are exact, so the outputs equal the lane tiles'.
-constexpr int kTailColumns = 4;
+constexpr int kTailColumns = 8;
 constexpr int kTailMaxDepth = 9 * 512;  // the deepest ResNet-18 conv
 
 // R weight rows from row i against the T extracted columns.
@@ -83,24 +84,26 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
     const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
   const int k64 = k - k % 64;
   __m512i acc[R][T];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int r = 0; r < R; ++r)
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int t = 0; t < T; ++t) acc[r][t] = _mm512_setzero_si512();
   for (int d = 0; d < k64; d += 64) {
     __m512i cv[T];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int t = 0; t < T; ++t) cv[t] = _mm512_load_si512(column[t] + d);
-#pragma GCC unroll 4
-    for (int r = 0; r < R; ++r)
-#pragma GCC unroll 4
-      for (int t = 0; t < T; ++t) DotU8S8(acc[r][t], cv[t], a + static_cast<size_t>(i + r) * k + d);
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      const __m512i av = _mm512_loadu_si512(a + static_cast<size_t>(i + r) * k + d);
+#pragma GCC unroll 8
+      for (int t = 0; t < T; ++t) DotU8S8(acc[r][t], cv[t], av);
+    }
   }
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int r = 0; r < R; ++r) {
     const int8_t* ar = a + static_cast<size_t>(i + r) * k;
     int32_t sums[T];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int t = 0; t < T; ++t) {
       sums[t] = SumLanes(acc[r][t]);
       for (int d = k64; d < k; ++d) sums[t] += int32_t{column[t][d]} * ar[d];
@@ -118,8 +121,10 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
     for (int q = 0; q < kq; ++q)
       std::memcpy(column[t] + 4 * q, panel + (static_cast<size_t>(q) * kU8Panel + first + t) * 4,
                   4);
+  constexpr int kRows = T > 4 ? 2 : 4;  // at most 16 accumulators
   int i = row0;
-  for (; i + 4 <= row1; i += 4) TailRows<4, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
+  for (; i + kRows <= row1; i += kRows)
+    TailRows<kRows, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
   for (; i < row1; ++i) TailRows<1, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
 }
 
@@ -134,8 +139,16 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void TailColumns(
       return TailDots<2>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
     case 3:
       return TailDots<3>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    default:
+    case 4:
       return TailDots<4>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    case 5:
+      return TailDots<5>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    case 6:
+      return TailDots<6>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    case 7:
+      return TailDots<7>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    default:
+      return TailDots<8>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
   }
 }
 
