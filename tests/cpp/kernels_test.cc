@@ -215,13 +215,14 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvInt8Test,
     ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
-                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},   // batch, stride 2
-                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},       // downsample
-                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},    // 1 panel of 18
-                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},      // quantize tails
-                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},        // depth 1188, 24 cols
-                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true},         // 4 cols, depth 144
-                      ConvCase{{3, 21, 19, 8, 7, 2, 3, 2}, false, true}));  // conv1: Cin 3 -> 4
+                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
+                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
+                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
+                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},     // quantize tails
+                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},       // depth 1188, 24 cols
+                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true},        // 4 cols, depth 144
+                      ConvCase{{3, 21, 19, 8, 7, 2, 3, 2}, false, true},   // conv1: Cin 3 -> 4
+                      ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true}));      // 21 cols: 16 + 5
 
 TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
   for (bool unsigned_input : {false, true}) {
