@@ -128,28 +128,24 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline voi
   for (; i < row1; ++i) TailRows<1, T>(i, k, a, column, col, n, w_scale, x_scale, e, c);
 }
 
-// Columns [first, first + count) of a panel, count <= kTailColumns.
+// Columns [first, first + count) of a panel, 1 <= count <= T.
+template <int T>
+__attribute__((target("avx512f,avx512bw,avx512vnni"), always_inline)) inline void TailColumnsUpTo(
+    int count, int row0, int row1, int kq, int k, const int8_t* a, const uint8_t* panel, int first,
+    int col, int n, const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
+  if constexpr (T > 0) {
+    if (count == T)
+      return TailDots<T>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
+    TailColumnsUpTo<T - 1>(count, row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e,
+                           c);
+  }
+}
+
 __attribute__((target("avx512f,avx512bw,avx512vnni"))) void TailColumns(
     int count, int row0, int row1, int kq, int k, const int8_t* a, const uint8_t* panel, int first,
     int col, int n, const float* w_scale, float x_scale, const ConvEpilogue& e, float* c) {
-  switch (count) {
-    case 1:
-      return TailDots<1>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 2:
-      return TailDots<2>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 3:
-      return TailDots<3>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 4:
-      return TailDots<4>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 5:
-      return TailDots<5>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 6:
-      return TailDots<6>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    case 7:
-      return TailDots<7>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-    default:
-      return TailDots<8>(row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale, e, c);
-  }
+  TailColumnsUpTo<kTailColumns>(count, row0, row1, kq, k, a, panel, first, col, n, w_scale, x_scale,
+                                e, c);
 }
 
 }  // namespace
