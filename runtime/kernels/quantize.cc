@@ -18,7 +18,7 @@ __attribute__((always_inline)) inline float MaxBody(size_t n, const float* x) {
   fast::V16 v = {};
   size_t i = 0;
   for (; i + 16 <= n; i += 16) {
-    const fast::V16 y = fast::LoadV16(x + i);
+    const fast::V16 y = fast::LoadVec<fast::V16>(x + i);
     v = v < y ? y : v;  // std::max lane by lane
   }
   float m = 0.f;

@@ -7,37 +7,12 @@
 // whatever the tile or row range, so results do not depend on how rows are
 // split.
 #include <algorithm>
-#include <cstring>
 
 #include "kernels/fast/simd.h"
 #include "kernels/kernels.h"
 
 namespace hydra::fast {
 namespace {
-
-typedef float V4 __attribute__((vector_size(16)));
-typedef float V8 __attribute__((vector_size(32)));
-
-template <typename V>
-constexpr int kLanes = sizeof(V) / sizeof(float);
-
-template <typename V>
-inline V LoadVec(const float* p) {
-  V v;
-  std::memcpy(&v, p, sizeof(v));
-  return v;
-}
-// Loads n < lanes floats, zero-filling the rest.
-template <typename V>
-inline V LoadPartialVec(const float* p, int n) {
-  V v = {};
-  std::memcpy(&v, p, sizeof(float) * n);
-  return v;
-}
-template <typename V>
-inline void StoreVec(float* p, V v) {
-  std::memcpy(p, &v, sizeof(v));
-}
 
 // Tile accumulators: room for the full MR_MAX rows, the first MR in use.
 template <typename V, int MR_MAX, int NV>
@@ -146,8 +121,7 @@ __attribute__((always_inline)) inline void TailRows(int i, int col, int n, int k
   }
   for (int r = 0; r < R; ++r)
     for (int t = 0; t < T; ++t) {
-      float s = 0.f;
-      for (int l = 0; l < kL; ++l) s += acc[r][t][l];
+      float s = SumVec(acc[r][t]);
       for (int d = kv; d < k; ++d) s += a[static_cast<size_t>(i + r) * k + d] * column[t][d];
       const size_t at = static_cast<size_t>(i + r) * n + col + t;
       if (e.bias) s += e.bias[i + r];

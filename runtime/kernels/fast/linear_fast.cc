@@ -18,13 +18,13 @@ __attribute__((always_inline)) inline void LinearBody(int row0, int n, int k, co
     const float* r3 = r2 + k;
     V16 a0 = {}, a1 = {}, a2 = {}, a3 = {};
     for (int j = 0; j < k16; j += 16) {
-      const V16 xv = LoadV16(x + j);
-      a0 += LoadV16(r0 + j) * xv;
-      a1 += LoadV16(r1 + j) * xv;
-      a2 += LoadV16(r2 + j) * xv;
-      a3 += LoadV16(r3 + j) * xv;
+      const V16 xv = LoadVec<V16>(x + j);
+      a0 += LoadVec<V16>(r0 + j) * xv;
+      a1 += LoadVec<V16>(r1 + j) * xv;
+      a2 += LoadVec<V16>(r2 + j) * xv;
+      a3 += LoadVec<V16>(r3 + j) * xv;
     }
-    float s0 = SumV16(a0), s1 = SumV16(a1), s2 = SumV16(a2), s3 = SumV16(a3);
+    float s0 = SumVec(a0), s1 = SumVec(a1), s2 = SumVec(a2), s3 = SumVec(a3);
     for (int j = k16; j < k; ++j) {
       s0 += r0[j] * x[j];
       s1 += r1[j] * x[j];
@@ -39,8 +39,8 @@ __attribute__((always_inline)) inline void LinearBody(int row0, int n, int k, co
   for (; i < n; ++i) {
     const float* r = w + static_cast<size_t>(i) * k;
     V16 a = {};
-    for (int j = 0; j < k16; j += 16) a += LoadV16(r + j) * LoadV16(x + j);
-    float s = SumV16(a);
+    for (int j = 0; j < k16; j += 16) a += LoadVec<V16>(r + j) * LoadVec<V16>(x + j);
+    float s = SumVec(a);
     for (int j = k16; j < k; ++j) s += r[j] * x[j];
     y[i] = s + (b ? b[i] : 0.f);
   }

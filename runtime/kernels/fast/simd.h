@@ -1,6 +1,7 @@
-// Portable 16-float vectors (GCC vector extensions): one zmm on AVX-512, two
-// ymm on AVX2, four q registers on NEON. HYDRA_ISA_DISPATCH compiles a kernel
-// body once per x86 ISA level and calls the best one the CPU supports.
+// Portable float vectors (GCC vector extensions) and their loads, stores and
+// sums: V16 is one zmm on AVX-512, two ymm on AVX2, four q registers on NEON;
+// V8 and V4 match a ymm / a q or xmm register. HYDRA_ISA_DISPATCH compiles a
+// kernel body once per x86 ISA level and calls the best one the CPU supports.
 #pragma once
 
 #include <cstring>
@@ -9,23 +10,35 @@
 
 namespace hydra::fast {
 
+typedef float V4 __attribute__((vector_size(16)));
+typedef float V8 __attribute__((vector_size(32)));
 typedef float V16 __attribute__((vector_size(64)));
 
-inline V16 LoadV16(const float* p) {
-  V16 v;
+template <typename V>
+constexpr int kLanes = sizeof(V) / sizeof(float);
+
+template <typename V>
+inline V LoadVec(const float* p) {
+  V v;
   std::memcpy(&v, p, sizeof(v));
   return v;
 }
-inline void StoreV16(float* p, V16 v) { std::memcpy(p, &v, sizeof(v)); }
-// Loads n < 16 floats, zero-filling the rest.
-inline V16 LoadPartialV16(const float* p, int n) {
-  V16 v = {};
+// Loads n < lanes floats, zero-filling the rest.
+template <typename V>
+inline V LoadPartialVec(const float* p, int n) {
+  V v = {};
   std::memcpy(&v, p, sizeof(float) * n);
   return v;
 }
-inline float SumV16(V16 v) {
+template <typename V>
+inline void StoreVec(float* p, V v) {
+  std::memcpy(p, &v, sizeof(v));
+}
+// Lanes summed in lane order.
+template <typename V>
+inline float SumVec(V v) {
   float s = 0.f;
-  for (int i = 0; i < 16; ++i) s += v[i];
+  for (int i = 0; i < kLanes<V>; ++i) s += v[i];
   return s;
 }
 

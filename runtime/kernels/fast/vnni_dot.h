@@ -18,8 +18,8 @@ __attribute__((target("avx512f,avx512vnni"), always_inline)) inline void DotU8S8
 
 // Both operands in registers (an s8 vector used against several u8 ones).
 __attribute__((target("avx512f,avx512vnni"), always_inline)) inline void DotU8S8(__m512i& acc,
-                                                                                __m512i u8,
-                                                                                __m512i s8) {
+                                                                                 __m512i u8,
+                                                                                 __m512i s8) {
   __asm__("vpdpbusd %2, %1, %0" : "+v"(acc) : "v"(u8), "v"(s8));
 }
 
