@@ -18,24 +18,19 @@ inline uint8_t QuantizeOne(float x, float inv) {
   return static_cast<uint8_t>(static_cast<int>(std::clamp(x * inv, 0.f, 255.f) + 0.5f));
 }
 
-// Channels [c0, c1) of pixels [p0, p1).
-void QuantizePortable(const ConvShape& s, const float* in, float inv, size_t p0, size_t p1, int c0,
-                      int c1, uint8_t* in_q) {
+// Pixels [p0, p1), their padding channels set to 0.
+void QuantizePortable(const ConvShape& s, const float* in, float inv, size_t p0, size_t p1,
+                      uint8_t* in_q) {
   const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
+  const int c4 = s.int8_channels();
   constexpr int kBlock = 16;  // channels per pass: 16 read streams, 16-byte writes
-  for (int cb = c0; cb < c1; cb += kBlock) {
-    const int ce = std::min(cb + kBlock, c1);
+  for (int cb = 0; cb < s.in_channels; cb += kBlock) {
+    const int ce = std::min(cb + kBlock, s.in_channels);
     for (size_t i = p0; i < p1; ++i)
       for (int c = cb; c < ce; ++c)  // channel c of every image: [batch][H][W]
-        in_q[i * s.int8_channels() + c] = QuantizeOne(in[c * pixels + i], inv);
+        in_q[i * c4 + c] = QuantizeOne(in[c * pixels + i], inv);
   }
-}
-
-// The padding channels of pixels [p0, p1).
-void ZeroPadding(const ConvShape& s, size_t p0, size_t p1, uint8_t* in_q) {
-  const int c4 = s.int8_channels();
-  if (c4 == s.in_channels) return;
-  for (size_t i = p0; i < p1; ++i)
+  for (size_t i = p0; c4 > s.in_channels && i < p1; ++i)
     std::fill(in_q + i * c4 + s.in_channels, in_q + (i + 1) * c4, uint8_t{0});
 }
 
@@ -99,7 +94,7 @@ __attribute__((target("avx512f"))) void QuantizeAvx512(const ConvShape& s, const
       }
     }
   }
-  QuantizePortable(s, in, inv, i, p1, 0, channels, in_q);  // pixel tail
+  QuantizePortable(s, in, inv, i, p1, in_q);  // pixel tail
 }
 #endif
 
@@ -109,13 +104,9 @@ void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, si
                           uint8_t* in_q) {
   const float inv = 1.f / x_scale;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) {
-    QuantizeAvx512(s, in, inv, p0, p1, in_q);
-    return ZeroPadding(s, p0, p1, in_q);
-  }
+  if (Cpu().avx512) return QuantizeAvx512(s, in, inv, p0, p1, in_q);
 #endif
-  QuantizePortable(s, in, inv, p0, p1, 0, s.in_channels, in_q);
-  ZeroPadding(s, p0, p1, in_q);
+  QuantizePortable(s, in, inv, p0, p1, in_q);
 }
 
 }  // namespace hydra::fast
