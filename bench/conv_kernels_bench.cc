@@ -30,6 +30,17 @@ struct Data {
   std::vector<float> in, weight, bias, out, scratch, w_scale;
   std::vector<int8_t> qweight;
   std::vector<uint8_t> qscratch;
+  // The convs' epilogue: bias + ReLU.
+  ConvEpilogue Epilogue() const {
+    ConvEpilogue e;
+    e.bias = bias.data();
+    e.relu = true;
+    return e;
+  }
+  // The int8 conv's packed im2col matrix, after its pixel-major input.
+  uint8_t* Packed(const ConvShape& s) {
+    return qscratch.data() + size_t(s.int8_channels()) * s.batch * s.in_height * s.in_width;
+  }
 };
 
 Data MakeData(const ConvShape& s) {
@@ -59,9 +70,7 @@ void SetRate(benchmark::State& state, const ConvShape& s) {
 
 void ConvF32(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  ConvEpilogue e;
-  e.bias = d.bias.data();
-  e.relu = true;
+  const ConvEpilogue e = d.Epilogue();
   for (auto _ : state)
     fast::Conv2d(s, d.in.data(), d.weight.data(), e, d.scratch.data(), d.out.data());
   SetRate(state, s);
@@ -69,9 +78,7 @@ void ConvF32(benchmark::State& state, ConvShape s) {
 
 void ConvInt8(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  ConvEpilogue e;
-  e.bias = d.bias.data();
-  e.relu = true;
+  const ConvEpilogue e = d.Epilogue();
   for (auto _ : state)
     fast::Conv2dInt8(s, d.in.data(), d.qweight.data(), d.w_scale.data(), e, d.qscratch.data(),
                      d.out.data());
@@ -98,17 +105,13 @@ void Int8Quantize(benchmark::State& state, ConvShape s) {
 
 void Int8Im2col(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  const size_t input = d.in.size();
-  for (auto _ : state)
-    fast::Im2colU8Columns(s, d.qscratch.data(), 0, s.out_columns(), d.qscratch.data() + input);
+  for (auto _ : state) fast::Im2colU8Columns(s, d.qscratch.data(), 0, s.out_columns(), d.Packed(s));
 }
 
 void Int8Gemm(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  ConvEpilogue e;
-  e.bias = d.bias.data();
-  e.relu = true;
-  const uint8_t* packed = d.qscratch.data() + d.in.size();
+  const ConvEpilogue e = d.Epilogue();
+  const uint8_t* packed = d.Packed(s);
   for (auto _ : state)
     fast::GemmU8S8Panels(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
                          s.int8_patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
