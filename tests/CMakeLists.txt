@@ -26,8 +26,9 @@ endfunction()
 
 hydra_test(kernels_test cpp/kernels_test.cc)
 target_link_libraries(kernels_test PRIVATE hydra_rt)
-# The same tests with the fast kernels capped at each lower instruction set.
-foreach(level baseline avx2 avx512)
+# The same tests with the fast kernels capped at each lower instruction set
+# (an unrecognised cap means baseline).
+foreach(level baseline avx2 avx512 no-such-level)
   gtest_discover_tests(kernels_test TEST_SUFFIX ".${level}" DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "HYDRA_CPU=${level}")
 endforeach()

@@ -36,7 +36,7 @@ TEST(CpuFeatures, HonourTheHydraCpuCap) {
   EXPECT_TRUE(!f.avx512_vnni || f.avx512);
   const char* cap = std::getenv("HYDRA_CPU");
   const std::string level = cap ? cap : "";
-  if (level == "baseline") {
+  if (level == "baseline" || level == "no-such-level") {
     EXPECT_FALSE(f.avx2_fma || f.avx512 || f.avx512_vnni || f.dotprod);
     EXPECT_STREQ(f.name, "baseline");
   }
