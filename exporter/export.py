@@ -22,6 +22,7 @@ from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
 from exporter.quantize import DTYPES, blob_tensors
 from exporter.reference import random_inputs, write_reference
+from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
 from models.config import ModelConfig
 from models.policy import HydraPolicy, random_policy
 
@@ -48,29 +49,20 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
     return size, ref
 
 
-def save_checkpoint(policy: HydraPolicy, path):
-    """The exporter's own checkpoint: config + state_dict."""
-    torch.save({"config": policy.cfg.to_dict(), "state_dict": policy.state_dict()}, path)
-
-
-def load_checkpoint(path):
-    ckpt = torch.load(path, map_location="cpu")
-    policy = HydraPolicy(ModelConfig.from_dict(ckpt["config"]))
-    policy.load_state_dict(ckpt["state_dict"])
-    return policy.eval()
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--preset", help="seeded random policy of a preset layout: "
                      "authors_84, authors_128, authors_real, robomimic_bc_rnn, low_dim")
     src.add_argument("--config", help="model config JSON -> seeded random policy")
-    src.add_argument("--checkpoint", help="checkpoint written by save_checkpoint / training")
+    src.add_argument("--checkpoint", help="checkpoint written by training (models/checkpoint.py)")
     src.add_argument("--from", dest="source", nargs=2, metavar=("FAMILY", "CKPT"),
                      help="import a checkpoint: robomimic CKPT.pth or muse MODEL.pt")
     ap.add_argument("--facts", help="muse: JSON with cameras, low_dim, flush_horizon "
                     "(see exporter/import_muse.py)")
+    ap.add_argument(TRUST_FLAG, dest="trust_checkpoint", action="store_true",
+                    help="unpickle the checkpoint even if it names types other than weights: "
+                    "this runs any code in it; only for files you trust")
     ap.add_argument("--observations", help="record the reference over this npz (obs/<key>)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", required=True, help="blob path")
@@ -108,15 +100,15 @@ def _source_policy(ap, args):
     if args.source:
         family, path = args.source
         if family == "robomimic":
-            policy = import_robomimic(path)
+            policy = import_robomimic(path, trust=args.trust_checkpoint)
         elif family == "muse":
             if not args.facts:
                 ap.error("--from muse needs --facts FACTS.json")
-            policy = import_muse(path, args.facts)
+            policy = import_muse(path, args.facts, trust=args.trust_checkpoint)
         else:
             ap.error(f"--from: unknown family {family!r} (robomimic or muse)")
     elif args.checkpoint:
-        policy = load_checkpoint(args.checkpoint)
+        policy, _ = read_policy_checkpoint(args.checkpoint, args.trust_checkpoint)
     else:
         cfg = ModelConfig.preset(args.preset) if args.preset else \
             ModelConfig.from_json(open(args.config).read())

@@ -28,6 +28,7 @@ import torch
 
 from exporter.import_common import (check_keys, check_position_grid, cpu_state, load_module,
                                     prefixed_shapes, spatial_softmax_shapes, temperature)
+from models.checkpoint import read_checkpoint
 from models.config import CameraSpec, LowDimSpec, ModelConfig
 from models.policy import HydraPolicy
 
@@ -130,9 +131,9 @@ def expected_shapes(policy):
     return out
 
 
-def import_muse(path, facts_path):
+def import_muse(path, facts_path, trust=False):
     """Load a muse HYDRA model.pt into a HydraPolicy (eval mode)."""
-    ckpt = torch.load(path, map_location="cpu")
+    ckpt = read_checkpoint(path, trust)
     if not isinstance(ckpt, dict) or "model" not in ckpt:
         raise ValueError(f"muse checkpoint {path}: expected a dict with 'model' (a state_dict)")
     state = cpu_state(ckpt["model"])

@@ -13,6 +13,7 @@ import torch
 
 from exporter.import_common import (check_keys, check_position_grid, cpu_state, load_module,
                                     prefixed_shapes, spatial_softmax_shapes, temperature)
+from models.checkpoint import read_checkpoint
 from models.config import CameraSpec, LowDimSpec, ModelConfig
 from models.policy import HydraPolicy
 
@@ -135,9 +136,9 @@ def _temperature(ckpt_cfg, state):
     return temps.pop() if temps else 1.0
 
 
-def import_robomimic(path):
+def import_robomimic(path, trust=False):
     """Load a robomimic BC-RNN .pth into a HydraPolicy (eval mode)."""
-    ckpt = torch.load(path, map_location="cpu")
+    ckpt = read_checkpoint(path, trust)
     try:
         nets = ckpt["model"]
         nets = nets.get("nets", nets)

@@ -16,6 +16,7 @@ import argparse
 import csv
 import dataclasses
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Dict, Optional
@@ -24,6 +25,7 @@ import numpy as np
 import torch
 
 from models.augment import parse_noise
+from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint, save_policy_checkpoint
 from models.config import ModelConfig
 from models.datasets.convert import read_dataset
 from models.datasets.episode import DatasetError
@@ -54,6 +56,7 @@ class TrainOptions:
     out_dir: Optional[str] = None
     checkpoint_every: int = 0    # 0: only the final checkpoint
     resume: Optional[str] = None
+    trust_checkpoint: bool = False  # unpickle --resume without the allow-list
     export: bool = True          # write out_dir/policy.hblob + policy.href at the end
     reference_ticks: int = 24
     log_every: int = 50
@@ -144,15 +147,6 @@ class Distributed:
         return self.rank == 0
 
 
-def save_checkpoint(path, policy, optimizer, step, opts):
-    """Loadable by exporter.export.load_checkpoint (config + state_dict) and by --resume."""
-    tmp = f"{path}.tmp"
-    torch.save({"config": policy.cfg.to_dict(), "state_dict": policy.state_dict(),
-                "optimizer": optimizer.state_dict(), "step": step,
-                "options": dataclasses.asdict(opts)}, tmp)
-    os.replace(tmp, path)
-
-
 def reference_observations(episodes, ticks):
     """The first `ticks` steps of the first long-enough demo (None: the exporter's random ticks)."""
     for ep in episodes:
@@ -187,8 +181,8 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions):
     optimizer = torch.optim.Adam(policy.parameters(), lr=opts.lr)
     start = 0
     if opts.resume:
-        ckpt = torch.load(opts.resume, map_location="cpu")
-        policy.load_state_dict(ckpt["state_dict"])
+        resumed, ckpt = read_policy_checkpoint(opts.resume, opts.trust_checkpoint)
+        policy.load_state_dict(resumed.state_dict())
         optimizer.load_state_dict(ckpt["optimizer"])
         start = ckpt["step"]
     policy.to(dist.device)
@@ -217,8 +211,9 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions):
         done = step + 1 == opts.steps
         if opts.out_dir and dist.main and (done or (opts.checkpoint_every and
                                                     (step + 1) % opts.checkpoint_every == 0)):
-            save_checkpoint(os.path.join(opts.out_dir, f"checkpoint_{step + 1}.pt"),
-                            policy, optimizer, step + 1, opts)
+            save_policy_checkpoint(os.path.join(opts.out_dir, f"checkpoint_{step + 1}.pt"),
+                                   policy, optimizer=optimizer.state_dict(), step=step + 1,
+                                   options=dataclasses.asdict(opts))
     if bar:
         bar.close()
     policy = policy.cpu().eval()
@@ -260,6 +255,8 @@ def parse_args(argv=None):
     p.add_argument("--gripper-key", default=d.proprio.gripper)
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--resume", help="checkpoint to continue from")
+    p.add_argument(TRUST_FLAG, dest="trust_checkpoint", action="store_true",
+                   help="load --resume even if it names types other than weights (runs its code)")
     p.add_argument("--no-export", action="store_true")
     p.add_argument("--log-every", type=int, default=d.log_every)
     return p.parse_args(argv)
@@ -281,10 +278,14 @@ def main(argv=None):
         beta=a.beta, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
         sparse_noise=parse_noise(a.sparse_noise), controller=a.controller,
         proprio=proprio,
-        out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume,
+        out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume, trust_checkpoint=a.trust_checkpoint,
         export=not a.no_export, log_every=a.log_every)
     t0 = time.monotonic()
-    _, history = train(cfg, episodes, opts)
+    try:
+        _, history = train(cfg, episodes, opts)
+    except CheckpointError as e:
+        print(f"train: {e}", file=sys.stderr)
+        return 2
     if int(os.environ.get("RANK", "0")) == 0 and history:
         first, last = history[0]["losses"]["total"], history[-1]["losses"]["total"]
         print(f"{len(history)} steps in {time.monotonic() - t0:.1f} s: loss {first:.4g} -> {last:.4g}; "

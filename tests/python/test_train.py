@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from exporter.export import load_checkpoint
+from models.checkpoint import read_policy_checkpoint
 from models.datasets.episode import DatasetError
 from models.synthetic_demos import make_demos, task_config
 from models.train import TrainOptions, as_bc_rnn, label_episodes, train
@@ -53,7 +53,7 @@ def test_tiny_run_writes_checkpoint_losses_and_blob(tiny_run, demos):
     for name in ("checkpoint_300.pt", "losses.csv", "policy.hblob", "policy.href"):
         assert (out / name).stat().st_size > 0, name
     assert len((out / "losses.csv").read_text().splitlines()) == 301
-    restored = load_checkpoint(out / "checkpoint_300.pt")
+    restored, _ = read_policy_checkpoint(out / "checkpoint_300.pt")
     obs = {k: torch.from_numpy(v[None, :10]) for k, v in demos[0].obs.items()}
     with torch.no_grad():
         a, b = restored(obs)[0], policy(obs)[0]
