@@ -19,15 +19,29 @@ struct NamedShape {
   ConvShape shape;
 };
 
+// The encoder's convs at the authors' 84x84 layout and at their robot's
+// 216x288 crop (two cameras through one trunk: batch 2).
 const NamedShape kShapes[] = {
-    {"conv1", {3, 84, 84, 64, 7, 2, 3, 2}},          {"layer1", {64, 21, 21, 64, 3, 1, 1, 2}},
-    {"layer2.down", {64, 21, 21, 128, 3, 2, 1, 2}},  {"layer2", {128, 11, 11, 128, 3, 1, 1, 2}},
-    {"layer3.down", {128, 11, 11, 256, 3, 2, 1, 2}}, {"layer3", {256, 6, 6, 256, 3, 1, 1, 2}},
-    {"layer4.down", {256, 6, 6, 512, 3, 2, 1, 2}},   {"layer4", {512, 3, 3, 512, 3, 1, 1, 2}},
+    {"84/conv1", {3, 84, 84, 64, 7, 2, 3, 2}},
+    {"84/layer1", {64, 21, 21, 64, 3, 1, 1, 2}},
+    {"84/layer2.down", {64, 21, 21, 128, 3, 2, 1, 2}},
+    {"84/layer2", {128, 11, 11, 128, 3, 1, 1, 2}},
+    {"84/layer3.down", {128, 11, 11, 256, 3, 2, 1, 2}},
+    {"84/layer3", {256, 6, 6, 256, 3, 1, 1, 2}},
+    {"84/layer4.down", {256, 6, 6, 512, 3, 2, 1, 2}},
+    {"84/layer4", {512, 3, 3, 512, 3, 1, 1, 2}},
+    {"216x288/conv1", {3, 216, 288, 64, 7, 2, 3, 2}},
+    {"216x288/layer1", {64, 54, 72, 64, 3, 1, 1, 2}},
+    {"216x288/layer2.down", {64, 54, 72, 128, 3, 2, 1, 2}},
+    {"216x288/layer2", {128, 27, 36, 128, 3, 1, 1, 2}},
+    {"216x288/layer3.down", {128, 27, 36, 256, 3, 2, 1, 2}},
+    {"216x288/layer3", {256, 14, 18, 256, 3, 1, 1, 2}},
+    {"216x288/layer4.down", {256, 14, 18, 512, 3, 2, 1, 2}},
+    {"216x288/layer4", {512, 7, 9, 512, 3, 1, 1, 2}},
 };
 
 struct Data {
-  std::vector<float> in, weight, bias, out, scratch, w_scale;
+  std::vector<float> in, weight, bias, out, w_scale;
   std::vector<int8_t> qweight;
   std::vector<uint8_t> qscratch;
   // The convs' epilogue: bias + ReLU.
@@ -37,17 +51,14 @@ struct Data {
     e.relu = true;
     return e;
   }
-  // The int8 conv's packed im2col matrix, after its pixel-major input.
-  uint8_t* Packed(const ConvShape& s) {
-    return qscratch.data() + size_t(s.int8_channels()) * s.batch * s.in_height * s.in_width;
-  }
+  fast::Int8Scratch Int8Parts(const ConvShape& s) { return {s, qscratch.data()}; }
 };
 
 Data MakeData(const ConvShape& s) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(0.f, 1.f);
   Data d;
-  d.in.resize(size_t(s.in_channels) * s.batch * s.in_height * s.in_width);
+  d.in.resize(size_t(s.in_channels) * s.in_pixels());
   for (auto& v : d.in) v = u(rng);
   d.weight.resize(size_t(s.out_channels) * s.patch());
   for (auto& v : d.weight) v = u(rng) - 0.5f;
@@ -56,7 +67,6 @@ Data MakeData(const ConvShape& s) {
   d.bias.assign(s.out_channels, 0.1f);
   d.w_scale.assign(s.out_channels, 0.01f);
   d.out.resize(size_t(s.out_channels) * s.out_columns());
-  d.scratch.resize(fast::ConvScratchFloats(s));
   d.qscratch.resize(fast::ConvInt8ScratchBytes(s));
   return d;
 }
@@ -71,8 +81,7 @@ void SetRate(benchmark::State& state, const ConvShape& s) {
 void ConvF32(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
-  for (auto _ : state)
-    fast::Conv2d(s, d.in.data(), d.weight.data(), e, d.scratch.data(), d.out.data());
+  for (auto _ : state) fast::Conv2d(s, d.in.data(), d.weight.data(), e, d.out.data());
   SetRate(state, s);
 }
 
@@ -85,33 +94,25 @@ void ConvInt8(benchmark::State& state, ConvShape s) {
   SetRate(state, s);
 }
 
-// The fp32 conv's im2col phase.
-void F32Im2col(benchmark::State& state, ConvShape s) {
-  Data d = MakeData(s);
-  float* row =
-      d.scratch.data() + size_t(s.patch()) * fast::GemmPanels(s.out_columns()) * fast::kGemmPanel;
-  for (auto _ : state) fast::Im2colRows(s, d.in.data(), 0, s.patch(), d.scratch.data(), row);
-}
-
 // The int8 conv's phases: input quantization, im2col, GEMM.
 void Int8Quantize(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  const size_t pixels = size_t(s.batch) * s.in_height * s.in_width;
   for (auto _ : state) {
     const float scale = U8Scale(d.in.size(), d.in.data());
-    fast::QuantizeToPixelMajor(s, d.in.data(), scale, 0, pixels, d.qscratch.data());
+    fast::QuantizeToPixelMajor(s, d.in.data(), scale, 0, s.in_pixels(), d.Int8Parts(s).in_q);
   }
 }
 
 void Int8Im2col(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
-  for (auto _ : state) fast::Im2colU8Columns(s, d.qscratch.data(), 0, s.out_columns(), d.Packed(s));
+  const fast::Int8Scratch parts = d.Int8Parts(s);
+  for (auto _ : state) fast::Im2colU8Columns(s, parts.in_q, 0, s.out_columns(), parts.packed);
 }
 
 void Int8Gemm(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
-  const uint8_t* packed = d.Packed(s);
+  const uint8_t* packed = d.Int8Parts(s).packed;
   for (auto _ : state)
     fast::GemmU8S8Panels(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
                          s.int8_patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
@@ -123,7 +124,6 @@ int Register() {
   for (const NamedShape& n : kShapes) {
     const std::string name = n.name;
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
-    benchmark::RegisterBenchmark(("f32/im2col/" + name).c_str(), F32Im2col, n.shape);
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
     benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);

@@ -6,6 +6,7 @@ import torch
 import torch.nn as nn
 
 from exporter.blob_format import read_blob
+from exporter.conv_layout import unblock_conv_weight
 from models.config import ModelConfig
 from models.policy import HydraPolicy
 
@@ -15,7 +16,7 @@ def _set(param, array):
 
 
 def _conv_bn(conv, bn, weight, bias):
-    _set(conv.weight, weight)
+    _set(conv.weight, unblock_conv_weight(weight))
     bn.weight.data.fill_(1.0)
     _set(bn.bias, bias)
     bn.running_mean.zero_()

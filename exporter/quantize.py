@@ -10,6 +10,7 @@ f32. Activations are
 quantized per tensor at run time by the runtime (dynamic), so no calibration
 data is needed.
 
+f32 conv weights are blocked by 16 output channels (exporter/conv_layout.py);
 int8 conv weights are stored output-channel-major with the input channel
 fastest, [Cout, kh, kw, Cin4], Cin4 = Cin rounded up to 4 with zero weights
 (the first conv's 3 colours become 4), so groups of 4 depth bytes are 4
@@ -17,6 +18,7 @@ channels of one pixel (the runtime's VNNI im2col reads them as one word)."""
 import numpy as np
 
 from exporter.blob_format import Tensor, read_blob, write_blob
+from exporter.conv_layout import block_conv_weight, unblock_conv_weight
 
 DTYPES = ("f32", "f16", "int8")
 
@@ -53,6 +55,8 @@ def blob_tensors(tensors, dtype="f32"):
                     np.pad(arr, ((0, 0), (0, pad), (0, 0), (0, 0))).transpose(0, 2, 3, 1))
             q, scales = quantize_per_row(arr)
             out.append(Tensor(name, q, scales=scales, axis=0))
+        elif arr.ndim == 4:  # an f32 conv weight: the runtime's blocked layout
+            out.append(Tensor(name, block_conv_weight(arr)))
         else:
             out.append(Tensor(name, arr))
     return out
@@ -63,5 +67,5 @@ def quantize_blob(src, dst, dtype="int8"):
     config, tensors = read_blob(src)
     if any(a.dtype != np.float32 for a in tensors.values()):
         raise ValueError(f"{src}: already quantized")
-    return write_blob(dst, config, blob_tensors({k: np.array(v) for k, v in tensors.items()},
-                                                dtype))
+    floats = {k: unblock_conv_weight(v) if v.ndim == 4 else np.array(v) for k, v in tensors.items()}
+    return write_blob(dst, config, blob_tensors(floats, dtype))

@@ -7,11 +7,12 @@ target_include_directories(hydra_util PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMA
 
 # hydra_rt: the policy runtime (blob, arena, kernels, network, preprocessing).
 set(HYDRA_FAST_KERNELS
-  kernels/fast/gemm_f32.cc
-  kernels/fast/conv2d_im2col.cc
+  kernels/fast/conv2d_direct.cc
+  kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
   kernels/fast/pixel_major_quantize.cc
+  kernels/fast/nhwc_transpose.cc
   kernels/fast/u8_im2col.cc
   kernels/fast/gemm_u8s8_portable.cc
   kernels/fast/gemm_u8s8_vnni.cc

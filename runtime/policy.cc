@@ -84,7 +84,7 @@ Status Policy::Init(const PolicyOptions& options) {
   reference_ = options.reference_kernels;
   const int workers = reference_ ? 1 : options.threads;
   program_ = std::make_unique<Program>();
-  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, workers, program_.get()));
+  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_.get()));
   pool_ = std::make_unique<WorkerPool>(workers);
   const std::vector<BufferLifetime> life = Lifetimes(*program_);
   const ArenaPlan plan = PlanArena(life, kAlign);
@@ -198,7 +198,7 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
     switch (op.kind) {
       case OpKind::kPreprocess:
         PreprocessFrame(config_.cameras[op.index], config_.image_scale, obs.images[op.index],
-                        Resolve(op.scratch.buffer, 0), y, op.rows);
+                        Resolve(op.scratch.buffer, 0), y);
         break;
       case OpKind::kConv: {
         ConvEpilogue e;
@@ -214,21 +214,21 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
         else if (reference_)
           ref::Conv2d(op.conv, x, op.weight, e, y);
         else
-          ParallelConv(pool_.get(), op.conv, x, op.weight, e, Resolve(op.scratch.buffer, 0), y);
+          ParallelConv(pool_.get(), op.conv, x, op.weight, e, y);
         break;
       }
       case OpKind::kMaxPool:
         if (reference_)
-          ref::MaxPool2d(op.channels, op.height, op.width, 3, 2, 1, x, y);
+          ref::MaxPool2d(op.index, op.height, op.width, op.channels, 3, 2, 1, x, y);
         else
-          fast::MaxPool3x3s2(op.channels, op.height, op.width, Resolve(op.scratch.buffer, 0), x, y);
+          ParallelMaxPool3x3s2(pool_.get(), op.index, op.height, op.width, op.channels, x, y);
         break;
       case OpKind::kSpatialSoftmax:
         if (reference_)
-          ref::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
+          ref::SpatialSoftmax(op.channels, op.height, op.width, op.rows,
                               config_.keypoint_temperature, x, op.weight, op.bias, y);
         else
-          fast::SpatialSoftmax(op.channels, op.height, op.width, op.cols, op.rows,
+          fast::SpatialSoftmax(op.channels, op.height, op.width, op.rows,
                                config_.keypoint_temperature, x, op.weight, op.bias,
                                Resolve(op.scratch.buffer, 0), y);
         break;

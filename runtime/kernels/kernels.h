@@ -1,8 +1,9 @@
 // Kernel signatures. Every op has a reference version (hydra::ref, plain
 // loops, one op per file under reference/) and, where speed matters, a fast
 // version (hydra::fast) that tests hold to the reference on odd shapes.
-// Tensors are dense float32: feature maps [C][batch][H][W] (batch = images of
-// a shared trunk, run in one pass), weights row-major.
+// Feature maps are dense float32 NHWC: [batch][H][W][C], channels fastest
+// (batch = images of a shared trunk, run in one pass); other weights
+// row-major.
 #pragma once
 
 #include <cstddef>
@@ -17,33 +18,48 @@ struct ConvShape {
   int out_height() const { return (in_height + 2 * pad - kernel) / stride + 1; }
   int out_width() const { return (in_width + 2 * pad - kernel) / stride + 1; }
   int patch() const { return in_channels * kernel * kernel; }             // GEMM depth
-  int out_columns() const { return batch * out_height() * out_width(); }  // GEMM N
+  int out_columns() const { return batch * out_height() * out_width(); }  // output pixels
+  size_t in_pixels() const { return static_cast<size_t>(batch) * in_height * in_width; }
   // int8 convs: input channels padded with zeros to a multiple of 4 (whole
   // 4-byte groups), and the GEMM depth over them.
   int int8_channels() const { return (in_channels + 3) / 4 * 4; }
   int int8_patch() const { return int8_channels() * kernel * kernel; }
 };
 
-// out = act(conv(in, weight) + bias [+ residual]); weight [Cout, Cin, k, k].
-// The residual has the output's layout.
+// fp32 conv weights are blocked by 16 output channels, input channel next:
+// [Cout / 16][k][k][Cin][16], a [Cout / 16, k, k, Cin * 16] tensor (element (o, i, ky, kx) of the
+// [Cout, Cin, k, k] tensor at (((o / 16 * k + ky) * k + kx) * Cin + i) * 16 + o % 16), so the 16
+// weights one input value meets are one contiguous vector. Cout must be a multiple of 16 (every
+// ResNet-18 conv is).
+constexpr int kConvBlock = 16;
+inline size_t ConvWeightIndex(const ConvShape& s, int o, int i, int ky, int kx) {
+  const int k = s.kernel;
+  return ((static_cast<size_t>(o / kConvBlock) * k + ky) * k * s.in_channels +
+          static_cast<size_t>(kx) * s.in_channels + i) *
+             kConvBlock +
+         o % kConvBlock;
+}
+
+// out = act(conv(in, weight) + bias [+ residual]). The residual has the
+// output's layout.
 struct ConvEpilogue {
   const float* bias = nullptr;      // [Cout]
-  const float* residual = nullptr;  // [Cout, OH, OW] or nullptr
+  const float* residual = nullptr;  // [batch, OH, OW, Cout] or nullptr
   bool relu = false;
 };
 
 namespace ref {
 
+// `weight` in the blocked layout above.
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
             float* out);
-void MaxPool2d(int channels, int height, int width, int kernel, int stride, int pad,
+void MaxPool2d(int images, int height, int width, int channels, int kernel, int stride, int pad,
                const float* in, float* out);
-// 1x1 conv to K maps, softmax(. / temperature) over H*W, expected (x, y)
-// on linspace(-1, 1) grids; out[2k] = x_k, out[2k + 1] = y_k. Channel c of
-// the image is the H*W plane at in + c * channel_stride.
-void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
-                    float temperature, const float* in, const float* weight, const float* bias,
-                    float* out);
+// 1x1 conv of one [H][W][C] image to K maps, softmax(. / temperature) over
+// H*W, expected (x, y) on linspace(-1, 1) grids; out[2k] = x_k,
+// out[2k + 1] = y_k. `weight` is [K, C].
+void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
+                    const float* in, const float* weight, const float* bias, float* out);
 // y[n] = sum_k w[n, k] x[k] + b[n]; b may be nullptr.
 void Linear(int n, int k, const float* w, const float* b, const float* x, float* y);
 // One LSTM cell on gates = W [x; h] + b (PyTorch gate order i, f, g, o);
@@ -70,60 +86,67 @@ void LinearInt8(int n, int k, const int8_t* w, const float* w_scale, const float
 
 namespace fast {
 
-// Gemm's B is packed panel-major: panel p holds columns [32p, 32p + 32) as
-// k rows of 32 floats (B[k][32p + j] at b[(p * K + k) * 32 + j]); columns past
-// N are padding whose values never reach C.
-constexpr int kGemmPanel = 32;
-inline int GemmPanels(int n) { return (n + kGemmPanel - 1) / kGemmPanel; }
-// C[M, N] = A[M, K] B[K, N] + bias[m] [+ R[M, N]], optional ReLU; A, C, R
-// row-major.
-void Gemm(int m, int n, int k, const float* a, const float* b_packed, const ConvEpilogue& e,
-          float* c);
-// Rows [row0, row1) x column panels [panel0, panel1) of the same product;
-// any split gives bitwise the same C.
-void GemmF32Panels(int row0, int row1, int panel0, int panel1, int n, int k, const float* a,
-                   const float* b_packed, const ConvEpilogue& e, float* c);
-// Conv as im2col + Gemm. Scratch: the packed im2col matrix followed by one
-// row buffer per worker.
-size_t ConvScratchFloats(const ConvShape& s, int workers = 1);
-// im2col rows [row0, row1) of the GEMM depth into the packed matrix at
-// `scratch`, using `row_buffer` (out_columns() floats).
-void Im2colRows(const ConvShape& s, const float* in, int row0, int row1, float* scratch,
-                float* row_buffer);
-// Single-threaded conv: Im2colRows over all rows, then Gemm.
+// Direct conv (no im2col): tiles of output pixels x output-channel vectors
+// accumulated in registers over the taps and input channels, on the
+// machine's vector width. Output pixels [p0, p1) (over batch x OH x OW) x
+// channel blocks [block0, block1) of 16; every output element is the same
+// dot product (taps in (ky, kx) order, channels innermost) whatever the
+// ranges, so any split gives bitwise the same output. Cin <= 512.
+constexpr int kDirectConvMaxChannels = 512;
+void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
+                 int p0, int p1, int block0, int block1, float* out);
+// The whole conv on one thread.
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
-            float* scratch, float* out);
+            float* out);
+
 void Linear(int n, int k, const float* w, const float* b, const float* x, float* y);
 // Rows [row0, row1) of Linear; row0 a multiple of 4 keeps every split bitwise
 // identical to the whole.
 void LinearRows(int row0, int row1, int k, const float* w, const float* b, const float* x,
                 float* y);
 
-// ref::MaxPool2d with kernel 3, stride 2, pad 1; `row_max` holds `width`
-// floats.
-void MaxPool3x3s2(int planes, int height, int width, float* row_max, const float* in, float* out);
+// ref::MaxPool2d with kernel 3, stride 2, pad 1, output rows [row0, row1)
+// (over images x OH).
+void MaxPool3x3s2Rows(int height, int width, int channels, int row0, int row1, const float* in,
+                      float* out);
 // ref::SpatialSoftmax with the keypoint conv computed once into `logits`
 // (keypoints * height * width floats).
-void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
-                    float temperature, const float* in, const float* weight, const float* bias,
-                    float* logits, float* out);
+void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
+                    const float* in, const float* weight, const float* bias, float* logits,
+                    float* out);
 
 // Rows [row0, row1) of ref::LinearF16 (same products, fixed order per row).
 void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
                    float* y);
 
-// int8 conv (same arithmetic as ref::Conv2dInt8): the input is quantized to
-// uint8 in pixel-major layout [batch][H][W][C4] (C4 = int8_channels(), the
-// padding channels 0), im2col'd with depth order (ky, kx, c) into panels of
-// 32 columns x 4 depth bytes (VNNI order: byte t of column j at
+// int8 conv (same arithmetic as ref::Conv2dInt8): the NHWC input is
+// quantized to uint8 [batch][H][W][C4] (C4 = int8_channels(), the padding
+// channels 0), im2col'd with depth order (ky, kx, c) into panels of 32
+// columns x 4 depth bytes (VNNI order: byte t of column j at
 // ((p * K/4 + q) * 32 + j % 32) * 4 + t for depth 4q + t, p = j / 32,
 // K = int8_patch()), then multiplied with AVX-512 VNNI (else AVX2) or aarch64
-// SDOT where present.
+// SDOT where present, into a channel-major [Cout][pixels] product that
+// TransposeToNhwc turns into the output.
+constexpr int kGemmPanel = 32;
+inline int GemmPanels(int n) { return (n + kGemmPanel - 1) / kGemmPanel; }
 size_t ConvInt8ScratchBytes(const ConvShape& s);
-// Pixels [p0, p1) (over batch x H x W) of the float input into the
-// pixel-major uint8 copy.
+// The int8 conv's scratch: the channel-major product (Cout x pixels
+// floats), the quantized input, then the packed panels.
+struct Int8Scratch {
+  static size_t ProductBytes(const ConvShape& s) {
+    return (sizeof(float) * s.out_channels * s.out_columns() + 63) / 64 * 64;
+  }
+  Int8Scratch(const ConvShape& s, uint8_t* scratch);
+  float* product;
+  uint8_t *in_q, *packed;
+};
+// Pixels [p0, p1) (over batch x H x W) of the float input into the uint8 copy.
 void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, size_t p0, size_t p1,
                           uint8_t* in_q);
+// Pixels [p0, p1) of out[p][c] = act(chw[c][p] + residual[p][c]) for the
+// `channels` x `pixels` matrix `chw` (e.bias is not used: it is in chw).
+void TransposeToNhwc(int channels, int pixels, const float* chw, const ConvEpilogue& e, int p0,
+                     int p1, float* out);
 // Output columns [j0, j1) of the packed im2col matrix from the uint8 input.
 void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed);
 // Output rows [row0, row1) x column panels [panel0, panel1) of the GEMM

@@ -7,17 +7,28 @@
 namespace hydra {
 namespace {
 
-constexpr int kGemmRowBlock = 6;  // the fp32 GEMM's tile height
 constexpr int kInt8RowBlock = 8;  // the int8 GEMM's
 // Convs with this many column panels per worker split the GEMM by columns.
 constexpr int kPanelsPerWorker = 4;
 constexpr int kLinearRowBlock = 4;
 
+// fp32 convs split their output pixels when each worker gets this many
+// (whole tiles of every ISA's height), else their channel blocks (in pairs:
+// the AVX-512 tile is two blocks wide).
+constexpr int kPixelAlign = 24;
+constexpr int kPixelsPerWorker = 2 * kPixelAlign;
+
 struct ConvJob {
   const ConvShape* s;
   const float *in, *weight;
   const ConvEpilogue* e;
-  float *scratch, *out;
+  float* out;
+};
+
+struct MaxPoolJob {
+  int height, width, channels, rows;
+  const float* in;
+  float* out;
 };
 
 struct LinearJob {
@@ -41,7 +52,7 @@ struct ConvInt8Job {
   const int8_t* weight;
   const float* w_scale;
   const ConvEpilogue* e;
-  uint8_t *in_q, *packed;
+  fast::Int8Scratch parts;
   size_t input;
   float x_scale;
   float partial_max[kMaxWorkers];
@@ -59,6 +70,13 @@ struct LinearInt8Job {
   float* y;
 };
 
+// The GEMM's part of an int8 conv epilogue; the transpose adds the rest.
+ConvEpilogue BiasOnly(const ConvEpilogue& e) {
+  ConvEpilogue b;
+  b.bias = e.bias;
+  return b;
+}
+
 }  // namespace
 
 void SplitRange(int total, int align, int index, int count, int* begin, int* end) {
@@ -72,33 +90,31 @@ void SplitRange(int total, int align, int index, int count, int* begin, int* end
 }
 
 void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const float* weight,
-                  const ConvEpilogue& e, float* scratch, float* out) {
-  ConvJob job{&s, in, weight, &e, scratch, out};
+                  const ConvEpilogue& e, float* out) {
+  ConvJob job{&s, in, weight, &e, out};
   pool->Run(
       [](void* ctx, int i, int n) {
         const ConvJob& j = *static_cast<ConvJob*>(ctx);
-        const int cols = j.s->out_columns();
-        float* row = j.scratch +
-                     static_cast<size_t>(j.s->patch()) * fast::GemmPanels(cols) * fast::kGemmPanel +
-                     static_cast<size_t>(i) * cols;
-        int r0, r1;
-        SplitRange(j.s->patch(), 1, i, n, &r0, &r1);
-        fast::Im2colRows(*j.s, j.in, r0, r1, j.scratch, row);
+        const int pixels = j.s->out_columns(), blocks = j.s->out_channels / kConvBlock;
+        int p0 = 0, p1 = pixels, b0 = 0, b1 = blocks;
+        if (pixels >= kPixelsPerWorker * n)
+          SplitRange(pixels, kPixelAlign, i, n, &p0, &p1);
+        else
+          SplitRange(blocks, 2, i, n, &b0, &b1);
+        fast::Conv2dRange(*j.s, j.in, j.weight, *j.e, p0, p1, b0, b1, j.out);
       },
       &job);
+}
+
+void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,
+                          const float* in, float* out) {
+  MaxPoolJob job{height, width, channels, images * ((height - 1) / 2 + 1), in, out};
   pool->Run(
       [](void* ctx, int i, int n) {
-        const ConvJob& j = *static_cast<ConvJob*>(ctx);
-        const int columns = j.s->out_columns(), panels = fast::GemmPanels(columns);
-        // Enough panels: each worker multiplies its own (they stay in its
-        // cache); else all panels, split by weight rows.
-        int r0 = 0, r1 = j.s->out_channels, p0 = 0, p1 = panels;
-        if (panels >= kPanelsPerWorker * n)
-          SplitRange(panels, 1, i, n, &p0, &p1);
-        else
-          SplitRange(j.s->out_channels, kGemmRowBlock, i, n, &r0, &r1);
-        fast::GemmF32Panels(r0, r1, p0, p1, columns, j.s->patch(), j.weight, j.scratch, *j.e,
-                            j.out);
+        const auto& j = *static_cast<MaxPoolJob*>(ctx);
+        int r0, r1;
+        SplitRange(j.rows, 1, i, n, &r0, &r1);
+        fast::MaxPool3x3s2Rows(j.height, j.width, j.channels, r0, r1, j.in, j.out);
       },
       &job);
 }
@@ -131,17 +147,9 @@ void ParallelLinearF16(WorkerPool* pool, int n, int k, const uint16_t* w, const 
 
 void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, const int8_t* weight,
                       const float* w_scale, const ConvEpilogue& e, uint8_t* scratch, float* out) {
-  ConvInt8Job job{};
-  job.s = &s;
-  job.in = in;
-  job.weight = weight;
-  job.w_scale = w_scale;
-  job.e = &e;
-  job.out = out;
-  const size_t input_pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
-  job.input = s.in_channels * input_pixels;
-  job.in_q = scratch;
-  job.packed = scratch + s.int8_channels() * input_pixels;
+  ConvInt8Job job{
+      &s,  in, weight, w_scale, &e, fast::Int8Scratch(s, scratch), s.in_channels * s.in_pixels(),
+      0.f, {}, out};
   // Per-tensor scale: partial maxima per worker, combined in a fixed order.
   pool->Run(
       [](void* ctx, int i, int n) {
@@ -158,10 +166,9 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
         // Pixel ranges cut at multiples of 64 keep each worker's bytes on its own cache lines.
-        const int pixels = j.s->batch * j.s->in_height * j.s->in_width;
         int p0, p1;
-        SplitRange(pixels, 64, i, n, &p0, &p1);
-        fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, p0, p1, j.in_q);
+        SplitRange(static_cast<int>(j.s->in_pixels()), 64, i, n, &p0, &p1);
+        fast::QuantizeToPixelMajor(*j.s, j.in, j.x_scale, p0, p1, j.parts.in_q);
       },
       &job);
   const int panels = fast::GemmPanels(s.out_columns());
@@ -172,29 +179,39 @@ void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, con
           auto& j = *static_cast<ConvInt8Job*>(ctx);
           int p0, p1;
           SplitRange(fast::GemmPanels(j.s->out_columns()), 1, i, n, &p0, &p1);
-          fast::Im2colGemmU8S8Panels(*j.s, j.in_q, p0, p1, j.weight, j.w_scale, j.x_scale, *j.e,
-                                     j.packed, j.out);
+          fast::Im2colGemmU8S8Panels(*j.s, j.parts.in_q, p0, p1, j.weight, j.w_scale, j.x_scale,
+                                     BiasOnly(*j.e), j.parts.packed, j.parts.product);
         },
         &job);
-    return;
+  } else {
+    // Few columns: pack them all, then split the weight rows.
+    pool->Run(
+        [](void* ctx, int i, int n) {
+          auto& j = *static_cast<ConvInt8Job*>(ctx);
+          int j0, j1;  // 16-column blocks: whole cache lines of the packed panels
+          SplitRange(j.s->out_columns(), 16, i, n, &j0, &j1);
+          fast::Im2colU8Columns(*j.s, j.parts.in_q, j0, j1, j.parts.packed);
+        },
+        &job);
+    pool->Run(
+        [](void* ctx, int i, int n) {
+          auto& j = *static_cast<ConvInt8Job*>(ctx);
+          int r0, r1;
+          SplitRange(j.s->out_channels, kInt8RowBlock, i, n, &r0, &r1);
+          const int columns = j.s->out_columns();
+          fast::GemmU8S8Panels(r0, r1, 0, fast::GemmPanels(columns), columns, j.s->int8_patch(),
+                               j.weight, j.parts.packed, j.w_scale, j.x_scale, BiasOnly(*j.e),
+                               j.parts.product);
+        },
+        &job);
   }
-  // Few columns: pack them all, then split the weight rows.
   pool->Run(
       [](void* ctx, int i, int n) {
         auto& j = *static_cast<ConvInt8Job*>(ctx);
-        int j0, j1;  // 16-column blocks: whole cache lines of the packed panels
-        SplitRange(j.s->out_columns(), 16, i, n, &j0, &j1);
-        fast::Im2colU8Columns(*j.s, j.in_q, j0, j1, j.packed);
-      },
-      &job);
-  pool->Run(
-      [](void* ctx, int i, int n) {
-        auto& j = *static_cast<ConvInt8Job*>(ctx);
-        int r0, r1;
-        SplitRange(j.s->out_channels, kInt8RowBlock, i, n, &r0, &r1);
-        const int columns = j.s->out_columns();
-        fast::GemmU8S8Panels(r0, r1, 0, fast::GemmPanels(columns), columns, j.s->int8_patch(),
-                             j.weight, j.packed, j.w_scale, j.x_scale, *j.e, j.out);
+        int p0, p1;
+        SplitRange(j.s->out_columns(), 16, i, n, &p0, &p1);
+        fast::TransposeToNhwc(j.s->out_channels, j.s->out_columns(), j.parts.product, *j.e, p0, p1,
+                              j.out);
       },
       &job);
 }

@@ -12,9 +12,10 @@ namespace hydra {
 // multiples of `align`.
 void SplitRange(int total, int align, int index, int count, int* begin, int* end);
 
-// `scratch` holds fast::ConvScratchFloats(s, pool->workers()) floats.
 void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const float* weight,
-                  const ConvEpilogue& e, float* scratch, float* out);
+                  const ConvEpilogue& e, float* out);
+void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,
+                          const float* in, float* out);
 void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float* b, const float* x,
                     float* y);
 

@@ -25,7 +25,7 @@ struct Slot {
 };
 
 enum class OpKind {
-  kPreprocess,      // camera frame -> CHW float (OpenCV)
+  kPreprocess,      // camera frame -> HWC float (OpenCV)
   kConv,            // conv + bias [+ residual] [+ ReLU]
   kMaxPool,         // 3x3 / 2, pad 1
   kSpatialSoftmax,  // -> 2K keypoint coordinates
@@ -45,8 +45,7 @@ struct Op {
   Slot quant_scratch;  // int8 ops: the quantized input (bytes)
   ConvShape conv{};
   Activation act = Activation::kNone;
-  // linear / LSTM: weight rows and columns; preprocess: rows = plane stride;
-  // spatial softmax: rows = keypoints, cols = channel stride
+  // linear / LSTM: weight rows and columns; spatial softmax: rows = keypoints
   int rows = 0, cols = 0;
   // Weights: exactly one of f32, int8 (per-row scales) or f16 (linear only).
   const float* weight = nullptr;
@@ -56,9 +55,9 @@ struct Op {
   const int32_t* row_sums = nullptr;  // int8 linear: sum of each weight row
   bool unsigned_input = false;        // int8 linear: the input follows a ReLU
   const float* bias = nullptr;
-  const float* aux = nullptr;               // waypoint std
-  int index = 0;                            // camera, low-dim input or LSTM layer
-  int height = 0, width = 0, channels = 0;  // maxpool (channels x batch) / softmax input
+  const float* aux = nullptr;  // waypoint std
+  int index = 0;               // camera, low-dim input, LSTM layer or (max pool) images
+  int height = 0, width = 0, channels = 0;  // maxpool / softmax input
 };
 
 struct Program {
@@ -76,6 +75,6 @@ struct Program {
 // the exact shape and finite; weight matrices may be f32 or int8 (per-row
 // scales), everything else f32. A tensor the config does not use is an
 // error too (naming it).
-Status BuildProgram(const ModelConfig& config, const Blob& blob, int workers, Program* program);
+Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program);
 
 }  // namespace hydra

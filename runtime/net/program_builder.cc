@@ -9,8 +9,7 @@ namespace {
 
 class Builder {
  public:
-  Builder(const ModelConfig& c, const Blob& blob, int workers, Program* p)
-      : c_(c), blob_(blob), workers_(workers), p_(p) {}
+  Builder(const ModelConfig& c, const Blob& blob, Program* p) : c_(c), blob_(blob), p_(p) {}
 
   Status Build() {
     x_ = NewBuffer(c_.input_dim());
@@ -126,13 +125,20 @@ class Builder {
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
     Op op;
     op.kind = OpKind::kConv;
-    // f32 weights are [Cout, Cin, k, k]; int8 ones [Cout, k, k, Cin padded to 4] (kernels.h).
+    // f32 weights are blocked, [Cout / 16, k, k, Cin * 16]; int8 ones [Cout, k, k, Cin padded
+    // to 4] (kernels.h).
     const TensorView* t = blob_.Find(name + ".weight");
     const bool int8 = t != nullptr && t->dtype == DType::kI8;
+    if (!int8 && (s.out_channels % kConvBlock != 0 || s.in_channels > fast::kDirectConvMaxChannels))
+      return Status(StatusCode::kUnsupported,
+                    "conv '" + name + "': " + std::to_string(s.out_channels) + " -> " +
+                        std::to_string(s.in_channels) +
+                        " channels; f32 convs need Cout a multiple of 16 and Cin <= 512");
     HYDRA_RETURN_IF_ERROR(
         Matrix(name + ".weight",
                int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
-                    : std::vector<int64_t>{s.out_channels, s.in_channels, s.kernel, s.kernel},
+                    : std::vector<int64_t>{s.out_channels / kConvBlock, s.kernel, s.kernel,
+                                           s.in_channels * kConvBlock},
                &op));
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
@@ -142,8 +148,7 @@ class Builder {
     op.residual = residual;
     op.act = relu ? Activation::kRelu : Activation::kNone;
     op.out = *out;
-    op.scratch = NewBuffer(op.qweight ? FloatsFor(fast::ConvInt8ScratchBytes(s))
-                                      : fast::ConvScratchFloats(s, workers_));
+    if (op.qweight) op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
     p_->ops.push_back(op);
     return Status::Ok();
   }
@@ -156,7 +161,7 @@ class Builder {
     const CameraConfig& c0 = c_.cameras[cams[0]];
     const std::string p = "encoder" + std::to_string(trunk);
     const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
-    const Slot image = NewBuffer(3 * nb * plane);
+    const Slot image = NewBuffer(3 * nb * plane);  // NHWC, like every feature map
     std::string names;
     for (int b = 0; b < nb; ++b) {
       const CameraConfig& cc = c_.cameras[cams[b]];
@@ -164,8 +169,7 @@ class Builder {
       stage_ = Stage("preprocess:" + cc.name);
       Op& op = Emit(OpKind::kPreprocess);
       op.index = cams[b];
-      op.out = Slot{image.buffer, static_cast<int>(b * plane)};
-      op.rows = static_cast<int>(nb * plane);
+      op.out = Slot{image.buffer, static_cast<int>(b * 3 * plane)};
       op.scratch = NewBuffer(3 * plane);
     }
     stage_ = Stage("encoder:" + names);
@@ -181,10 +185,10 @@ class Builder {
       Op& op = Emit(OpKind::kMaxPool);
       op.in = cur;
       op.out = pooled;
-      op.channels = 64 * nb;
+      op.index = nb;
+      op.channels = 64;
       op.height = h;
       op.width = w;
-      op.scratch = NewBuffer(w);  // the fast kernel's row maxima
       cur = pooled;
       h = ph;
       w = pw;
@@ -223,13 +227,12 @@ class Builder {
       Op& op = Emit(OpKind::kSpatialSoftmax);
       op.weight = kw;
       op.bias = kb;
-      op.in = Slot{cur.buffer, b * h * w};
+      op.in = Slot{cur.buffer, b * h * w * 512};
       op.out = kp;
       op.channels = 512;
       op.height = h;
       op.width = w;
       op.rows = k;
-      op.cols = nb * h * w;
       op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);  // the fast kernel's logits
       if (feature)
         HYDRA_RETURN_IF_ERROR(
@@ -399,7 +402,6 @@ class Builder {
 
   const ModelConfig& c_;
   const Blob& blob_;
-  const int workers_;
   Program* p_;
   Slot x_;
   int stage_ = 0;
@@ -408,9 +410,9 @@ class Builder {
 
 }  // namespace
 
-Status BuildProgram(const ModelConfig& config, const Blob& blob, int workers, Program* program) {
+Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program) {
   *program = Program();
-  return Builder(config, blob, workers, program).Build();
+  return Builder(config, blob, program).Build();
 }
 
 }  // namespace hydra

@@ -20,21 +20,21 @@ Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
   return Status::Ok();
 }
 
-void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& f,
-                     float* hwc_scratch, float* chw_out, size_t plane_stride) {
+void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& f, float* scratch,
+                     float* hwc_out) {
   const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3;
   const cv::Mat frame(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.data), stride);
   const cv::Mat crop =
       frame(cv::Rect(cam.crop_left(), cam.crop_top(), cam.crop_width, cam.crop_height));
-  cv::Mat hwc(cam.crop_height, cam.crop_width, CV_32FC3, hwc_scratch);
-  crop.convertTo(hwc, CV_32F, image_scale);
-  cv::Mat planes[3] = {
-      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out),
-      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + plane_stride),
-      cv::Mat(cam.crop_height, cam.crop_width, CV_32FC1, chw_out + 2 * plane_stride)};
-  const int keep[] = {0, 0, 1, 1, 2, 2};
+  cv::Mat out(cam.crop_height, cam.crop_width, CV_32FC3, hwc_out);
+  if (!cam.swap_channels) {
+    crop.convertTo(out, CV_32F, image_scale);
+    return;
+  }
+  cv::Mat scaled(cam.crop_height, cam.crop_width, CV_32FC3, scratch);
+  crop.convertTo(scaled, CV_32F, image_scale);
   const int swap[] = {0, 2, 1, 1, 2, 0};
-  cv::mixChannels(&hwc, 1, planes, 3, cam.swap_channels ? swap : keep, 3);
+  cv::mixChannels(&scaled, 1, &out, 1, swap, 3);
 }
 
 }  // namespace hydra

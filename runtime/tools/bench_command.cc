@@ -1,6 +1,6 @@
 // hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--warmup N] [--threads T] [--control]
 //                [--json]
-// hydra-rt bench --peak [--json]   fp32 / int8 GEMM kernel throughput
+// hydra-rt bench --peak [--json]   fp32 FMA / direct conv / int8 GEMM throughput
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
 // costs (bench/control_bench.h).
@@ -15,6 +15,7 @@
 #include "control_bench.h"
 #include "hydra/policy.h"
 #include "kernels/fast/cpu_features.h"
+#include "kernels/fast/fma_peak.h"
 #include "kernels/kernels.h"
 #include "tools/commands.h"
 #include "tools/reference_inputs.h"
@@ -82,14 +83,11 @@ int ControlBench(bool json) {
   return 0;
 }
 
-// Best-of-N throughput of the fp32 and int8 GEMM kernels on a cache-resident
-// conv-like shape (the roofline the per-stage figures are held against).
-int GemmPeak(bool json) {
-  const int m = 96, n = 256, k = 576;
-  std::vector<float> a(size_t(m) * k, 0.5f), b(size_t(k) * n, 0.25f), c(size_t(m) * n);
-  std::vector<int8_t> a8(a.size(), 3);
-  std::vector<uint8_t> b8(b.size(), 7);
-  std::vector<float> scale(m, 0.01f);
+// Best-of-N throughput on one thread: fp32 multiply-add chains (the
+// instruction peak), the direct conv on a cache-resident layer1-like shape,
+// and the int8 GEMM on a conv-like shape (the rooflines the per-stage
+// figures are held against).
+int KernelPeaks(bool json) {
   auto best = [](auto&& fn) {
     double s = 1e9;
     for (int i = 0; i < 50; ++i) {
@@ -99,18 +97,33 @@ int GemmPeak(bool json) {
     }
     return s;
   };
-  const double ops = 2.0 * m * n * k;
-  const double f32 = ops / best([&] { fast::Gemm(m, n, k, a.data(), b.data(), {}, c.data()); });
-  const double i8 = ops / best([&] {
+  const fast::FmaLoop fma = fast::SelectFmaLoop();
+  constexpr long kIterations = 200000;
+  volatile float sink = 0.f;
+  const double fma_flops =
+      fma.flops_per_iteration * kIterations / best([&] { sink = sink + fma.run(kIterations); });
+  const ConvShape s{64, 12, 12, 64, 3, 1, 1, 1};
+  std::vector<float> in(s.in_pixels() * s.in_channels, 0.5f),
+      w(size_t(s.out_channels) * s.patch(), 0.25f), out(size_t(s.out_columns()) * s.out_channels);
+  const double conv_flops = 2.0 * s.out_channels * s.patch() * s.out_columns() /
+                            best([&] { fast::Conv2d(s, in.data(), w.data(), {}, out.data()); });
+  const int m = 96, n = 256, k = 576;
+  std::vector<float> c(size_t(m) * n), scale(m, 0.01f);
+  std::vector<int8_t> a8(size_t(m) * k, 3);
+  std::vector<uint8_t> b8(size_t(k) * fast::GemmPanels(n) * fast::kGemmPanel, 7);
+  const double i8 = 2.0 * m * n * k / best([&] {
                       fast::GemmU8S8Panels(0, m, 0, fast::GemmPanels(n), n, k, a8.data(), b8.data(),
                                            scale.data(), 0.1f, {}, c.data());
                     });
   if (json)
-    std::printf("{\"gemm_peak\": {\"f32_gflops\": %.1f, \"int8_gops\": %.1f}}\n", f32 / 1e9,
-                i8 / 1e9);
+    std::printf(
+        "{\"peak\": {\"fma_gflops\": %.1f, \"conv_f32_gflops\": %.1f, \"int8_gemm_gops\": %.1f}}\n",
+        fma_flops / 1e9, conv_flops / 1e9, i8 / 1e9);
   else
-    std::printf("gemm peak (1 thread, %dx%dx%d): fp32 %.1f GFLOP/s, int8 %.1f GOP/s\n", m, n, k,
-                f32 / 1e9, i8 / 1e9);
+    std::printf(
+        "peak (1 thread): fp32 FMA %.1f GFLOP/s, direct conv %.1f GFLOP/s (%.0f%%), int8 GEMM "
+        "%.1f GOP/s\n",
+        fma_flops / 1e9, conv_flops / 1e9, 100 * conv_flops / fma_flops, i8 / 1e9);
   return 0;
 }
 
@@ -152,7 +165,7 @@ int BenchCommand(int argc, char** argv) {
       return 2;
     }
   }
-  if (peak) return GemmPeak(json);
+  if (peak) return KernelPeaks(json);
   if (model.empty() && !control) {
     std::fprintf(
         stderr,

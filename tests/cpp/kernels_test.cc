@@ -1,6 +1,7 @@
 // Fast kernels held to the reference kernels on odd shapes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <random>
@@ -58,7 +59,7 @@ class ConvTest : public ::testing::TestWithParam<ConvCase> {};
 TEST_P(ConvTest, FastMatchesReference) {
   const ConvCase c = GetParam();
   const ConvShape& s = c.shape;
-  const size_t in_n = size_t(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t in_n = size_t(s.in_channels) * s.in_pixels();
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
   const auto in = Random(in_n, 1);
   const auto w = Random(size_t(s.out_channels) * s.patch(), 2);
@@ -68,51 +69,45 @@ TEST_P(ConvTest, FastMatchesReference) {
   e.bias = bias.data();
   e.residual = c.residual ? res.data() : nullptr;
   e.relu = c.relu;
-  std::vector<float> want(out_n), got(out_n, NAN), scratch(fast::ConvScratchFloats(s), NAN);
+  std::vector<float> want(out_n), got(out_n, NAN);
   ref::Conv2d(s, in.data(), w.data(), e, want.data());
-  fast::Conv2d(s, in.data(), w.data(), e, scratch.data(), got.data());
+  fast::Conv2d(s, in.data(), w.data(), e, got.data());
   ExpectClose(got, want, 1e-4f);
+  // Any split into pixel ranges x channel-block ranges gives bitwise the
+  // same output.
+  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  std::vector<float> pieces(out_n, NAN);
+  for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
+    for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
+      fast::Conv2dRange(s, in.data(), w.data(), e, p0, p1, b0, b1, pieces.data());
+  EXPECT_EQ(pieces, got);
+}
+
+TEST(Conv, BlockedWeightIndexCoversTheTensorOnce) {
+  const ConvShape s{5, 4, 4, 32, 3, 1, 1};
+  std::vector<int> seen(size_t(s.out_channels) * s.patch(), 0);
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int i = 0; i < s.in_channels; ++i)
+      for (int ky = 0; ky < 3; ++ky)
+        for (int kx = 0; kx < 3; ++kx) ++seen[ConvWeightIndex(s, o, i, ky, kx)];
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(seen.size()));
+  // The 16 channels of a block are one contiguous vector.
+  EXPECT_EQ(ConvWeightIndex(s, 17, 2, 1, 0) - ConvWeightIndex(s, 16, 2, 1, 0), 1u);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvTest,
-    ::testing::Values(ConvCase{{3, 13, 11, 7, 7, 2, 3}, false, true},     // conv1-like
-                      ConvCase{{5, 9, 10, 13, 3, 1, 1}, true, true},      // residual 3x3
-                      ConvCase{{6, 7, 5, 17, 3, 2, 1}, false, false},     // stride 2
-                      ConvCase{{9, 5, 7, 11, 1, 2, 0}, false, false},     // downsample
-                      ConvCase{{19, 3, 3, 1, 1, 1, 0}, true, false},      // pointwise, 1 row
-                      ConvCase{{1, 1, 1, 6, 3, 1, 1}, false, true},       // 1x1 image
-                      ConvCase{{4, 9, 7, 10, 3, 2, 1, 2}, true, true},    // batch of 2
-                      ConvCase{{3, 11, 13, 5, 7, 2, 3, 3}, false, true},  // batch of 3
-                      ConvCase{{3, 20, 37, 5, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
-                      ConvCase{{9, 5, 40, 6, 1, 2, 0}, true, false}));    // 1x1 / 2, rows of 20
-
-TEST(Gemm, MatchesNaiveProductOnRaggedTiles) {
-  for (int m : {1, 5, 6, 7, 13}) {
-    for (int n : {1, 15, 16, 17, 18, 31, 32, 33, 40, 70}) {
-      const int k = 23;
-      const auto a = Random(size_t(m) * k, 5);
-      const auto b = Random(size_t(k) * fast::GemmPanels(n) * fast::kGemmPanel, 6);
-      auto at = [&](int p, int j) {  // B[p][j] in the panel-major layout
-        return b[(size_t(j / fast::kGemmPanel) * k + p) * fast::kGemmPanel + j % fast::kGemmPanel];
-      };
-      std::vector<float> got(size_t(m) * n), want(size_t(m) * n, 0.f);
-      for (int i = 0; i < m; ++i)
-        for (int j = 0; j < n; ++j)
-          for (int p = 0; p < k; ++p) want[i * n + j] += a[i * k + p] * at(p, j);
-      fast::Gemm(m, n, k, a.data(), b.data(), ConvEpilogue{}, got.data());
-      ExpectClose(got, want, 1e-4f);
-      // Any split into row ranges x panel ranges gives bitwise the same C.
-      std::vector<float> pieces(got.size(), NAN);
-      const int panels = fast::GemmPanels(n), rows = m / 2, cut = panels / 2;
-      for (auto [r0, r1] : {std::pair{0, rows}, {rows, m}})
-        for (auto [p0, p1] : {std::pair{0, cut}, {cut, panels}})
-          fast::GemmF32Panels(r0, r1, p0, p1, n, k, a.data(), b.data(), ConvEpilogue{},
-                              pieces.data());
-      EXPECT_EQ(pieces, got) << m << "x" << n;
-    }
-  }
-}
+    ::testing::Values(ConvCase{{3, 13, 11, 16, 7, 2, 3}, false, true},     // conv1-like
+                      ConvCase{{5, 9, 10, 32, 3, 1, 1}, true, true},       // residual 3x3
+                      ConvCase{{6, 7, 5, 48, 3, 2, 1}, false, false},      // stride 2, 3 blocks
+                      ConvCase{{9, 5, 7, 16, 1, 2, 0}, false, false},      // downsample
+                      ConvCase{{19, 3, 3, 16, 1, 1, 0}, true, false},      // pointwise, 1 row
+                      ConvCase{{1, 1, 1, 16, 3, 1, 1}, false, true},       // 1x1 image
+                      ConvCase{{4, 9, 7, 32, 3, 2, 1, 2}, true, true},     // batch of 2
+                      ConvCase{{3, 11, 13, 16, 7, 2, 3, 3}, false, true},  // batch of 3
+                      ConvCase{{3, 20, 37, 64, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
+                      ConvCase{{64, 3, 3, 80, 3, 1, 1, 2}, true, true},    // 18 pixels, 5 blocks
+                      ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false}));    // 1x1 / 2, rows of 20
 
 TEST(Linear, FastMatchesReference) {
   for (int n : {1, 3, 4, 5, 13}) {
@@ -136,41 +131,43 @@ TEST(SpatialSoftmax, PeakedMapGivesItsCoordinates) {
   in[1 * 5 + 3] = 100.f;
   const float w = 1.f, b = 0.f;
   float out[2];
-  ref::SpatialSoftmax(1, 3, 5, 15, 1, 1.f, in.data(), &w, &b, out);
+  ref::SpatialSoftmax(1, 3, 5, 1, 1.f, in.data(), &w, &b, out);
   EXPECT_NEAR(out[0], 0.5f, 1e-6f);
   EXPECT_NEAR(out[1], 0.0f, 1e-6f);
 }
 
 TEST(MaxPool, PadsWithMinusInfinity) {
-  const std::vector<float> in = {-5, -4, -3, -2, -1, -6, -7, -8, -9};  // 1x3x3
+  const std::vector<float> in = {-5, -4, -3, -2, -1, -6, -7, -8, -9};  // 1x3x3x1
   std::vector<float> out(4);
-  ref::MaxPool2d(1, 3, 3, 3, 2, 1, in.data(), out.data());
+  ref::MaxPool2d(1, 3, 3, 1, 3, 2, 1, in.data(), out.data());
   EXPECT_EQ(out, (std::vector<float>{-1, -1, -1, -1}));
 }
 
 TEST(MaxPool, FastMatchesReferenceOnOddSizes) {
   for (auto [h, w] : {std::pair{1, 1}, {2, 3}, {5, 4}, {7, 9}, {42, 42}, {13, 40}}) {
-    const int planes = 3, oh = (h - 1) / 2 + 1, ow = (w - 1) / 2 + 1;
-    const auto in = Random(size_t(planes) * h * w, 21);
-    std::vector<float> want(size_t(planes) * oh * ow), got(want.size(), NAN), row(w);
-    ref::MaxPool2d(planes, h, w, 3, 2, 1, in.data(), want.data());
-    fast::MaxPool3x3s2(planes, h, w, row.data(), in.data(), got.data());
+    const int images = 2, channels = 19, oh = (h - 1) / 2 + 1, ow = (w - 1) / 2 + 1;
+    const auto in = Random(size_t(images) * h * w * channels, 21);
+    std::vector<float> want(size_t(images) * oh * ow * channels), got(want.size(), NAN);
+    ref::MaxPool2d(images, h, w, channels, 3, 2, 1, in.data(), want.data());
+    fast::MaxPool3x3s2Rows(h, w, channels, 0, 1, in.data(), got.data());
+    fast::MaxPool3x3s2Rows(h, w, channels, 1, images * oh, in.data(), got.data());
     EXPECT_EQ(got, want) << h << "x" << w;
   }
 }
 
 TEST(SpatialSoftmax, FastMatchesReference) {
   for (auto [h, w] : {std::pair{1, 1}, {3, 3}, {3, 5}, {7, 9}}) {
-    const int channels = 19, keypoints = 5, batch = 2;
-    const size_t stride = size_t(batch) * h * w;  // the second image of a batch
-    const auto in = Random(channels * stride, 22), wt = Random(keypoints * channels, 23),
-               b = Random(keypoints, 24);
-    std::vector<float> want(2 * keypoints), got(2 * keypoints, NAN), logits(keypoints * h * w);
-    ref::SpatialSoftmax(channels, h, w, stride, keypoints, 0.7f, in.data() + h * w, wt.data(),
-                        b.data(), want.data());
-    fast::SpatialSoftmax(channels, h, w, stride, keypoints, 0.7f, in.data() + h * w, wt.data(),
-                         b.data(), logits.data(), got.data());
-    ExpectClose(got, want, 1e-5f);
+    for (int channels : {19, 64}) {
+      const int keypoints = 5;
+      const auto in = Random(size_t(h) * w * channels, 22), wt = Random(keypoints * channels, 23),
+                 b = Random(keypoints, 24);
+      std::vector<float> want(2 * keypoints), got(2 * keypoints, NAN), logits(keypoints * h * w);
+      ref::SpatialSoftmax(channels, h, w, keypoints, 0.7f, in.data(), wt.data(), b.data(),
+                          want.data());
+      fast::SpatialSoftmax(channels, h, w, keypoints, 0.7f, in.data(), wt.data(), b.data(),
+                           logits.data(), got.data());
+      ExpectClose(got, want, 1e-5f);
+    }
   }
 }
 
@@ -190,7 +187,7 @@ class ConvInt8Test : public ::testing::TestWithParam<ConvCase> {};
 TEST_P(ConvInt8Test, FastMatchesReference) {
   const ConvCase c = GetParam();
   const ConvShape& s = c.shape;
-  const size_t in_n = size_t(s.in_channels) * s.batch * s.in_height * s.in_width;
+  const size_t in_n = size_t(s.in_channels) * s.in_pixels();
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
   auto in = Random(in_n, 11);
   for (auto& v : in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU

@@ -53,31 +53,38 @@ TEST(SplitRange, CoversTheRangeAtAlignedCuts) {
 }
 
 TEST(ParallelKernels, AnyWorkerCountGivesBitwiseIdenticalResults) {
-  const ConvShape s{7, 11, 9, 13, 3, 2, 1, 2};
-  std::vector<float> in(size_t(s.in_channels) * s.batch * s.in_height * s.in_width);
-  std::vector<float> w(size_t(s.out_channels) * s.patch()), bias(s.out_channels);
-  for (size_t i = 0; i < in.size(); ++i) in[i] = float((i * 7919) % 101) / 50.f - 1.f;
-  for (size_t i = 0; i < w.size(); ++i) w[i] = float((i * 104729) % 97) / 48.f - 1.f;
-  for (size_t i = 0; i < bias.size(); ++i) bias[i] = 0.1f * i;
-  ConvEpilogue e;
-  e.bias = bias.data();
-  e.relu = true;
-  std::vector<std::vector<float>> outs;
-  std::vector<std::vector<float>> lin_outs;
-  for (int workers : {1, 2, 3}) {
-    WorkerPool pool(workers);
-    std::vector<float> scratch(fast::ConvScratchFloats(s, workers));
-    std::vector<float> out(size_t(s.out_channels) * s.out_columns());
-    ParallelConv(&pool, s, in.data(), w.data(), e, scratch.data(), out.data());
-    outs.push_back(out);
-    std::vector<float> y(11);  // 11 x 53 of w, x from `in`, bias from `bias`
-    ParallelLinear(&pool, 11, 53, w.data(), bias.data(), in.data(), y.data());
-    lin_outs.push_back(y);
+  // Few pixels (the workers split channel blocks), then many (they split pixels).
+  for (const ConvShape s :
+       {ConvShape{7, 11, 9, 48, 3, 2, 1, 2}, ConvShape{8, 30, 30, 32, 3, 1, 1}}) {
+    std::vector<float> in(size_t(s.in_channels) * s.in_pixels());
+    std::vector<float> w(size_t(s.out_channels) * s.patch()), bias(s.out_channels);
+    for (size_t i = 0; i < in.size(); ++i) in[i] = float((i * 7919) % 101) / 50.f - 1.f;
+    for (size_t i = 0; i < w.size(); ++i) w[i] = float((i * 104729) % 97) / 48.f - 1.f;
+    for (size_t i = 0; i < bias.size(); ++i) bias[i] = 0.1f * i;
+    ConvEpilogue e;
+    e.bias = bias.data();
+    e.relu = true;
+    std::vector<std::vector<float>> outs, pool_outs, lin_outs;
+    for (int workers : {1, 2, 3}) {
+      WorkerPool pool(workers);
+      std::vector<float> out(size_t(s.out_channels) * s.out_columns());
+      ParallelConv(&pool, s, in.data(), w.data(), e, out.data());
+      outs.push_back(out);
+      std::vector<float> pooled(size_t(s.batch) * ((s.in_height - 1) / 2 + 1) *
+                                ((s.in_width - 1) / 2 + 1) * s.in_channels);
+      ParallelMaxPool3x3s2(&pool, s.batch, s.in_height, s.in_width, s.in_channels, in.data(),
+                           pooled.data());
+      pool_outs.push_back(pooled);
+      std::vector<float> y(11);  // 11 x 53 of w, x from `in`, bias from `bias`
+      ParallelLinear(&pool, 11, 53, w.data(), bias.data(), in.data(), y.data());
+      lin_outs.push_back(y);
+    }
+    for (int i : {1, 2}) {
+      EXPECT_EQ(outs[0], outs[i]);
+      EXPECT_EQ(pool_outs[0], pool_outs[i]);
+      EXPECT_EQ(lin_outs[0], lin_outs[i]);
+    }
   }
-  EXPECT_EQ(outs[0], outs[1]);
-  EXPECT_EQ(outs[0], outs[2]);
-  EXPECT_EQ(lin_outs[0], lin_outs[1]);
-  EXPECT_EQ(lin_outs[0], lin_outs[2]);
 }
 
 }  // namespace

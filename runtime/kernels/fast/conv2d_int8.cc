@@ -1,5 +1,6 @@
-// int8 convolution: the input quantized to uint8 pixel-major, im2col'd into
-// VNNI-ordered panels, multiplied by the best GEMM variant the CPU has.
+// int8 convolution: the NHWC input quantized to uint8, im2col'd into
+// VNNI-ordered panels, multiplied by the best GEMM variant the CPU has into a
+// channel-major product, transposed into the NHWC output.
 #include <algorithm>
 
 #include "kernels/fast/cpu_features.h"
@@ -27,9 +28,13 @@ GemmU8S8Fn SelectGemm() {
 }  // namespace
 
 size_t ConvInt8ScratchBytes(const ConvShape& s) {
-  const size_t input = static_cast<size_t>(s.int8_channels()) * s.batch * s.in_height * s.in_width;
-  return input + PackedBytes(s);
+  return Int8Scratch::ProductBytes(s) + s.int8_channels() * s.in_pixels() + PackedBytes(s);
 }
+
+Int8Scratch::Int8Scratch(const ConvShape& s, uint8_t* scratch)
+    : product(reinterpret_cast<float*>(scratch)),
+      in_q(scratch + ProductBytes(s)),
+      packed(in_q + s.int8_channels() * s.in_pixels()) {}
 
 void GemmU8S8Panels(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
                     const uint8_t* b_packed, const float* w_scale, float x_scale,
@@ -51,13 +56,14 @@ void Im2colGemmU8S8Panels(const ConvShape& s, const uint8_t* in_q, int panel0, i
 
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, uint8_t* scratch, float* out) {
-  const size_t pixels = static_cast<size_t>(s.batch) * s.in_height * s.in_width;
-  uint8_t* in_q = scratch;
-  uint8_t* packed = scratch + s.int8_channels() * pixels;
-  const float x_scale = U8Scale(s.in_channels * pixels, in);
-  QuantizeToPixelMajor(s, in, x_scale, 0, pixels, in_q);
-  Im2colGemmU8S8Panels(s, in_q, 0, GemmPanels(s.out_columns()), weight, w_scale, x_scale, e, packed,
-                       out);
+  const Int8Scratch parts(s, scratch);
+  const float x_scale = U8Scale(s.in_channels * s.in_pixels(), in);
+  QuantizeToPixelMajor(s, in, x_scale, 0, s.in_pixels(), parts.in_q);
+  ConvEpilogue bias_only;
+  bias_only.bias = e.bias;
+  Im2colGemmU8S8Panels(s, parts.in_q, 0, GemmPanels(s.out_columns()), weight, w_scale, x_scale,
+                       bias_only, parts.packed, parts.product);
+  TransposeToNhwc(s.out_channels, s.out_columns(), parts.product, e, 0, s.out_columns(), out);
 }
 
 }  // namespace hydra::fast

@@ -8,7 +8,7 @@
 namespace hydra::fast {
 
 struct CpuFeatures {
-  bool avx2_fma = false;          // x86: AVX2 + FMA
+  bool avx2_fma = false;          // x86: AVX2 + FMA + F16C
   bool avx512 = false;            // x86: AVX-512 F/BW/VL
   bool avx512_vnni = false;       // x86: AVX-512 VNNI (vpdpbusd)
   bool dotprod = false;           // aarch64: SDOT / UDOT

@@ -5,26 +5,22 @@
 
 namespace hydra::ref {
 
-void SpatialSoftmax(int channels, int height, int width, size_t channel_stride, int keypoints,
-                    float temperature, const float* in, const float* weight, const float* bias,
-                    float* out) {
+void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
+                    const float* in, const float* weight, const float* bias, float* out) {
   const int hw = height * width;
+  auto logit = [&](int k, int p) {
+    float acc = bias[k];
+    for (int c = 0; c < channels; ++c)
+      acc += weight[k * channels + c] * in[static_cast<size_t>(p) * channels + c];
+    return acc / temperature;
+  };
   for (int k = 0; k < keypoints; ++k) {
-    // logits over positions; max-subtracted softmax
+    // max-subtracted softmax over positions
     float max_logit = -INFINITY;
-    for (int p = 0; p < hw; ++p) {
-      float acc = bias[k];
-      for (int c = 0; c < channels; ++c)
-        acc += weight[k * channels + c] * in[c * channel_stride + p];
-      const float logit = acc / temperature;
-      max_logit = logit > max_logit ? logit : max_logit;
-    }
+    for (int p = 0; p < hw; ++p) max_logit = std::fmax(max_logit, logit(k, p));
     float sum = 0.f, ex = 0.f, ey = 0.f;
     for (int p = 0; p < hw; ++p) {
-      float acc = bias[k];
-      for (int c = 0; c < channels; ++c)
-        acc += weight[k * channels + c] * in[c * channel_stride + p];
-      const float e = std::exp(acc / temperature - max_logit);
+      const float e = std::exp(logit(k, p) - max_logit);
       sum += e;
       ex += e * Linspace(p % width, width);
       ey += e * Linspace(p / width, height);
