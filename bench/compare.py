@@ -1,17 +1,22 @@
 """hydra-rt vs PyTorch (and ONNX Runtime) on one exported model, in one run.
 
-usage: python3 bench/compare.py MODEL REFERENCE [--hydra-rt PATH] [--ticks N] [--ort] [--json]
+usage: /usr/bin/python3 bench/compare.py (MODEL REFERENCE | --preset NAME) [--hydra-rt PATH]
+                                         [--ticks N] [--ort] [--json]
 MODEL is an f32 blob; its f16 and int8 twins (exporter/quantize.py) are
-written beside it. Prints hydra-rt's per-stage table, every runtime's tick, and ratios
+written to a temporary folder. --preset exports the seeded preset NAME
+(authors_84, authors_real: the robot's 216x288 crop, ...) to out/NAME.hblob
+and .href first unless they exist. Prints hydra-rt's per-stage table, the
+conv kernels' rate against the FMA peak, every runtime's tick, and ratios
 (hydra-rt / peer median tick; below 1 means hydra-rt is faster). --ort adds
 ONNX Runtime fp32 and int8 on 1 and 2 threads (bench/ort/peer.py; set up by
-bench/ort/setup.sh). Runs go one after another."""
+bench/ort/setup.sh). Runs go one after another; progress goes to stderr."""
 import argparse
 import json
 import os
 import re
 import subprocess
 import sys
+import tempfile
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
@@ -37,22 +42,67 @@ def ort_summary(ort):
     return "\n".join(lines)
 
 
+def progress(text):
+    print(f"compare: {text}", file=sys.stderr, flush=True)
+
+
+def preset_model(name, ticks):
+    """out/NAME.hblob and .href of the seeded preset, exported unless present."""
+    out = os.path.join(REPO, "out")
+    model, reference = (os.path.join(out, f"{name}.{ext}") for ext in ("hblob", "href"))
+    if not (os.path.exists(model) and os.path.exists(reference)):
+        progress(f"exporting preset {name} to {model}")
+        os.makedirs(out, exist_ok=True)
+        subprocess.run([sys.executable, "-m", "exporter.export", "--preset", name, "--seed", "0",
+                        "--out", model, "--reference", reference, "--ticks", str(ticks)],
+                       check=True, cwd=REPO, stdout=subprocess.DEVNULL)
+    return model, reference
+
+
+def conv_kernel_rates(crop, fma_gflops):
+    """[(conv, GFLOP/s, share of the FMA peak)] from conv_kernels_bench for the
+    crop's encoder shapes (84x84 or 216x288), or [] where it has none."""
+    bench = os.path.join(REPO, "build", "bench", "conv_kernels_bench")
+    size = {(84, 84): "84", (216, 288): "216x288"}.get(crop)
+    if size is None or not os.path.exists(bench):
+        return []
+    out = subprocess.run([bench, f"--benchmark_filter=f32/conv/{size}/",
+                          "--benchmark_min_time=0.2", "--benchmark_format=json"],
+                         check=True, capture_output=True, text=True).stdout
+    rates = []
+    for b in json.loads(out)["benchmarks"]:
+        gflops = 2 * b["GMAC/s"]
+        rates.append((b["name"].rsplit("/", 1)[1], gflops, gflops / fma_gflops))
+    return rates
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("model")
-    ap.add_argument("reference")
+    ap.add_argument("model", nargs="?")
+    ap.add_argument("reference", nargs="?")
+    ap.add_argument("--preset", help="export this seeded preset to out/ and compare on it")
     ap.add_argument("--hydra-rt", default=os.path.join(REPO, "build", "hydra-rt"))
     ap.add_argument("--ticks", type=int, default=200)
     ap.add_argument("--ort", action="store_true", help="add the ONNX Runtime peer")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    if args.preset:
+        args.model, args.reference = preset_model(args.preset, 16)
+    elif not (args.model and args.reference):
+        ap.error("give MODEL and REFERENCE, or --preset NAME")
+    with tempfile.TemporaryDirectory(prefix="hydra-compare-") as tmp:
+        return compare(args, tmp)
+
+
+def compare(args, tmp):
     twins = {"fp32": args.model}
     for dtype in ("f16", "int8"):
-        twins[dtype] = os.path.splitext(args.model)[0] + f".{dtype}.hblob"
+        twins[dtype] = os.path.join(tmp, f"model.{dtype}.hblob")
         quantize_blob(args.model, twins[dtype], dtype)
     int8_model = twins["int8"]
 
     def bench(model, threads, json_out=True):
+        progress(f"hydra-rt bench {os.path.basename(model)} on {threads} thread(s)")
         cmd = [args.hydra_rt, "bench", model, "--reference", args.reference,
                "--ticks", str(args.ticks), "--threads", str(threads)] + (["--json"] * json_out)
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -61,12 +111,18 @@ def main(argv=None):
     table = bench(args.model, 1, json_out=False)
     ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in twins.items() for t in (1, 2)}
     peak = json.loads(subprocess.run([args.hydra_rt, "bench", "--peak", "--json"], check=True,
-                                     capture_output=True, text=True).stdout)["gemm_peak"]
-    flops = conv_flops(read_blob(args.model)[0])
+                                     capture_output=True, text=True).stdout)["peak"]
+    config = read_blob(args.model)[0]
+    flops = conv_flops(config)
+    cams = config["cameras"]
+    progress("conv kernels")
+    rates = conv_kernel_rates((cams[0]["crop_height"], cams[0]["crop_width"]) if cams else None,
+                              peak["fma_gflops"])
     check = subprocess.run([args.hydra_rt, "check", int8_model, args.reference, "--atol", "1"],
                            check=True, capture_output=True, text=True).stdout
     int8_error = {m.group(1): float(m.group(2))
                   for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", check, re.M)}
+    progress("PyTorch peers")
     peers = {t: json.loads(subprocess.run(
         [sys.executable, os.path.join(REPO, "bench", "pytorch_peer.py"), args.model,
          args.reference, "--ticks", str(max(50, args.ticks // 2)), "--threads", str(t), "--json"],
@@ -80,7 +136,9 @@ def main(argv=None):
         rows += [(f"PyTorch jit+optimize_for_inference, {threads}", p["jit_ofi"], None),
                  (f"PyTorch quantize_dynamic+jit+ofi, {threads}", p["dynamic_int8_jit_ofi"], None)]
     report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peers,
-              "gemm_peak": peak, "conv_gflop_per_tick": flops / 1e9}
+              "peak": peak, "conv_gflop_per_tick": flops / 1e9,
+              "conv_kernels": [{"conv": c, "gflops": g, "share_of_fma_peak": f}
+                               for c, g, f in rates]}
     ratios = [("hydra-rt fp32 1T / PyTorch jit+ofi 1T", ours["fp32_1t"], peer["jit_ofi"]),
               ("hydra-rt fp32 2T / PyTorch jit+ofi 2T", ours["fp32_2t"], peers[2]["jit_ofi"]),
               ("hydra-rt int8 1T / PyTorch quantize_dynamic 1T", ours["int8_1t"],
@@ -90,6 +148,7 @@ def main(argv=None):
               ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
               ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
     if args.ort:
+        progress("ONNX Runtime peer")
         ort = json.loads(subprocess.run(
             [sys.executable, os.path.join(REPO, "bench", "ort", "peer.py"), args.model,
              args.reference, "--ticks", str(args.ticks), "--json"],
@@ -108,13 +167,16 @@ def main(argv=None):
     print(f"PyTorch {peer['torch']}, BLAS: {peer['blas']}")
     if args.ort:
         print(ort_summary(report["ort"]))
-    print(f"conv work {flops / 1e9:.2f} GFLOP per tick; GEMM kernel peak (1 thread): "
-          f"fp32 {peak['f32_gflops']:.0f} GFLOP/s, int8 {peak['int8_gops']:.0f} GOP/s")
-    for key, top in (("fp32_1t", peak["f32_gflops"]), ("int8_1t", peak["int8_gops"])):
+    print(f"conv work {flops / 1e9:.2f} GFLOP per tick; peaks (1 thread): fp32 FMA "
+          f"{peak['fma_gflops']:.0f} GFLOP/s, int8 GEMM {peak['int8_gemm_gops']:.0f} GOP/s")
+    for key, top in (("fp32_1t", peak["fma_gflops"]), ("int8_1t", peak["int8_gemm_gops"])):
         enc = sum(v["median"] for k, v in ours[key]["stages"].items() if k.startswith("encoder"))
         rate = flops / (enc * 1e-3) / 1e9
         print(f"  hydra-rt {key.replace('_1t', '')} encoders, 1 thread: {enc:.2f} ms = "
               f"{rate:.0f} G(FL)OP/s, {100 * rate / top:.0f}% of that peak")
+    if rates:
+        print("  fp32 direct conv per encoder shape (conv_kernels_bench, 1 thread): " +
+              ", ".join(f"{c} {100 * f:.0f}%" for c, _, f in rates) + " of the FMA peak")
     print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
           ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()))
     print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")

@@ -91,8 +91,9 @@ namespace fast {
 // machine's vector width. Output pixels [p0, p1) (over batch x OH x OW) x
 // channel blocks [block0, block1) of 16; every output element is the same
 // dot product (taps in (ky, kx) order, channels innermost) whatever the
-// ranges, so any split gives bitwise the same output. Cin <= 512.
-constexpr int kDirectConvMaxChannels = 512;
+// ranges, so any split gives bitwise the same output. k * Cin <= 1536 (a
+// 3x3 conv over 512 channels).
+constexpr int kDirectConvMaxRow = 3 * 512;
 void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
                  int p0, int p1, int block0, int block1, float* out);
 // The whole conv on one thread.

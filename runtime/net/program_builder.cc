@@ -129,11 +129,13 @@ class Builder {
     // to 4] (kernels.h).
     const TensorView* t = blob_.Find(name + ".weight");
     const bool int8 = t != nullptr && t->dtype == DType::kI8;
-    if (!int8 && (s.out_channels % kConvBlock != 0 || s.in_channels > fast::kDirectConvMaxChannels))
+    if (!int8 &&
+        (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
       return Status(StatusCode::kUnsupported,
-                    "conv '" + name + "': " + std::to_string(s.out_channels) + " -> " +
-                        std::to_string(s.in_channels) +
-                        " channels; f32 convs need Cout a multiple of 16 and Cin <= 512");
+                    "conv '" + name + "': " + std::to_string(s.in_channels) + " -> " +
+                        std::to_string(s.out_channels) + " channels, kernel " +
+                        std::to_string(s.kernel) +
+                        "; f32 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
     HYDRA_RETURN_IF_ERROR(
         Matrix(name + ".weight",
                int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}

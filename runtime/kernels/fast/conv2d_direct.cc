@@ -3,10 +3,11 @@
 // accumulated in registers: per input value, NV weight vectors are loaded
 // once and each pixel's value is broadcast against them. Each pixel reads
 // its own input window, so a tile may span rows and images (short rows fill
-// whole tiles). A kernel row inside the image is k * Cin contiguous floats
-// (NHWC) and contiguous weights, one loop; a row touching the padding runs
-// tap by tap with the padding read as zeros, the same products in the same
-// order. Pixels are taken
+// whole tiles). A kernel row is k * Cin contiguous floats (NHWC) against
+// contiguous weights: one loop per row; a row in the padding reads zeros,
+// and one that crosses the left or right border is copied with its padding
+// taps zeroed first. Either way every output is the same products in the
+// same order. Pixels are taken
 // in chunks so a chunk's inputs stay in cache across the channel blocks.
 // Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q, x86 baseline
 // 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
@@ -19,7 +20,25 @@ namespace hydra::fast {
 namespace {
 
 constexpr int kChunkPixels = 96;
-alignas(64) const float kZeros[kDirectConvMaxChannels] = {};
+alignas(64) const float kZeros[kDirectConvMaxRow] = {};
+
+// Kernel row iy of the window starting at column x0 of `image`: k * Cin
+// floats, read in place when inside the image, zeros above or below it, and
+// copied into `buffer` with the padding taps zeroed when it crosses the left
+// or right border.
+inline const float* KernelRow(const ConvShape& s, const float* image, int iy, int x0,
+                              float* buffer) {
+  const int k = s.kernel, cin = s.in_channels;
+  if (iy < 0 || iy >= s.in_height) return kZeros;
+  const float* line = image + static_cast<size_t>(iy) * s.in_width * cin;
+  if (x0 >= 0 && x0 + k <= s.in_width) return line + static_cast<size_t>(x0) * cin;
+  for (int kx = 0; kx < k; ++kx) {
+    const int ix = x0 + kx;
+    const float* src = ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeros;
+    for (int c = 0; c < cin; ++c) buffer[kx * cin + c] = src[c];  // short: no memmove call
+  }
+  return buffer;
+}
 
 // acc[r][v] += sum_j w[v][16 j .. +lanes] * x[r][j] over j < n, j in order.
 template <typename V, int R, int NV>
@@ -58,32 +77,14 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
   V acc[R][NV];
   for (int r = 0; r < R; ++r)
     for (int v = 0; v < NV; ++v) acc[r][v] = V{};
-  const int row = k * cin;  // one kernel row of taps x channels
+  const int row = k * cin;  // one kernel row of taps x channels: contiguous in NHWC
+  alignas(64) float buffer[R][kDirectConvMaxRow];
   for (int ky = 0; ky < k; ++ky) {
     const float* wrow[NV];
     for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
-    bool inside = true;
-    for (int r = 0; r < R; ++r)
-      inside = inside && y0[r] + ky >= 0 && y0[r] + ky < s.in_height && x0[r] >= 0 &&
-               x0[r] + k <= s.in_width;
-    if (inside) {  // each pixel's kernel row is k * cin contiguous floats
-      const float* x[R];
-      for (int r = 0; r < R; ++r)
-        x[r] = image[r] + (static_cast<size_t>(y0[r] + ky) * s.in_width + x0[r]) * cin;
-      Accumulate<V, R, NV>(row, wrow, x, acc);
-      continue;
-    }
-    for (int kx = 0; kx < k; ++kx) {  // tap by tap, the padding read as zeros
-      const float* x[R];
-      for (int r = 0; r < R; ++r) {
-        const int iy = y0[r] + ky, ix = x0[r] + kx;
-        const bool valid = iy >= 0 && iy < s.in_height && ix >= 0 && ix < s.in_width;
-        x[r] = valid ? image[r] + (static_cast<size_t>(iy) * s.in_width + ix) * cin : kZeros;
-      }
-      const float* wtap[NV];
-      for (int v = 0; v < NV; ++v) wtap[v] = wrow[v] + static_cast<size_t>(kx) * cin * kConvBlock;
-      Accumulate<V, R, NV>(cin, wtap, x, acc);
-    }
+    const float* x[R];
+    for (int r = 0; r < R; ++r) x[r] = KernelRow(s, image[r], y0[r] + ky, x0[r], buffer[r]);
+    Accumulate<V, R, NV>(row, wrow, x, acc);
   }
   for (int r = 0; r < R; ++r) {
     const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
