@@ -35,7 +35,7 @@ inline const float* KernelRow(const ConvShape& s, const float* image, int iy, in
   for (int kx = 0; kx < k; ++kx) {
     const int ix = x0 + kx;
     const float* src = ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeros;
-    for (int c = 0; c < cin; ++c) buffer[kx * cin + c] = src[c];  // short: no memmove call
+    for (int c = 0; c < cin; ++c) buffer[kx * cin + c] = src[c];
   }
   return buffer;
 }
