@@ -4,6 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config clang-format
   libeigen3-dev libopencv-dev libfcl-dev libccd-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libdnnl-dev libxnnpack-dev libpthreadpool-dev
   python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest python3-onnx
   libopenblas0-pthread
 )

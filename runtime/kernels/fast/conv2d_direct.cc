@@ -78,13 +78,30 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
   for (int r = 0; r < R; ++r)
     for (int v = 0; v < NV; ++v) acc[r][v] = V{};
   const int row = k * cin;  // one kernel row of taps x channels: contiguous in NHWC
-  alignas(64) float buffer[R][kDirectConvMaxRow];
-  for (int ky = 0; ky < k; ++ky) {
-    const float* wrow[NV];
-    for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
-    const float* x[R];
-    for (int r = 0; r < R; ++r) x[r] = KernelRow(s, image[r], y0[r] + ky, x0[r], buffer[r]);
-    Accumulate<V, R, NV>(row, wrow, x, acc);
+  const float* wrow[NV];
+  // The tile's pixels in one output row, every window inside the image's
+  // columns: pixel r's kernel row is the first one's plus r * stride * Cin.
+  const bool one_row = p0 / ow == (p0 + R - 1) / ow && x0[0] >= 0 && x0[R - 1] + k <= s.in_width;
+  if (one_row) {
+    const size_t step = static_cast<size_t>(s.stride) * cin;
+    for (int ky = 0; ky < k; ++ky) {
+      for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
+      const int iy = y0[0] + ky;
+      const bool valid = iy >= 0 && iy < s.in_height;
+      const float* base =
+          valid ? image[0] + (static_cast<size_t>(iy) * s.in_width + x0[0]) * cin : kZeros;
+      const float* x[R];
+      for (int r = 0; r < R; ++r) x[r] = valid ? base + r * step : kZeros;
+      Accumulate<V, R, NV>(row, wrow, x, acc);
+    }
+  } else {
+    alignas(64) float buffer[R][kDirectConvMaxRow];
+    for (int ky = 0; ky < k; ++ky) {
+      for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
+      const float* x[R];
+      for (int r = 0; r < R; ++r) x[r] = KernelRow(s, image[r], y0[r] + ky, x0[r], buffer[r]);
+      Accumulate<V, R, NV>(row, wrow, x, acc);
+    }
   }
   for (int r = 0; r < R; ++r) {
     const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
