@@ -79,4 +79,7 @@ add_subdirectory(control)
 # `hydra-rt segment` is a library of its own so its tests can call it directly.
 add_library(hydra_segment_command STATIC tools/segment_command.cc)
 target_link_libraries(hydra_segment_command PUBLIC hydra_control)
+# RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
+add_library(hydra_control_bench STATIC tools/control_bench.cc)
+target_link_libraries(hydra_control_bench PUBLIC hydra_control PRIVATE Eigen3::Eigen)
 target_link_libraries(hydra-rt PRIVATE hydra_tools hydra_segment_command hydra_control_bench)

@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "control_bench.h"
 #include "hydra/policy.h"
 #include "kernels/fast/cpu_features.h"
 #include "kernels/fast/fma_peak.h"
 #include "kernels/kernels.h"
 #include "tools/commands.h"
+#include "tools/control_bench.h"
 #include "tools/reference_inputs.h"
 
 namespace hydra::tools {

@@ -1,5 +1,6 @@
-// Control benchmark: microseconds per segment check in a box scene and per
-// ModeMachine tick. Prints nothing; the bench tools print the figures.
+// Control benchmark (`hydra-rt bench --control`, bench/control_bench):
+// microseconds per segment check in a box scene and per ModeMachine tick.
+// Prints nothing; the bench tools print the figures.
 #pragma once
 
 #include <cstdint>

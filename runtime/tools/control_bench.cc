@@ -1,4 +1,4 @@
-#include "control_bench.h"
+#include "tools/control_bench.h"
 
 #include <algorithm>
 #include <chrono>
