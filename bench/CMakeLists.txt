@@ -31,3 +31,9 @@ if(DNNL_INCLUDE AND DNNL_LIB AND XNNPACK_INCLUDE AND XNNPACK_LIB AND PTHREADPOOL
 else()
   message(STATUS "oneDNN / XNNPACK not found: conv_peers_bench is not built")
 endif()
+
+# Soak: a long run twice (default, then mlock + pinned threads): latency
+# percentiles, deadline overruns, resident set, run-to-run identity.
+add_executable(soak_bench soak_bench.cc)
+target_include_directories(soak_bench PRIVATE ${PROJECT_SOURCE_DIR}/runtime)
+target_link_libraries(soak_bench PRIVATE hydra_tools)

@@ -1,6 +1,10 @@
 #include "hydra/policy.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 
@@ -85,7 +89,12 @@ Status Policy::Init(const PolicyOptions& options) {
   const int workers = reference_ ? 1 : options.threads;
   program_ = std::make_unique<Program>();
   HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_.get()));
-  pool_ = std::make_unique<WorkerPool>(workers);
+  const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  if (options.pin_first_cpu >= cpus)
+    return Status(StatusCode::kInvalidArgument,
+                  "pin_first_cpu " + std::to_string(options.pin_first_cpu) + ": this machine has " +
+                      std::to_string(cpus) + " CPUs");
+  pool_ = std::make_unique<WorkerPool>(workers, options.pin_first_cpu);
   const std::vector<BufferLifetime> life = Lifetimes(*program_);
   const ArenaPlan plan = PlanArena(life, kAlign);
   HYDRA_RETURN_IF_ERROR(VerifyArenaPlan(life, plan, kAlign));
@@ -111,7 +120,23 @@ Status Policy::Init(const PolicyOptions& options) {
     gmm_means_ = Resolve(program_->gmm_means.buffer, 0);
     gmm_logits_ = Resolve(program_->gmm_logits.buffer, 0);
   }
-  return Status::Ok();
+  return options.lock_memory ? LockMemory() : Status::Ok();
+}
+
+Status Policy::LockMemory() const {
+  auto lock = [](const void* p, size_t bytes, const std::string& what) {
+    if (bytes == 0 || mlock(p, bytes) == 0) return Status::Ok();
+    return Status(StatusCode::kIoError,
+                  "lock_memory: mlock of " + what + " (" + std::to_string(bytes) + " bytes): " +
+                      std::strerror(errno) + "; raise RLIMIT_MEMLOCK (ulimit -l) or do not lock");
+  };
+  for (const TensorView& t : blob_->tensors()) {
+    HYDRA_RETURN_IF_ERROR(lock(t.data, t.bytes, "tensor '" + t.name + "'"));
+    HYDRA_RETURN_IF_ERROR(lock(t.scales, sizeof(float) * t.scale_count, "its scales"));
+  }
+  HYDRA_RETURN_IF_ERROR(lock(arena_, arena_bytes_, "the arena"));
+  HYDRA_RETURN_IF_ERROR(lock(h_.data(), sizeof(float) * h_.size(), "the LSTM h state"));
+  return lock(c_.data(), sizeof(float) * c_.size(), "the LSTM c state");
 }
 
 size_t Policy::weight_bytes() const { return program_->weight_bytes; }

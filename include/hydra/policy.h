@@ -43,6 +43,13 @@ struct PolicyOptions {
   // Optional caller-owned arena: 64-byte aligned, at least RequiredArenaBytes.
   void* arena = nullptr;
   size_t arena_bytes = 0;
+  // mlock() the weights, the arena and the LSTM state at load, so no step
+  // waits on a page fault; fails (naming RLIMIT_MEMLOCK) when the limit is
+  // too small.
+  bool lock_memory = false;
+  // >= 0: worker thread i (1 .. threads - 1) runs only on CPU
+  // (pin_first_cpu + i) % CPUs. The calling thread is the caller's to pin.
+  int pin_first_cpu = -1;
 };
 
 constexpr int kMaxStages = 16;
@@ -85,6 +92,7 @@ class Policy {
  private:
   Policy();
   Status Init(const PolicyOptions& options);
+  Status LockMemory() const;
   Status CheckObservation(const Observation& obs) const;
   void RunLinear(const Op& op, const float* x, float* y);
   float* Resolve(int buffer, int offset) const;

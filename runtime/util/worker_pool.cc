@@ -1,6 +1,8 @@
 #include "util/worker_pool.h"
 
 #include <linux/futex.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -29,8 +31,16 @@ void WaitWhileEqual(std::atomic<int>* word, int value) {
 
 }  // namespace
 
-WorkerPool::WorkerPool(int participants) : participants_(participants < 1 ? 1 : participants) {
+WorkerPool::WorkerPool(int participants, int first_cpu)
+    : participants_(participants < 1 ? 1 : participants), first_cpu_(first_cpu) {
   for (int i = 1; i < participants_; ++i) threads_.emplace_back([this, i] { WorkerLoop(i); });
+  const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  for (int i = 1; first_cpu_ >= 0 && cpus > 0 && i < participants_; ++i) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<int>((first_cpu_ + i) % cpus), &set);
+    pthread_setaffinity_np(threads_[i - 1].native_handle(), sizeof(set), &set);
+  }
 }
 
 WorkerPool::~WorkerPool() {

@@ -15,7 +15,9 @@ class WorkerPool {
  public:
   using Task = void (*)(void* context, int index, int count);
 
-  explicit WorkerPool(int participants);  // >= 1; participants - 1 threads
+  // participants >= 1: participants - 1 threads; first_cpu >= 0 pins thread
+  // i to CPU (first_cpu + i) % CPUs.
+  explicit WorkerPool(int participants, int first_cpu = -1);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -28,6 +30,7 @@ class WorkerPool {
   void WorkerLoop(int index);
 
   const int participants_;
+  const int first_cpu_;
   std::vector<std::thread> threads_;
   std::atomic<int> generation_{0};
   std::atomic<int> pending_{0};

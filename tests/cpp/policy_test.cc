@@ -147,6 +147,38 @@ TEST_P(PolicyFixtures, CallerArenaGivesIdenticalOutputs) {
   EXPECT_NE(s.message().find("this policy needs"), std::string::npos) << s.message();
 }
 
+TEST(PolicyOptions, LockedAndPinnedPolicyGivesIdenticalOutputs) {
+  PolicyOptions o;
+  o.threads = 2;
+  o.lock_memory = true;
+  o.pin_first_cpu = 0;
+  std::unique_ptr<Policy> locked;
+  const Status s = Policy::Load(Fixture("low_dim.hblob"), o, &locked);
+  if (!s.ok() && s.message().find("RLIMIT_MEMLOCK") != std::string::npos)
+    GTEST_SKIP() << s.message();  // the locked-memory limit is the host's
+  ASSERT_TRUE(s.ok()) << s.message();
+  auto plain = Load("low_dim");
+  auto ref = Inputs("low_dim", *plain);
+  Observation obs;
+  PolicyOutput a, b;
+  for (int t = 0; t < ref->ticks(); ++t) {
+    ref->Fill(t, &obs);
+    ASSERT_TRUE(locked->Step(obs, &a).ok());
+    ASSERT_TRUE(plain->Step(obs, &b).ok());
+    EXPECT_EQ(a.action, b.action);
+    EXPECT_EQ(a.mode_logits, b.mode_logits);
+  }
+}
+
+TEST(PolicyOptions, PinningToAMissingCpuIsRejectedByName) {
+  PolicyOptions o;
+  o.pin_first_cpu = 4096;
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(Fixture("low_dim.hblob"), o, &p);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("pin_first_cpu 4096"), std::string::npos) << s.message();
+}
+
 INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
                          ::testing::Values("small_two_camera", "small_gmm", "low_dim",
                                            "small_two_camera_f16", "small_gmm_f16",
