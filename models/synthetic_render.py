@@ -1,7 +1,8 @@
 """A tiny top-down renderer for the synthetic peg task (uint8 HxWx3, RGB).
 
 The camera looks straight down on x in [0.2, 0.8] m (rows), y in [-0.3, 0.3] m
-(columns). The hole is a dark square, the peg a red square (drawn larger when
+(columns) for a square image; a wider image sees more of y at the same
+pixel size. The hole is a dark square, the peg a red square (drawn larger when
 lifted), the gripper a blue ring whose radius grows with height, with two
 finger dots along its yaw that close with the gripper.
 """
@@ -12,8 +13,11 @@ TABLE = (200, 190, 170)
 
 
 def pixel_grid(size):
-    c = (np.arange(size) + 0.5) / size * SPAN
-    return np.meshgrid(X0 + c, Y0 + c, indexing="ij")  # (x of each row, y of each column)
+    """size: pixels (square) or (height, width)."""
+    h, w = (size, size) if np.isscalar(size) else size
+    rows = (np.arange(h) + 0.5) / h * SPAN
+    cols = (np.arange(w) + 0.5 - (w - h) / 2) / h * SPAN
+    return np.meshgrid(X0 + rows, Y0 + cols, indexing="ij")  # (x of each row, y of each column)
 
 
 def in_square(gx, gy, center, yaw, half):
@@ -24,7 +28,7 @@ def in_square(gx, gy, center, yaw, half):
 
 def render_scene(pos, yaw, grip, peg, peg_yaw, hole, hole_yaw, size):
     gx, gy = pixel_grid(size)
-    img = np.empty((size, size, 3), np.uint8)
+    img = np.empty(gx.shape + (3,), np.uint8)
     img[:] = TABLE
     img[in_square(gx, gy, hole, hole_yaw, 0.025)] = (40, 40, 40)
     img[in_square(gx, gy, peg, peg_yaw, 0.018 + 0.05 * peg[2])] = (200, 30, 30)

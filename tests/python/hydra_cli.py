@@ -4,9 +4,9 @@ import subprocess
 
 import pytest
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BUILD = os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build"))
-HYDRA_RT = os.path.join(BUILD, "hydra-rt")
+from exporter.runtime_cli import hydra_rt_path
+
+HYDRA_RT = hydra_rt_path()
 
 needs_hydra_rt = pytest.mark.skipif(not os.path.exists(HYDRA_RT),
                                     reason=f"{HYDRA_RT} is not built (run scripts/build.sh)")

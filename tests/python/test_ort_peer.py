@@ -11,7 +11,7 @@ import torch
 
 from exporter.blob_format import read_blob
 from exporter.export import export_policy
-from hydra_cli import REPO
+from exporter.runtime_cli import REPO
 from models.config import ModelConfig
 from models.policy import random_policy
 

@@ -1,0 +1,49 @@
+"""Running the built hydra-rt tool from Python: the accuracy gate measures
+candidate blobs with the real C++ runtime.
+
+The binary is $HYDRA_RT if set, else $HYDRA_BUILD_DIR/hydra-rt, else
+build/hydra-rt in this repository."""
+import json
+import os
+import subprocess
+import tempfile
+
+import numpy as np
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def hydra_rt_path():
+    if os.environ.get("HYDRA_RT"):
+        return os.environ["HYDRA_RT"]
+    return os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "hydra-rt")
+
+
+class HydraRtError(Exception):
+    """hydra-rt is missing or failed; the message is one line for the user."""
+
+
+def _run(binary, *args):
+    if not os.path.exists(binary):
+        raise HydraRtError(f"hydra-rt not found at {binary} (build it, or set HYDRA_RT / --hydra-rt)")
+    r = subprocess.run([binary, *map(str, args)], capture_output=True, text=True)
+    if r.returncode != 0:
+        detail = (r.stderr.strip() or r.stdout.strip()).splitlines()
+        raise HydraRtError(f"hydra-rt {args[0]} failed: {detail[0] if detail else r.returncode}")
+    return r.stdout
+
+
+def run_episode(blob, episode, binary=None):
+    """{output: [T, ...] float32} from `hydra-rt run BLOB --observations EPISODE`."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "outputs.npz")
+        _run(binary or hydra_rt_path(), "run", blob, "--observations", episode, "--out", out)
+        with np.load(out) as npz:
+            return {k: npz[k] for k in npz.files}
+
+
+def bench_tick_ms(blob, ticks, threads=1, binary=None):
+    """Median tick in ms from `hydra-rt bench BLOB --ticks N --json`."""
+    out = _run(binary or hydra_rt_path(), "bench", blob, "--ticks", ticks, "--warmup", 2,
+               "--threads", threads, "--json")
+    return json.loads(out)["tick_ms"]["median"]
