@@ -20,7 +20,7 @@ from exporter.fold import policy_tensors
 from exporter.import_muse import import_muse
 from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
-from exporter.quantize import DTYPES, blob_tensors
+from exporter.quantize import DTYPES, blob_tensors, resolve_precision
 from exporter.reference import random_inputs, write_reference
 from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
 from models.config import ModelConfig
@@ -28,8 +28,9 @@ from models.policy import HydraPolicy, random_policy
 
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
-                  ticks=24, seed=0, source=None, dtype="f32"):
-    """Write the blob (weights in `dtype`: f32, f16 or int8, see exporter/quantize.py);
+                  ticks=24, seed=0, source=None, dtype="f32", precision=""):
+    """Write the blob (weights per group: the `dtype` preset f32, f16 or int8
+    overridden by the `precision` spec, see exporter/quantize.py);
     with reference_path also record a reference of the float PyTorch policy
     over `observations` ({input: [T, ...] numpy}, described by `source`) or
     over `ticks` seeded random ticks."""
@@ -38,7 +39,8 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
     for name, arr in tensors.items():
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
-    size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, dtype))
+    groups = resolve_precision(tensors, dtype, precision)
+    size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, groups))
     ref = None
     if reference_path is not None:
         if observations is None:
@@ -69,8 +71,12 @@ def main(argv=None):
     ap.add_argument("--reference", help="also record a parity reference file here")
     ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
     ap.add_argument("--dtype", choices=DTYPES, default="f32",
-                    help="weight dtype: f32; f16 (Linear/LSTM matrices); or int8 "
-                    "(per-channel weights, dynamic activations); see exporter/quantize.py")
+                    help="weight precision preset: f32; f16 (Linear/LSTM matrices); or int8 "
+                    "(int8 convs: per-channel weights, dynamic activations; f16 Linear/LSTM)")
+    ap.add_argument("--precision", default="",
+                    help="per-group override of the preset, e.g. stem=f32,layer1=int8,lstm=f16 "
+                    "(groups stem, layer1..4, feature, lstm, post_lstm, action, mode, sparse; "
+                    "kinds conv, linear); see exporter/quantize.py")
     args = ap.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
@@ -85,10 +91,14 @@ def main(argv=None):
         return 2
     if args.ticks < 1:
         ap.error("--ticks must be >= 1")
-    size, ref = export_policy(policy, args.out, args.reference, observations=observations,
-                              ticks=args.ticks, seed=args.seed,
-                              source=args.observations and f"observations {args.observations}",
-                              dtype=args.dtype)
+    try:
+        size, ref = export_policy(policy, args.out, args.reference, observations=observations,
+                                  ticks=args.ticks, seed=args.seed,
+                                  source=args.observations and f"observations {args.observations}",
+                                  dtype=args.dtype, precision=args.precision)
+    except ValueError as e:
+        print(f"export: {e}", file=sys.stderr)
+        return 2
     print(f"wrote {args.out}: {size} bytes")
     if ref:
         print(f"wrote {args.reference}: {ref['ticks']} ticks from {ref['source']}, "

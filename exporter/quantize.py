@@ -1,32 +1,93 @@
-"""Weight quantization for the blob.
+"""Weight precision per tensor group for the blob.
 
-f16: every Linear / LSTM matrix stored as IEEE half (convs and everything
-else stay f32); the runtime widens them inside its GEMV.
+Groups: the trunk's convs per ResNet stage (stem = conv1, layer1..layer4), the
+keypoint feature Linear (robomimic), the LSTM, the post-LSTM Linear and each
+head (action, mode, sparse = the waypoint's SparseNet). A group's precision
+applies to its weight matrices; biases, the SpatialSoftmax keypoint
+projection and the waypoint normalization always stay f32. KIND_OPTIONS is
+the one table of which precisions each kind of group can take (the runtime
+picks its kernel per tensor dtype, runtime/net/program_builder.cc).
+
+f16: IEEE half; the runtime widens it inside its GEMV.
 
 int8: weights symmetric per output channel (row), zero point 0, scale =
-max|w_row| / 127, for every conv and every Linear / LSTM matrix; the
-SpatialSoftmax keypoint projection, biases and normalization statistics stay
-f32. Activations are
-quantized per tensor at run time by the runtime (dynamic), so no calibration
-data is needed.
+max|w_row| / 127. Activations are quantized per tensor at run time by the
+runtime (dynamic), so no calibration data is needed. int8 conv weights are
+stored output-channel-major with the input channel fastest, [Cout, kh, kw,
+Cin4], Cin4 = Cin rounded up to 4 with zero weights (the first conv's 3
+colours become 4), so groups of 4 depth bytes are 4 channels of one pixel (the
+runtime's VNNI im2col reads them as one word).
 
-int8 conv weights are stored output-channel-major with the input channel
-fastest, [Cout, kh, kw, Cin4], Cin4 = Cin rounded up to 4 with zero weights
-(the first conv's 3 colours become 4), so groups of 4 depth bytes are 4
-channels of one pixel (the runtime's VNNI im2col reads them as one word)."""
+--dtype presets: f32 everywhere; f16 = f16 Linear/LSTM, f32 convs; int8 =
+int8 convs, f16 Linear/LSTM (int8 there adds error and saves little time:
+the convs dominate an int8 tick). A precision spec
+"stem=f32,layer1=int8,lstm=f16" (keys: groups or the kinds conv / linear)
+overrides a preset."""
+import re
+
 import numpy as np
 
 from exporter.blob_format import Tensor, read_blob, write_blob
 
-DTYPES = ("f32", "f16", "int8")
+# Each kind of group and the precisions its kernels run, slowest first.
+KIND_OPTIONS = {
+    "conv": ("f32", "int8"),
+    "linear": ("f32", "f16", "int8"),
+}
+GROUPS = {"stem": "conv", "layer1": "conv", "layer2": "conv", "layer3": "conv",
+          "layer4": "conv", "feature": "linear", "lstm": "linear", "post_lstm": "linear",
+          "action": "linear", "mode": "linear", "sparse": "linear"}
+PRESETS = {"f32": {"conv": "f32", "linear": "f32"}, "f16": {"conv": "f32", "linear": "f16"},
+           "int8": {"conv": "int8", "linear": "f16"}}
+DTYPES = tuple(PRESETS)
+
+_GROUP_OF = [(re.compile(r"^encoder\d+\.trunk\.conv1\.weight$"), "stem"),
+             (re.compile(r"^encoder\d+\.trunk\.(layer[1-4])\.\d+\.\w+\.weight$"), None),
+             (re.compile(r"^encoder\d+\.feature\.weight$"), "feature"),
+             (re.compile(r"^(lstm|post_lstm|action|mode|sparse)\b.*\.weight$"), None)]
 
 
-def quantizable(name):
-    if not name.endswith(".weight"):
-        return False
-    if ".keypoints." in name:
-        return False
-    return True
+def tensor_group(name):
+    """The precision group of blob tensor `name`, or None (it stays f32)."""
+    for pattern, group in _GROUP_OF:
+        m = pattern.match(name)
+        if m:
+            return group or m.group(1)
+    return None
+
+
+def model_groups(tensors):
+    """The groups that hold tensors of this model, in GROUPS order."""
+    present = {tensor_group(n) for n in tensors}
+    return [g for g in GROUPS if g in present]
+
+
+def resolve_precision(tensors, dtype="f32", spec=""):
+    """{group: precision} for every group of `tensors`: the `dtype` preset
+    overridden by `spec` ("key=precision,..."); ValueError names what is wrong."""
+    if dtype not in PRESETS:
+        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
+    groups = model_groups(tensors)
+    precision = {g: PRESETS[dtype][GROUPS[g]] for g in groups}
+    for item in filter(None, (s.strip() for s in spec.split(","))):
+        key, _, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if key in KIND_OPTIONS:
+            targets = [g for g in groups if GROUPS[g] == key]
+        elif key in GROUPS:
+            if key not in groups:
+                raise ValueError(f"precision: this policy has no '{key}' group "
+                                 f"(its groups: {', '.join(groups)})")
+            targets = [key]
+        else:
+            raise ValueError(f"precision: unknown group '{key}' (groups: {', '.join(GROUPS)}; "
+                             f"kinds: {', '.join(KIND_OPTIONS)})")
+        for g in targets:
+            if value not in KIND_OPTIONS[GROUPS[g]]:
+                raise ValueError(f"precision: {g} ({GROUPS[g]}) takes "
+                                 f"{' / '.join(KIND_OPTIONS[GROUPS[g]])}, not '{value}'")
+            precision[g] = value
+    return precision
 
 
 def quantize_per_row(array):
@@ -38,30 +99,34 @@ def quantize_per_row(array):
     return q.reshape(array.shape), scales.astype(np.float32)
 
 
-def blob_tensors(tensors, dtype="f32"):
-    """{name: float32 array} -> [Tensor] in the requested weight dtype."""
-    if dtype not in DTYPES:
-        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
+def _int8(name, arr):
+    if arr.ndim == 4:  # [Cout, Cin, kh, kw] -> [Cout, kh, kw, Cin4]
+        pad = -arr.shape[1] % 4
+        arr = np.ascontiguousarray(
+            np.pad(arr, ((0, 0), (0, pad), (0, 0), (0, 0))).transpose(0, 2, 3, 1))
+    q, scales = quantize_per_row(arr)
+    return Tensor(name, q, scales=scales, axis=0)
+
+
+ENCODE = {"f32": lambda name, arr: Tensor(name, arr),
+          "f16": lambda name, arr: Tensor(name, arr.astype(np.float16)),
+          "int8": _int8}
+
+
+def blob_tensors(tensors, precision):
+    """{name: float32 array} -> [Tensor], each weight in its group's precision
+    ({group: precision}, from resolve_precision)."""
     out = []
     for name, arr in tensors.items():
-        if dtype == "f16" and quantizable(name) and arr.ndim == 2:
-            out.append(Tensor(name, arr.astype(np.float16)))
-        elif dtype == "int8" and quantizable(name):
-            if arr.ndim == 4:  # [Cout, Cin, kh, kw] -> [Cout, kh, kw, Cin4]
-                pad = -arr.shape[1] % 4
-                arr = np.ascontiguousarray(
-                    np.pad(arr, ((0, 0), (0, pad), (0, 0), (0, 0))).transpose(0, 2, 3, 1))
-            q, scales = quantize_per_row(arr)
-            out.append(Tensor(name, q, scales=scales, axis=0))
-        else:
-            out.append(Tensor(name, arr))
+        group = tensor_group(name)
+        out.append(ENCODE[precision[group] if group else "f32"](name, arr))
     return out
 
 
-def quantize_blob(src, dst, dtype="int8"):
-    """Rewrites an f32 blob with `dtype` weights (same config and tensors)."""
+def quantize_blob(src, dst, dtype="int8", spec=""):
+    """Rewrites an f32 blob with the `dtype` preset (+ spec) weights (same config and tensors)."""
     config, tensors = read_blob(src)
     if any(a.dtype != np.float32 for a in tensors.values()):
         raise ValueError(f"{src}: already quantized")
-    return write_blob(dst, config, blob_tensors({k: np.array(v) for k, v in tensors.items()},
-                                                dtype))
+    tensors = {k: np.array(v) for k, v in tensors.items()}
+    return write_blob(dst, config, blob_tensors(tensors, resolve_precision(tensors, dtype, spec)))

@@ -22,8 +22,12 @@ FIXTURES = {
 }
 
 
-# Quantized twins: the same policies with f16 / int8 weights (exporter/quantize.py).
+# Quantized twins: the same policies with f16 / int8 / mixed weights
+# (exporter/quantize.py); _int8 is int8 everywhere (the int8 Linear/LSTM
+# kernels), _mixed one of each precision across its groups.
 QUANTIZED = ("small_two_camera", "small_gmm")
+PRECISIONS = {"f32": ("f32", ""), "f16": ("f16", ""), "int8": ("int8", "linear=int8"),
+              "mixed": ("f32", "layer1=int8,layer3=int8,lstm=f16,action=int8")}
 
 
 def main(out_dir):
@@ -31,10 +35,12 @@ def main(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     for name, make in FIXTURES.items():
         policy = random_policy(make(), seed=3)
-        for dtype in ("f32", "f16", "int8") if name in QUANTIZED else ("f32",):
-            stem = name if dtype == "f32" else f"{name}_{dtype}"
+        for twin in PRECISIONS if name in QUANTIZED else ("f32",):
+            stem = name if twin == "f32" else f"{name}_{twin}"
+            dtype, spec = PRECISIONS[twin]
             export_policy(policy, os.path.join(out_dir, stem + ".hblob"),
-                          os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype)
+                          os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype,
+                          precision=spec)
             print("fixture", stem)
 
 

@@ -80,10 +80,12 @@ TEST_P(PolicyFixtures, OutputsAreBitwiseIdenticalForAnyThreadCount) {
   }
 }
 
-// fp32 blobs match PyTorch to 1e-4; f16 and int8 blobs to their documented
-// bounds (README), with every mode decision equal.
+// fp32 blobs match PyTorch to 1e-4; f16, int8 and mixed blobs to their
+// documented bounds (README; mixed: its loosest group's), with every mode
+// decision equal.
 double Tolerance(const std::string& fixture) {
-  if (fixture.find("_int8") != std::string::npos) return 5e-2;
+  if (fixture.find("_int8") != std::string::npos || fixture.find("_mixed") != std::string::npos)
+    return 5e-2;
   if (fixture.find("_f16") != std::string::npos) return 1e-3;
   return 1e-4;
 }
@@ -150,7 +152,8 @@ TEST_P(PolicyFixtures, CallerArenaGivesIdenticalOutputs) {
 INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
                          ::testing::Values("small_two_camera", "small_gmm", "low_dim",
                                            "small_two_camera_f16", "small_gmm_f16",
-                                           "small_two_camera_int8", "small_gmm_int8"));
+                                           "small_two_camera_int8", "small_gmm_int8",
+                                           "small_two_camera_mixed", "small_gmm_mixed"));
 
 TEST(PolicyInput, WrongImageSizeIsRejectedByName) {
   auto policy = Load("small_two_camera");

@@ -117,7 +117,10 @@ def test_quantized_blob_stays_within_the_documented_bounds(tmp_path, preset, dty
     policy = random_policy(ModelConfig.preset(preset), seed=11)
     export_policy(policy, blob, ref, ticks=24, seed=12, dtype=dtype)
     _, tensors = read_blob(blob)
-    assert tensors["lstm.0.weight"].dtype == {"f16": np.float16, "int8": np.int8}[dtype]
+    assert tensors["lstm.0.weight"].dtype == np.float16  # int8 too: int8 convs, f16 LSTM
+    if preset == "authors_84":
+        conv = tensors["encoder0.trunk.layer2.0.conv1.weight"].dtype
+        assert conv == {"f16": np.float32, "int8": np.int8}[dtype]
     action_bound, any_bound = BOUNDS[dtype]
     r = hydra_rt("check", blob, ref, "--atol", any_bound)
     assert r.returncode == 0, r.stdout + r.stderr

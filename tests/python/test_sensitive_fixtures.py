@@ -1,5 +1,5 @@
-"""The sensitive fixtures (issue 11) are sensitive: int8 everywhere, as
-`--dtype int8` stored it before mixed precision, loses decisions on them
+"""The sensitive fixtures (issue 11) are sensitive: int8 everywhere (what
+`--dtype int8` stored before mixed precision) loses decisions on them
 against the float PyTorch policy, while f32 keeps every one."""
 import numpy as np
 import pytest
@@ -34,13 +34,13 @@ def test_fixture_has_small_margins_and_broad_keypoint_maps(sensitive, name):
 @pytest.mark.parametrize("name", sorted(DECISION))
 def test_int8_everywhere_flips_a_decision_f32_keeps_them(sensitive, tmp_path, name):
     fx = sensitive(name)
-    for dtype in ("f32", "int8"):
-        blob = tmp_path / f"{dtype}.hblob"
-        export_policy(fx.policy, blob, dtype=dtype)
+    for label, spec in (("f32", ""), ("int8 everywhere", "conv=int8,linear=int8")):
+        blob = tmp_path / "m.hblob"
+        export_policy(fx.policy, blob, precision=spec)
         table = measure(fx.reference, run_episode(blob, fx.episode))
         decision = table["decisions"][DECISION[name]]
-        print(name, dtype, table["max_abs_error"], decision)
-        if dtype == "f32":
+        print(name, label, table["max_abs_error"], decision)
+        if label == "f32":
             assert decision["flipped_ticks"] == [] and decision["smallest_headroom"] > 100
             assert table["max_abs_error"]["action"] < 1e-4
         else:

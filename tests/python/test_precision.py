@@ -1,0 +1,81 @@
+"""Precision per tensor group (exporter/quantize.py): the groups, the presets,
+the spec, its errors, and a mixed blob through the C++ runtime."""
+import numpy as np
+import pytest
+import torch
+
+from exporter.blob_format import read_blob
+from exporter.export import export_policy, main
+from exporter.fold import policy_tensors
+from exporter.quantize import GROUPS, KIND_OPTIONS, resolve_precision, tensor_group
+from hydra_cli import hydra_rt, needs_hydra_rt
+from models.config import ModelConfig
+from models.policy import random_policy
+
+torch.set_num_threads(1)
+
+
+def test_every_weight_has_its_group_and_the_rest_stays_f32():
+    tensors = policy_tensors(random_policy(ModelConfig.preset("authors_84")))
+    groups = {n: tensor_group(n) for n in tensors}
+    assert groups["encoder0.trunk.conv1.weight"] == "stem"
+    assert groups["encoder0.trunk.layer3.0.downsample.weight"] == "layer3"
+    assert groups["encoder0.trunk.layer4.1.conv2.weight"] == "layer4"
+    assert groups["lstm.1.weight"] == "lstm" and groups["post_lstm.weight"] == "post_lstm"
+    assert groups["mode.2.weight"] == "mode" and groups["sparse.3.weight"] == "sparse"
+    for name in ("encoder0.keypoints.weight", "lstm.0.bias", "waypoint.std",
+                 "encoder0.trunk.conv1.bias"):
+        assert groups[name] is None
+    assert all(g is not None for n, g in groups.items()
+               if n.endswith(".weight") and ".keypoints." not in n)
+
+
+def test_presets_and_spec_overrides():
+    tensors = policy_tensors(random_policy(ModelConfig.preset("authors_84")))
+    p = resolve_precision(tensors, "int8")
+    assert {p[g] for g in GROUPS if g in p and GROUPS[g] == "conv"} == {"int8"}
+    assert {p[g] for g in p if GROUPS[g] == "linear"} == {"f16"}
+    assert "feature" not in p  # the authors' layout has no keypoint feature Linear
+    p = resolve_precision(tensors, "f32", "layer1=int8, linear=f16,mode=f32")
+    assert p["layer1"] == "int8" and p["stem"] == "f32"
+    assert p["lstm"] == "f16" and p["mode"] == "f32"
+
+
+@pytest.mark.parametrize("spec,message", [
+    ("layer9=int8", "unknown group 'layer9'"),
+    ("stem=f16", "stem (conv) takes f32 / int8, not 'f16'"),
+    ("lstm=bf16", "lstm (linear) takes f32 / f16 / int8, not 'bf16'"),
+    ("feature=f16", "this policy has no 'feature' group"),
+    ("lstm", "lstm (linear) takes f32 / f16 / int8, not ''")])
+def test_bad_spec_is_one_line_naming_the_problem(spec, message):
+    tensors = policy_tensors(random_policy(ModelConfig.preset("authors_84")))
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        resolve_precision(tensors, "f32", spec)
+
+
+def test_options_table_is_the_one_place():
+    assert set(GROUPS.values()) == set(KIND_OPTIONS)
+    assert all(opts[0] == "f32" for opts in KIND_OPTIONS.values())
+
+
+def test_cli_bad_precision_exits_2(tmp_path, capsys):
+    rc = main(["--preset", "low_dim", "--out", str(tmp_path / "m.hblob"),
+               "--precision", "stem=int8"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "this policy has no 'stem' group" in err and "Traceback" not in err
+
+
+@needs_hydra_rt
+def test_mixed_blob_loads_and_matches_within_its_loosest_bound(tmp_path):
+    blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
+    policy = random_policy(ModelConfig.preset("authors_84"), seed=11)
+    spec = "stem=int8,layer2=int8,layer4=int8,lstm=f16,post_lstm=int8,action=f16,sparse=int8"
+    export_policy(policy, blob, ref, ticks=12, seed=12, precision=spec)
+    _, tensors = read_blob(blob)
+    dtypes = {tensors[n].dtype for n in ("encoder0.trunk.conv1.weight",
+                                         "encoder0.trunk.layer1.0.conv1.weight",
+                                         "lstm.0.weight")}
+    assert dtypes == {np.dtype(np.int8), np.dtype(np.float32), np.dtype(np.float16)}
+    r = hydra_rt("check", blob, ref, "--atol", 5e-2)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "12/12 ticks agree" in r.stdout
