@@ -1,92 +1,16 @@
 #include "hydra/model_config.h"
 
-#include <cmath>
 #include <set>
 
 #include "util/json.h"
+#include "util/json_fields.h"
 #include "util/status_macros.h"
 
 namespace hydra {
 namespace {
 
-Status FieldError(const std::string& field, const std::string& what) {
-  return Status(StatusCode::kInvalidArgument, "config field '" + field + "' " + what);
-}
-
-// Reads the members of one JSON object, each at most once, and reports unknown ones.
-class Fields {
- public:
-  Fields(const json::Value& obj, std::string prefix) : obj_(obj), prefix_(std::move(prefix)) {}
-
-  const json::Value* Get(const std::string& key) {
-    used_.insert(key);
-    return obj_.Find(key);
-  }
-  std::string Name(const std::string& key) const { return prefix_ + key; }
-
-  Status Int(const std::string& key, int lo, int hi, int* out) {
-    const json::Value* v = Get(key);
-    if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (!v->is_number() || v->as_number() != std::floor(v->as_number()) || v->as_number() < lo ||
-        v->as_number() > hi)
-      return FieldError(Name(key), "must be an integer in [" + std::to_string(lo) + ", " +
-                                       std::to_string(hi) + "]");
-    *out = static_cast<int>(v->as_number());
-    return Status::Ok();
-  }
-  Status Float(const std::string& key, double lo, double hi, float* out) {
-    const json::Value* v = Get(key);
-    if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (!v->is_number() || !(v->as_number() > lo) || v->as_number() > hi)
-      return FieldError(Name(key), "must be a number in (" + std::to_string(lo) + ", " +
-                                       std::to_string(hi) + "]");
-    *out = static_cast<float>(v->as_number());
-    return Status::Ok();
-  }
-  Status Bool(const std::string& key, bool* out) {
-    const json::Value* v = Get(key);
-    if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (!v->is_bool()) return FieldError(Name(key), "must be true or false");
-    *out = v->as_bool();
-    return Status::Ok();
-  }
-  Status String(const std::string& key, std::string* out) {
-    const json::Value* v = Get(key);
-    if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (!v->is_string() || v->as_string().empty() || v->as_string().size() > 48)
-      return FieldError(Name(key), "must be a string of 1..48 characters");
-    *out = v->as_string();
-    return Status::Ok();
-  }
-  // A list of widths, or null when `nullable` (sets *present = false).
-  Status Widths(const std::string& key, bool nullable, std::vector<int>* out, bool* present) {
-    const json::Value* v = Get(key);
-    if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (present != nullptr) *present = !v->is_null();
-    if (v->is_null() && nullable) return Status::Ok();
-    if (!v->is_array() || v->items().size() > 8)
-      return FieldError(Name(key), nullable ? "must be null or a list of at most 8 widths"
-                                            : "must be a list of at most 8 widths");
-    out->clear();
-    for (const auto& w : v->items()) {
-      if (!w.is_number() || w.as_number() != std::floor(w.as_number()) || w.as_number() < 1 ||
-          w.as_number() > 16384)
-        return FieldError(Name(key), "widths must be integers in [1, 16384]");
-      out->push_back(static_cast<int>(w.as_number()));
-    }
-    return Status::Ok();
-  }
-  Status NoUnknown() const {
-    for (const auto& m : obj_.members())
-      if (!used_.count(m.first)) return FieldError(Name(m.first), "is not a known field");
-    return Status::Ok();
-  }
-
- private:
-  const json::Value& obj_;
-  std::string prefix_;
-  std::set<std::string> used_;
-};
+using json::FieldError;
+using json::Fields;
 
 Status ChannelOrder(Fields& f, const std::string& key, std::string* out) {
   HYDRA_RETURN_IF_ERROR(f.String(key, out));
