@@ -1,14 +1,16 @@
 """The hydra-rt blob: one flat, little-endian, mmap-able file.
 
-    header (128 B) | config JSON | tensor table (128 B per entry) | data
+    header (128 B) | config JSON | [metadata JSON] | tensor table (128 B per entry) | data
 
 Every tensor's data starts on a 64-byte boundary. The header's CRC-32 (zlib
-polynomial) covers every byte after the header. The C++ reader with all its
+polynomial) covers every byte after the header. Version 2 adds an optional
+metadata JSON section (the accuracy table of exporter/gate.py); a blob without
+metadata is written as version 1, so older runtimes still read it. The C++ reader with all its
 validation is runtime/blob/blob_reader.cc; keep the two in step.
 
 Header (offsets in bytes)                 Tensor entry
   0  magic "HYDRARTB"                        0  name, NUL-padded (<= 63 bytes)
-  8  u32 format version (1)                 64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8)
+  8  u32 format version (1 or 2)            64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8)
  12  u32 header size (128)                  68  u32 rank (0..4)
  16  u64 file size                          72  u32 dims[4] (unused = 0)
  24  u32 endian tag 0x01020304              88  u64 data offset (from data start)
@@ -20,7 +22,8 @@ Header (offsets in bytes)                 Tensor entry
  80  u32 alignment (64)
  84  u32 checksum kind (1 = CRC-32)
  88  u32 checksum
- 92  reserved, zero, to 128
+ 92  v2: u64 metadata offset, 100 u64 size (0, 0: none); v1: zero
+108  reserved, zero, to 128
 """
 import json
 import struct
@@ -29,7 +32,8 @@ import zlib
 import numpy as np
 
 MAGIC = b"HYDRARTB"
-VERSION = 1
+VERSION = 2
+VERSIONS = (1, 2)  # 1: no metadata section
 HEADER_SIZE = 128
 ENTRY_SIZE = 128
 ALIGN = 64
@@ -41,7 +45,7 @@ DTYPES = {np.dtype(np.float32): 1, np.dtype(np.float16): 2, np.dtype(np.int8): 3
           np.dtype(np.uint8): 4}
 DTYPE_NAMES = {1: "f32", 2: "f16", 3: "i8", 4: "u8"}
 
-_HEADER = struct.Struct("<8sIIQIIQQQIIQQIII36x")
+_HEADER = struct.Struct("<8sIIQIIQQQIIQQIIIQQ20x")
 _ENTRY = struct.Struct("<64sII4IQQQIIQ")
 assert _HEADER.size == HEADER_SIZE and _ENTRY.size == ENTRY_SIZE
 
@@ -65,13 +69,17 @@ class Tensor:
         self.scales = None if scales is None else np.ascontiguousarray(scales, dtype=np.float32)
 
 
-def write_blob(path, config: dict, tensors):
+def write_blob(path, config: dict, tensors, metadata: dict = None):
+    """Writes the blob; `metadata` (a JSON object) makes it version 2."""
     names = [t.name for t in tensors]
     if len(set(names)) != len(names):
         raise ValueError("duplicate tensor names")
     config_bytes = json.dumps(config, sort_keys=True).encode()
+    meta_bytes = b"" if metadata is None else json.dumps(metadata, sort_keys=True,
+                                                         allow_nan=False).encode()
     config_offset = HEADER_SIZE
-    table_offset = _align(config_offset + len(config_bytes), 8)
+    meta_offset = _align(config_offset + len(config_bytes), 8) if meta_bytes else 0
+    table_offset = _align(max(config_offset + len(config_bytes), meta_offset + len(meta_bytes)), 8)
     data_offset = _align(table_offset + ENTRY_SIZE * len(tensors))
 
     chunks, entries, cursor = [], [], 0
@@ -95,13 +103,16 @@ def write_blob(path, config: dict, tensors):
     def put(pos, b):
         body[pos - HEADER_SIZE:pos - HEADER_SIZE + len(b)] = b
     put(config_offset, config_bytes)
+    if meta_bytes:
+        put(meta_offset, meta_bytes)
     put(table_offset, b"".join(entries))
     for off, raw in chunks:
         put(data_offset + off, raw)
     crc = zlib.crc32(body) & 0xFFFFFFFF
-    header = _HEADER.pack(MAGIC, VERSION, HEADER_SIZE, file_size, ENDIAN_TAG, 0,
-                          config_offset, len(config_bytes), table_offset, len(tensors),
-                          ENTRY_SIZE, data_offset, data_size, ALIGN, CHECKSUM_CRC32, crc)
+    header = _HEADER.pack(MAGIC, VERSION if meta_bytes else 1, HEADER_SIZE, file_size, ENDIAN_TAG,
+                          0, config_offset, len(config_bytes), table_offset, len(tensors),
+                          ENTRY_SIZE, data_offset, data_size, ALIGN, CHECKSUM_CRC32, crc,
+                          meta_offset, len(meta_bytes))
     with open(path, "wb") as f:
         f.write(header)
         f.write(body)
@@ -110,13 +121,20 @@ def write_blob(path, config: dict, tensors):
 
 def read_blob(path):
     """Python reader for tests and tools: returns (config dict, {name: array})."""
+    config, tensors, _ = read_blob_with_metadata(path)
+    return config, tensors
+
+
+def read_blob_with_metadata(path):
+    """(config dict, {name: array}, metadata dict or None)."""
     with open(path, "rb") as f:
         data = f.read()
     h = _HEADER.unpack_from(data, 0)
     (magic, version, header_size, file_size, _tag, _flags, config_offset, config_size,
-     table_offset, count, _esize, data_offset, _dsize, _align_, _kind, crc) = h
-    if magic != MAGIC or version != VERSION or file_size != len(data):
-        raise ValueError(f"{path}: not a hydra-rt v{VERSION} blob of the right size")
+     table_offset, count, _esize, data_offset, _dsize, _align_, _kind, crc,
+     meta_offset, meta_size) = h
+    if magic != MAGIC or version not in VERSIONS or file_size != len(data):
+        raise ValueError(f"{path}: not a hydra-rt blob (versions {VERSIONS}) of the right size")
     if zlib.crc32(data[header_size:]) & 0xFFFFFFFF != crc:
         raise ValueError(f"{path}: checksum mismatch")
     config = json.loads(data[config_offset:config_offset + config_size])
@@ -129,4 +147,5 @@ def read_blob(path):
         arr = np.frombuffer(data, dtype=dtype, count=nbytes // dtype.itemsize,
                             offset=data_offset + off).reshape(dims[:rank])
         tensors[name] = arr
-    return config, tensors
+    metadata = json.loads(data[meta_offset:meta_offset + meta_size]) if meta_size else None
+    return config, tensors, metadata

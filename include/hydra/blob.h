@@ -5,6 +5,8 @@
 // after the header. Any failure is a Status naming the field or tensor;
 // nothing is read out of bounds. The same container carries policies
 // (config "format": "hydra-policy") and parity references ("hydra-reference").
+// Version 2 blobs may carry a metadata JSON document (the exporter's accuracy
+// table, tools/accuracy_table.h); the reader checks only where it lies.
 #pragma once
 
 #include <array>
@@ -53,6 +55,7 @@ class Blob {
   Blob& operator=(const Blob&) = delete;
 
   std::string_view config_json() const { return config_; }
+  std::string_view metadata_json() const { return metadata_; }  // empty when absent
   const std::vector<TensorView>& tensors() const { return tensors_; }
   const TensorView* Find(std::string_view name) const;  // nullptr when absent
   size_t size() const { return size_; }
@@ -66,6 +69,7 @@ class Blob {
   size_t size_ = 0;
   uint32_t version_ = 0;
   std::string_view config_;
+  std::string_view metadata_;
   std::vector<TensorView> tensors_;
 };
 

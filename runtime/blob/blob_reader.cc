@@ -137,10 +137,10 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (Load<uint32_t>(p + kOffEndian) != kEndianTag)
     return Corrupt("endian tag mismatch (file or host is not little-endian)");
   version_ = Load<uint32_t>(p + kOffVersion);
-  if (version_ != kVersion)
+  if (version_ < kMinVersion || version_ > kVersion)
     return Status(StatusCode::kUnsupported, "blob: format version " + U64(version_) +
-                                                " is not supported (this build reads version " +
-                                                U64(kVersion) + ")");
+                                                " is not supported (this build reads versions " +
+                                                U64(kMinVersion) + ".." + U64(kVersion) + ")");
   if (Load<uint32_t>(p + kOffHeaderSize) != kHeaderSize)
     return Corrupt("header_size is " + U64(Load<uint32_t>(p + kOffHeaderSize)) + ", expected " +
                    U64(kHeaderSize));
@@ -156,7 +156,8 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (Load<uint32_t>(p + kOffChecksumKind) != kChecksumCrc32)
     return Status(StatusCode::kUnsupported,
                   "blob: unknown checksum kind " + U64(Load<uint32_t>(p + kOffChecksumKind)));
-  for (size_t i = kOffReserved; i < kHeaderSize; ++i)
+  const size_t reserved_from = version_ == 1 ? kOffMetadataOffset : kOffReserved;
+  for (size_t i = reserved_from; i < kHeaderSize; ++i)
     if (p[i] != 0) return Corrupt("reserved header byte " + U64(i) + " is not zero");
 
   const uint64_t config_offset = Load<uint64_t>(p + kOffConfigOffset);
@@ -167,6 +168,21 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (config_size == 0 || config_size > kMaxConfigBytes)
     return Corrupt("config_size " + U64(config_size) + " is outside 1.." + U64(kMaxConfigBytes));
 
+  // Version 2: an optional metadata section between the config and the table.
+  const uint64_t meta_offset = Load<uint64_t>(p + kOffMetadataOffset);
+  const uint64_t meta_size = Load<uint64_t>(p + kOffMetadataSize);
+  uint64_t header_end = config_offset + config_size;  // where the table may start
+  if (meta_size == 0 && meta_offset != 0)
+    return Corrupt("metadata_offset is " + U64(meta_offset) + " with metadata_size 0");
+  if (meta_size > 0) {
+    if (meta_size > kMaxMetadataBytes)
+      return Corrupt("metadata_size " + U64(meta_size) + " exceeds " + U64(kMaxMetadataBytes));
+    if (meta_offset < header_end || !RangeFits(meta_offset, meta_size, size))
+      return Corrupt("metadata range [" + U64(meta_offset) + ", +" + U64(meta_size) +
+                     ") must follow the config and lie inside the file (" + U64(size) + " bytes)");
+    header_end = meta_offset + meta_size;
+  }
+
   const uint64_t table_offset = Load<uint64_t>(p + kOffTableOffset);
   const uint32_t count = Load<uint32_t>(p + kOffTensorCount);
   if (Load<uint32_t>(p + kOffEntrySize) != kEntrySize)
@@ -175,7 +191,7 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (count > kMaxTensors) return Corrupt("tensor_count " + U64(count) + " exceeds 65536");
   uint64_t table_bytes = 0;
   MulOverflows(count, kEntrySize, &table_bytes);  // cannot overflow: count <= 65536
-  if (table_offset < config_offset + config_size || table_offset % 8 != 0 ||
+  if (table_offset < header_end || table_offset % 8 != 0 ||
       !RangeFits(table_offset, table_bytes, size))
     return Corrupt("tensor table [" + U64(table_offset) + ", +" + U64(table_bytes) +
                    ") is misplaced or outside the file (" + U64(size) + " bytes)");
@@ -194,6 +210,7 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
                    ", computed " + U64(crc) + "): the file is damaged");
 
   config_ = std::string_view(reinterpret_cast<const char*>(p + config_offset), config_size);
+  metadata_ = std::string_view(reinterpret_cast<const char*>(p + meta_offset), meta_size);
 
   struct Range {
     uint64_t begin, end;

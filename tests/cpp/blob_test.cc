@@ -58,6 +58,28 @@ size_t EntryOffset(const Bytes& b, const std::string& name) {
   return 0;
 }
 
+// `b` (a version 1 blob) as version 2 with `metadata` between its config
+// and its table; the table and data move by a multiple of 64 bytes.
+Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
+  const uint64_t config_end =
+      Get<uint64_t>(b, blob::kOffConfigOffset) + Get<uint64_t>(b, blob::kOffConfigSize);
+  const uint64_t meta_offset = (config_end + 7) / 8 * 8;
+  const uint64_t table = Get<uint64_t>(b, blob::kOffTableOffset);
+  const uint64_t shift = (meta_offset + metadata.size() - table + 63) / 64 * 64 + 64;
+  Bytes out(b.begin(), b.begin() + table);
+  out.resize(table + shift, 0);
+  out.insert(out.end(), b.begin() + table, b.end());
+  std::memcpy(out.data() + meta_offset, metadata.data(), metadata.size());
+  Put<uint32_t>(out, blob::kOffVersion, 2);
+  Put<uint64_t>(out, blob::kOffFileSize, out.size());
+  Put<uint64_t>(out, blob::kOffTableOffset, table + shift);
+  Put<uint64_t>(out, blob::kOffDataOffset, Get<uint64_t>(b, blob::kOffDataOffset) + shift);
+  Put<uint64_t>(out, blob::kOffMetadataOffset, meta_offset);
+  Put<uint64_t>(out, blob::kOffMetadataSize, metadata.size());
+  Reseal(out);
+  return out;
+}
+
 class BadBlob : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -122,7 +144,43 @@ TEST_F(BadBlob, WrongMagic) {
 TEST_F(BadBlob, UnknownVersion) {
   Bytes b = good_;
   Put<uint32_t>(b, blob::kOffVersion, 7);
-  EXPECT_HAS(BlobError(b), "format version 7 is not supported");
+  EXPECT_HAS(BlobError(b), "format version 7 is not supported (this build reads versions 1..2)");
+}
+
+TEST_F(BadBlob, VersionTwoMetadataIsExposedAndTheBlobLoads) {
+  const Bytes b = WithMetadata(good_, "{\"format\": \"hydra-accuracy\"}");
+  std::unique_ptr<Blob> blob;
+  ASSERT_TRUE(Blob::FromMemory(b.data(), b.size(), &blob).ok());
+  EXPECT_EQ(blob->version(), 2u);
+  EXPECT_EQ(blob->metadata_json(), "{\"format\": \"hydra-accuracy\"}");
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(WriteTemp(b), {}, &p);
+  EXPECT_TRUE(s.ok()) << s.message();
+  std::unique_ptr<Blob> v1;
+  ASSERT_TRUE(Blob::FromMemory(good_.data(), good_.size(), &v1).ok());
+  EXPECT_EQ(v1->version(), 1u);
+  EXPECT_TRUE(v1->metadata_json().empty());
+}
+
+TEST_F(BadBlob, VersionOneWithMetadataFieldsIsRejected) {
+  Bytes b = WithMetadata(good_, "{}");
+  Put<uint32_t>(b, blob::kOffVersion, 1);
+  EXPECT_HAS(BlobError(b), "reserved header byte 92 is not zero");
+}
+
+TEST_F(BadBlob, MetadataOverlappingTheConfigOrTheTableIsRejected) {
+  Bytes b = WithMetadata(good_, "{}");
+  Put<uint64_t>(b, blob::kOffMetadataOffset, Get<uint64_t>(b, blob::kOffConfigOffset));
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "metadata range");
+  b = WithMetadata(good_, "{}");
+  Put<uint64_t>(b, blob::kOffMetadataSize, Get<uint64_t>(b, blob::kOffTableOffset));
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "tensor table");
+  b = WithMetadata(good_, "{}");
+  Put<uint64_t>(b, blob::kOffMetadataSize, 0);
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "metadata_offset is");
 }
 
 TEST_F(BadBlob, ChecksumMismatch) {

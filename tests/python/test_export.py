@@ -5,7 +5,7 @@ import pytest
 import torch
 import torch.nn as nn
 
-from exporter.blob_format import Tensor, read_blob, write_blob
+from exporter.blob_format import Tensor, read_blob, read_blob_with_metadata, write_blob
 from exporter.blob_to_torch import load_blob_policy
 from exporter.export import export_policy
 from exporter.fold import fold_conv_bn
@@ -41,6 +41,11 @@ def test_blob_roundtrip_keeps_config_tensors_and_alignment(tmp_path):
         np.testing.assert_array_equal(tensors[n], a)
     with pytest.raises(ValueError, match="duplicate"):
         write_blob(path, {}, [Tensor("a", arrays["a"]), Tensor("a", arrays["a"])])
+    assert read_blob_with_metadata(path)[2] is None and path.read_bytes()[8] == 1
+    write_blob(path, {"k": 2}, [Tensor(n, a) for n, a in arrays.items()], metadata={"m": [1.5]})
+    config, tensors, metadata = read_blob_with_metadata(path)
+    assert config == {"k": 2} and metadata == {"m": [1.5]} and path.read_bytes()[8] == 2
+    np.testing.assert_array_equal(tensors["a"], arrays["a"])
 
 
 def test_export_refuses_nan_weights(tmp_path):
