@@ -9,6 +9,7 @@ any decision flips ("headroom" >= SAFETY)."""
 import numpy as np
 
 SAFETY = 2.0
+HEADROOM_CAP = 1e6  # reported when the logits' errors are (near) zero
 DECISIONS = {"mode": "mode_logits", "gmm_component": "gmm_logits"}
 DEFAULT_BOUNDS = {"action": 1e-2, "waypoint": 2e-2}
 
@@ -31,7 +32,7 @@ def decision_stats(reference, got):
     return {"ticks": ticks, "kept": ticks - len(flipped), "flipped_ticks": flipped.tolist(),
             "smallest_reference_margin": float(margin.min()),
             "smallest_margin_tick": int(margin.argmin()),
-            "smallest_headroom": float(headroom.min())}
+            "smallest_headroom": float(min(headroom.min(), HEADROOM_CAP))}
 
 
 def measure(reference, got, bounds=None):
@@ -41,7 +42,7 @@ def measure(reference, got, bounds=None):
               for k in sorted(reference) if k in got}
     decisions = {name: decision_stats(reference[k], got[k])
                  for name, k in DECISIONS.items() if k in reference and k in got}
-    return {"max_abs_error": errors, "decisions": decisions,
+    return {"ticks": len(reference["action"]), "max_abs_error": errors, "decisions": decisions,
             "bounds": {k: v for k, v in bounds.items() if k in errors}}
 
 

@@ -75,8 +75,7 @@ def write_blob(path, config: dict, tensors, metadata: dict = None):
     if len(set(names)) != len(names):
         raise ValueError("duplicate tensor names")
     config_bytes = json.dumps(config, sort_keys=True).encode()
-    meta_bytes = b"" if metadata is None else json.dumps(metadata, sort_keys=True,
-                                                         allow_nan=False).encode()
+    meta_bytes = b"" if metadata is None else json.dumps(metadata, allow_nan=False).encode()
     config_offset = HEADER_SIZE
     meta_offset = _align(config_offset + len(config_bytes), 8) if meta_bytes else 0
     table_offset = _align(max(config_offset + len(config_bytes), meta_offset + len(meta_bytes)), 8)
@@ -121,12 +120,12 @@ def write_blob(path, config: dict, tensors, metadata: dict = None):
 
 def read_blob(path):
     """Python reader for tests and tools: returns (config dict, {name: array})."""
-    config, tensors, _ = read_blob_with_metadata(path)
-    return config, tensors
+    config, tensors, _ = read_blob_tensors(path)
+    return config, {t.name: t.array for t in tensors}
 
 
-def read_blob_with_metadata(path):
-    """(config dict, {name: array}, metadata dict or None)."""
+def read_blob_tensors(path):
+    """(config dict, [Tensor] with their int8 scales, metadata dict or None)."""
     with open(path, "rb") as f:
         data = f.read()
     h = _HEADER.unpack_from(data, 0)
@@ -139,13 +138,16 @@ def read_blob_with_metadata(path):
         raise ValueError(f"{path}: checksum mismatch")
     config = json.loads(data[config_offset:config_offset + config_size])
     inv = {v: k for k, v in DTYPES.items()}
-    tensors = {}
+    tensors = []
     for i in range(count):
         e = _ENTRY.unpack_from(data, table_offset + i * ENTRY_SIZE)
         name = e[0].rstrip(b"\0").decode()
         dtype, rank, dims, off, nbytes = inv[e[1]], e[2], e[3:7], e[7], e[8]
+        scale_off, scale_count, axis = e[9], e[10], e[11]
         arr = np.frombuffer(data, dtype=dtype, count=nbytes // dtype.itemsize,
                             offset=data_offset + off).reshape(dims[:rank])
-        tensors[name] = arr
+        scales = np.frombuffer(data, np.float32, scale_count, data_offset + scale_off) \
+            if scale_count else None
+        tensors.append(Tensor(name, arr, scales=scales, axis=axis))
     metadata = json.loads(data[meta_offset:meta_offset + meta_size]) if meta_size else None
     return config, tensors, metadata

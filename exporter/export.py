@@ -6,8 +6,12 @@
   python3 -m exporter.export --from muse model.pt --facts facts.json --out m.hblob \
       --reference m.href --observations episode.npz
 
+  python3 -m exporter.export --checkpoint policy.pt --dtype auto --observations episode.npz \
+      --out m.hblob [--bound action=1e-2,waypoint=2e-2]
+
 --observations: an npz of obs/<key> arrays [T, ...] (uint8 HxWx3 frames at the
-native size, float low-dim) recorded instead of random inputs.
+native size, float low-dim) recorded instead of random inputs; with --dtype
+auto also the episode the accuracy gate (exporter/gate.py) measures on.
 """
 import argparse
 import sys
@@ -15,22 +19,26 @@ import sys
 import numpy as np
 import torch
 
+from exporter.accuracy import DEFAULT_BOUNDS
 from exporter.blob_format import write_blob
 from exporter.fold import policy_tensors
+from exporter.gate import choose, describe, parse_bounds, print_document
 from exporter.import_muse import import_muse
 from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
 from exporter.quantize import DTYPES, blob_tensors, resolve_precision
 from exporter.reference import random_inputs, write_reference
+from exporter.runtime_cli import HydraRtError, hydra_rt_path
 from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
 from models.config import ModelConfig
 from models.policy import HydraPolicy, random_policy
 
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
-                  ticks=24, seed=0, source=None, dtype="f32", precision=""):
+                  ticks=24, seed=0, source=None, dtype="f32", precision="", metadata=None):
     """Write the blob (weights per group: the `dtype` preset f32, f16 or int8
-    overridden by the `precision` spec, see exporter/quantize.py);
+    overridden by the `precision` spec, see exporter/quantize.py; `metadata`:
+    the gate's accuracy document);
     with reference_path also record a reference of the float PyTorch policy
     over `observations` ({input: [T, ...] numpy}, described by `source`) or
     over `ticks` seeded random ticks."""
@@ -40,7 +48,7 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
     groups = resolve_precision(tensors, dtype, precision)
-    size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, groups))
+    size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, groups), metadata)
     ref = None
     if reference_path is not None:
         if observations is None:
@@ -70,33 +78,52 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help="blob path")
     ap.add_argument("--reference", help="also record a parity reference file here")
     ap.add_argument("--ticks", type=int, default=24, help="reference ticks (default 24)")
-    ap.add_argument("--dtype", choices=DTYPES, default="f32",
-                    help="weight precision preset: f32; f16 (Linear/LSTM matrices); or int8 "
-                    "(int8 convs: per-channel weights, dynamic activations; f16 Linear/LSTM)")
+    ap.add_argument("--dtype", choices=DTYPES + ("auto",), default="f32",
+                    help="weight precision preset: f32; f16 (Linear/LSTM matrices); int8 "
+                    "(int8 convs: per-channel weights, dynamic activations; f16 Linear/LSTM); "
+                    "or auto: the fastest mix that passes the accuracy gate on --observations")
     ap.add_argument("--precision", default="",
                     help="per-group override of the preset, e.g. stem=f32,layer1=int8,lstm=f16 "
                     "(groups stem, layer1..4, feature, lstm, post_lstm, action, mode, sparse; "
                     "kinds conv, linear); see exporter/quantize.py")
+    ap.add_argument("--bound", help="auto: max abs error per output, default " +
+                    ",".join(f"{k}={v:g}" for k, v in DEFAULT_BOUNDS.items()))
+    ap.add_argument("--hydra-rt", default=hydra_rt_path(),
+                    help="auto: the hydra-rt binary that measures candidates "
+                    "(default $HYDRA_RT, else $HYDRA_BUILD_DIR or build/)")
     args = ap.parse_args(argv)
+    auto = args.dtype == "auto"
+    if auto and not args.observations:
+        ap.error("--dtype auto needs --observations EPISODE.npz (the gate measures on it)")
+    if auto and args.precision:
+        ap.error("--precision and --dtype auto exclude each other")
+    if args.bound and not auto:
+        ap.error("--bound needs --dtype auto")
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
         policy = _source_policy(ap, args)
         observations = None
         if args.observations:
-            if not args.reference:
-                ap.error("--observations needs --reference")
+            if not args.reference and not auto:
+                ap.error("--observations needs --reference (or --dtype auto)")
             observations = load_observations(args.observations, policy.cfg)
+        bounds = parse_bounds(args.bound) if auto else None
     except ValueError as e:
         print(f"export: {e}", file=sys.stderr)
         return 2
     if args.ticks < 1:
         ap.error("--ticks must be >= 1")
+    dtype, precision, metadata = args.dtype, args.precision, None
     try:
+        if auto:
+            chosen, metadata, reasons = choose(policy, args.observations, bounds, args.hydra_rt)
+            dtype, precision = "f32", describe(chosen)
+            print_document(metadata, reasons)
         size, ref = export_policy(policy, args.out, args.reference, observations=observations,
                                   ticks=args.ticks, seed=args.seed,
                                   source=args.observations and f"observations {args.observations}",
-                                  dtype=args.dtype, precision=args.precision)
-    except ValueError as e:
+                                  dtype=dtype, precision=precision, metadata=metadata)
+    except (ValueError, HydraRtError) as e:
         print(f"export: {e}", file=sys.stderr)
         return 2
     print(f"wrote {args.out}: {size} bytes")

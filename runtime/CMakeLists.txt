@@ -62,6 +62,7 @@ add_library(hydra_tools STATIC
   tools/reference_inputs.cc
   tools/parity.cc
   tools/npz.cc
+  tools/accuracy_table.cc
 )
 target_link_libraries(hydra_tools PUBLIC hydra_rt)
 add_executable(hydra-rt
@@ -69,6 +70,7 @@ add_executable(hydra-rt
   tools/check_command.cc
   tools/bench_command.cc
   tools/run_command.cc
+  tools/inspect_command.cc
 )
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

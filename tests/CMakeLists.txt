@@ -32,6 +32,8 @@ foreach(level baseline avx2 avx512 no-such-level)
   gtest_discover_tests(kernels_test TEST_SUFFIX ".${level}" DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "HYDRA_CPU=${level}")
 endforeach()
+hydra_test(accuracy_table_test cpp/accuracy_table_test.cc)
+target_link_libraries(accuracy_table_test PRIVATE hydra_tools)
 hydra_test(arena_test cpp/arena_test.cc)
 target_link_libraries(arena_test PRIVATE hydra_rt)
 hydra_fixture_test(blob_test cpp/blob_test.cc)

@@ -1,10 +1,16 @@
 // hydra-rt check MODEL REFERENCE [--atol X] [--reference-kernels]
+//
+// Replays the reference through the policy and prints each output's error,
+// the decisions' agreement and smallest reference margins, and the blob's
+// accuracy table when it has one. The tolerance defaults to the documented
+// bound of the blob's loosest weight precision (DefaultTolerance).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 
 #include "hydra/policy.h"
+#include "tools/accuracy_table.h"
 #include "tools/commands.h"
 #include "tools/parity.h"
 
@@ -12,7 +18,7 @@ namespace hydra::tools {
 
 int CheckCommand(int argc, char** argv) {
   std::string model, reference;
-  double atol = 1e-4;
+  double atol = -1;  // unset: from the blob
   PolicyOptions options;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--atol") && i + 1 < argc) {
@@ -47,6 +53,22 @@ int CheckCommand(int argc, char** argv) {
     std::fprintf(stderr, "check: %s\n", s.message().c_str());
     return 2;
   }
+  std::unique_ptr<Blob> blob;
+  s = Blob::Open(model, &blob);
+  AccuracyTable table;
+  bool has_table = false;
+  if (s.ok()) s = ReadAccuracyTable(*blob, &table, &has_table);
+  if (!s.ok()) {
+    std::fprintf(stderr, "check: %s: %s\n", model.c_str(), s.message().c_str());
+    return 2;
+  }
+  std::string tolerance_source = "--atol";
+  if (atol < 0) {
+    std::string precision;
+    atol = DefaultTolerance(*blob, &precision);
+    tolerance_source =
+        "the documented bound of the blob's loosest precision, " + precision + "; --atol overrides";
+  }
   std::unique_ptr<ReferenceInputs> ref;
   s = ReferenceInputs::Open(reference, policy->config(), &ref);
   if (!s.ok()) {
@@ -59,9 +81,10 @@ int CheckCommand(int argc, char** argv) {
     std::fprintf(stderr, "check: %s\n", s.message().c_str());
     return 2;
   }
-  std::printf("%s: %s kernels, arena %zu bytes\n%s", model.c_str(),
-              options.reference_kernels ? "reference" : "fast", policy->arena_bytes(),
-              FormatParityTable(report).c_str());
+  std::printf("%s: %s kernels, arena %zu bytes, tolerance %.1e (%s)\n%s", model.c_str(),
+              options.reference_kernels ? "reference" : "fast", policy->arena_bytes(), atol,
+              tolerance_source.c_str(), FormatParityTable(report).c_str());
+  if (has_table) std::printf("%s", table.Format().c_str());
   return report.passed() ? 0 : 1;
 }
 

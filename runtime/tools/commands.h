@@ -6,6 +6,7 @@ namespace hydra::tools {
 
 int CheckCommand(int argc, char** argv);
 int RunCommand(int argc, char** argv);
+int InspectCommand(int argc, char** argv);
 int BenchCommand(int argc, char** argv);
 int SegmentCommand(int argc, char** argv);
 

@@ -17,6 +17,8 @@ const Command kCommands[] = {
      "check MODEL REFERENCE  replay a reference, report parity"},
     {"run", hydra::tools::RunCommand,
      "run MODEL --observations OBS.npz --out OUT.npz  per-tick outputs of a recorded episode"},
+    {"inspect", hydra::tools::InspectCommand,
+     "inspect MODEL  config, tensors (dtype, shape, bytes) and the accuracy table"},
     {"bench", hydra::tools::BenchCommand,
      "bench [MODEL] [--reference REF] [--ticks N] [--threads T] [--control] [--peak] [--json]"},
     {"segment", hydra::tools::SegmentCommand,

@@ -96,6 +96,10 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
         const float* logits = ref_logits + static_cast<size_t>(t) * modes;
         const int ref_choice = ArgMax(logits, modes), choice = ArgMax(policy->gmm_logits(), modes);
         ++report->gmm_ticks;
+        if (TopGap(logits, modes) < report->gmm_min_margin) {
+          report->gmm_min_margin = TopGap(logits, modes);
+          report->gmm_min_margin_tick = t;
+        }
         if (choice != ref_choice) {
           if (TopGap(logits, modes) <= tolerance) {
             ++report->gmm_near_ties;
@@ -120,12 +124,29 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
       Compare(got, row, w, t, &report->outputs[k]);
       if (name == "mode_logits") {
         ++report->mode_ticks;
+        if (TopGap(row, 2) < report->mode_min_margin) {
+          report->mode_min_margin = TopGap(row, 2);
+          report->mode_min_margin_tick = t;
+        }
         const int ref_mode = row[1] > row[0] ? kModeDense : kModeSparse;
         if (ref_mode != out.Mode()) report->mode_mismatch_ticks.push_back(t);
       }
     }
   }
   return Status::Ok();
+}
+
+double DefaultTolerance(const Blob& blob, std::string* precision) {
+  bool f16 = false;
+  for (const TensorView& t : blob.tensors()) {
+    if (t.dtype == DType::kI8) {
+      *precision = "int8";
+      return 5e-2;
+    }
+    f16 = f16 || t.dtype == DType::kF16;
+  }
+  *precision = f16 ? "f16" : "f32";
+  return f16 ? 1e-3 : 1e-4;
 }
 
 std::string FormatParityTable(const ParityReport& r) {
@@ -144,6 +165,9 @@ std::string FormatParityTable(const ParityReport& r) {
                   r.mode_ticks - static_cast<int>(r.mode_mismatch_ticks.size()), r.mode_ticks,
                   r.mode_mismatch_ticks.empty() ? "ok" : "MISMATCH");
     s += line;
+    std::snprintf(line, sizeof line, "%-12s smallest reference margin %.3g (tick %d)\n", "",
+                  r.mode_min_margin, r.mode_min_margin_tick);
+    s += line;
   }
   if (r.gmm_ticks > 0) {
     const int ties = r.gmm_near_ties, wrong = static_cast<int>(r.gmm_mismatch_ticks.size());
@@ -152,6 +176,9 @@ std::string FormatParityTable(const ParityReport& r) {
                   r.gmm_ticks, ties, ties == 1 ? "" : "s");
     std::snprintf(line, sizeof line, "%-12s %-46s%s\n", "gmm choice", text,
                   wrong == 0 ? "ok" : "MISMATCH");
+    s += line;
+    std::snprintf(line, sizeof line, "%-12s smallest reference margin %.3g (tick %d)\n", "",
+                  r.gmm_min_margin, r.gmm_min_margin_tick);
     s += line;
   }
   std::snprintf(line, sizeof line, "%d ticks: %s\n", r.ticks, r.passed() ? "PASS" : "FAIL");

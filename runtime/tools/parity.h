@@ -2,6 +2,7 @@
 // against what PyTorch recorded.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct ParityReport {
   std::vector<OutputError> outputs;
   int mode_ticks = 0;  // ticks with a mode decision to compare
   std::vector<int> mode_mismatch_ticks;
+  // The reference's smallest lead of the chosen logit (mode; GMM component).
+  double mode_min_margin = INFINITY, gmm_min_margin = INFINITY;
+  int mode_min_margin_tick = 0, gmm_min_margin_tick = 0;
   // GMM heads: the component whose mean is the action. Where the reference's
   // two best logits are within the tolerance either is a correct choice (a
   // near tie), and the action is held to the mean of the one chosen.
@@ -37,6 +41,11 @@ struct ParityReport {
 // action, waypoint, mode_logits, gmm_means, gmm_logits (those recorded).
 Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolerance,
                        ParityReport* report);
+
+// check's default tolerance for a blob: its documented bound for the
+// loosest weight precision it holds (int8 5e-2, f16 1e-3, f32 1e-4);
+// *precision names that precision.
+double DefaultTolerance(const Blob& blob, std::string* precision);
 
 // The per-output error table printed by `hydra-rt check`.
 std::string FormatParityTable(const ParityReport& report);

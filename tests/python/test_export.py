@@ -5,7 +5,7 @@ import pytest
 import torch
 import torch.nn as nn
 
-from exporter.blob_format import Tensor, read_blob, read_blob_with_metadata, write_blob
+from exporter.blob_format import Tensor, read_blob, read_blob_tensors, write_blob
 from exporter.blob_to_torch import load_blob_policy
 from exporter.export import export_policy
 from exporter.fold import fold_conv_bn
@@ -41,11 +41,11 @@ def test_blob_roundtrip_keeps_config_tensors_and_alignment(tmp_path):
         np.testing.assert_array_equal(tensors[n], a)
     with pytest.raises(ValueError, match="duplicate"):
         write_blob(path, {}, [Tensor("a", arrays["a"]), Tensor("a", arrays["a"])])
-    assert read_blob_with_metadata(path)[2] is None and path.read_bytes()[8] == 1
+    assert read_blob_tensors(path)[2] is None and path.read_bytes()[8] == 1
     write_blob(path, {"k": 2}, [Tensor(n, a) for n, a in arrays.items()], metadata={"m": [1.5]})
-    config, tensors, metadata = read_blob_with_metadata(path)
+    config, tensors, metadata = read_blob_tensors(path)
     assert config == {"k": 2} and metadata == {"m": [1.5]} and path.read_bytes()[8] == 2
-    np.testing.assert_array_equal(tensors["a"], arrays["a"])
+    np.testing.assert_array_equal(tensors[0].array, arrays["a"])
 
 
 def test_export_refuses_nan_weights(tmp_path):
@@ -132,3 +132,9 @@ def test_quantized_blob_stays_within_the_documented_bounds(tmp_path, preset, dty
     action = float(re.search(r"^action\s+([0-9.e+-]+)", r.stdout, re.M).group(1))
     assert action <= action_bound, r.stdout
     assert "24/24 ticks agree" in r.stdout
+    assert re.search(r"^\s+smallest reference margin [0-9.e+-]+ \(tick \d+\)$", r.stdout, re.M)
+    r = hydra_rt("check", blob, ref)  # the tolerance defaults from the blob's precisions
+    loosest = "int8" if preset == "authors_84" and dtype == "int8" else "f16"  # low_dim: no convs
+    tolerance = {"int8": "5.0e-02", "f16": "1.0e-03"}[loosest]
+    assert (f"tolerance {tolerance} (the documented bound of the blob's loosest precision, "
+            f"{loosest}; --atol overrides)") in r.stdout, r.stdout

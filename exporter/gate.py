@@ -1,0 +1,278 @@
+"""The accuracy gate: the precision per tensor group that keeps a policy's
+decisions on the user's own episode, measured with the real C++ runtime.
+
+  python3 -m exporter.export ... --dtype auto --observations EP.npz [--bound action=1e-2]
+  python3 -m exporter.gate BLOB --observations EP.npz [--float F32_BLOB|CHECKPOINT] [--write]
+
+Search (greedy per group; exporter/accuracy.py defines "kept"):
+ 1. all f32; if it already fails, the blob is fp32 and the reasons are given;
+ 2. each group alone at each of its reduced options (KIND_OPTIONS order, most
+    accurate first; a failed option stops that group's list), the rest f32;
+ 3. every group at its fastest option that passed alone; while that mix fails,
+    the group whose option cost the most accuracy alone per unit of its work
+    goes back one option.
+Speed (a cost model): KIND_OPTIONS lists each kind's options slowest first,
+and a group's work is its multiply-accumulates per tick (group_work); timing
+each group alone on this shared 2-core machine moved by more than the LSTM's
+whole cost. The final pick is timed against fp32 with `hydra-rt bench` (about
+BENCH_MS of ticks each, one after another) and kept only if faster.
+
+`python3 -m exporter.gate` measures an existing blob on a new episode against
+its float policy (the blob itself when it is all f32, else --float) and with
+--write stores the new table in it. Exit 0: the blob passes, 1: it fails, 2:
+bad input."""
+import argparse
+import os
+import sys
+import tempfile
+
+import numpy as np
+import torch
+
+from exporter.accuracy import DEFAULT_BOUNDS, SAFETY, failures, measure
+from exporter.blob_format import read_blob_tensors, write_blob
+from exporter.blob_to_torch import load_blob_policy
+from exporter.fold import policy_tensors
+from exporter.observations import load_observations
+from exporter.quantize import GROUPS, KIND_OPTIONS, blob_tensors, model_groups, tensor_group
+from exporter.reference import OUTPUTS, record
+from exporter.runtime_cli import HydraRtError, bench_tick_ms, hydra_rt_path, run_episode
+from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint
+
+FORMAT = "hydra-accuracy"
+BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
+MIN_BENCH_TICKS = 10
+BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
+                        np.dtype(np.int8): "int8"}
+
+
+def parse_bounds(text):
+    """"action=1e-2,waypoint=2e-2" -> {output: bound}, over DEFAULT_BOUNDS."""
+    bounds = dict(DEFAULT_BOUNDS)
+    for item in filter(None, (s.strip() for s in (text or "").split(","))):
+        key, _, value = item.partition("=")
+        key = key.strip()
+        if key not in OUTPUTS:
+            raise ValueError(f"--bound: unknown output '{key}' (outputs: {', '.join(OUTPUTS)})")
+        try:
+            bounds[key] = float(value)
+        except ValueError:
+            bounds[key] = float("nan")
+        if not bounds[key] > 0:
+            raise ValueError(f"--bound {key}: needs a positive number, got '{value.strip()}'")
+    return bounds
+
+
+def describe(precision):
+    """{group: option} -> "stem=int8,layer1=f32,..." (the --precision spec)."""
+    return ",".join(f"{g}={o}" for g, o in precision.items())
+
+
+def summary(table):
+    errors = ", ".join(f"{k} {v:.2e}" for k, v in table["max_abs_error"].items())
+    decisions = ", ".join(f"{k} {d['kept']}/{d['ticks']} kept, headroom {d['smallest_headroom']:.3g}"
+                          for k, d in table["decisions"].items())
+    return f"{errors}; {decisions}" if decisions else errors
+
+
+def severity(table):
+    """How far a table is from failing, as one number (>= 1 fails)."""
+    worst = max([table["max_abs_error"][k] / b for k, b in table["bounds"].items()] + [0.0])
+    for d in table["decisions"].values():
+        worst = max(worst, np.inf if d["flipped_ticks"] else SAFETY / d["smallest_headroom"])
+    return worst
+
+
+class Gate:
+    """Measures candidate precisions of one float policy on one episode."""
+
+    def __init__(self, config, tensors, reference, episode, bounds, binary=None, log=print):
+        self.config, self.tensors, self.reference = config, tensors, reference
+        self.episode, self.bounds, self.binary, self.log = episode, bounds, binary, log
+        self.groups = model_groups(tensors)
+        self.f32 = {g: "f32" for g in self.groups}
+        self.candidates = 0
+        self.bench_ticks = MIN_BENCH_TICKS
+        self.base = None  # fp32's table, once measured
+        self._tmp = tempfile.TemporaryDirectory()
+        self._written = {}  # file name -> the precision it holds
+
+    def blob(self, precision):
+        """A blob of `precision`: fp32's is kept, any other overwrites the last."""
+        name = "f32.hblob" if precision == self.f32 else "candidate.hblob"
+        path = os.path.join(self._tmp.name, name)
+        if self._written.get(name) != precision:
+            write_blob(path, self.config, blob_tensors(self.tensors, precision))
+            self._written[name] = dict(precision)
+        return path
+
+    def evaluate(self, precision):
+        self.candidates += 1
+        got = run_episode(self.blob(precision), self.episode, self.binary)
+        table = measure(self.reference, got, self.bounds)
+        why = failures(table)
+        changed = {g: o for g, o in precision.items() if o != "f32"} or {"all": "f32"}
+        self.log(f"  candidate {self.candidates}: {describe(changed)}: {summary(table)}"
+                 f" -> {'ok' if not why else 'FAIL: ' + '; '.join(why)}")
+        return table, why
+
+    def search(self):
+        """(precision, its table, reasons it is fp32 or empty)."""
+        self.base, why = self.evaluate(self.f32)
+        if why:
+            return self.f32, self.base, ["even fp32 fails the gate: " + "; ".join(why)]
+        work = group_work(self.config, self.tensors)
+        allowed = {g: ["f32"] for g in self.groups}
+        cost = {}  # (group, option) -> accuracy cost alone per unit of work
+        for g in self.groups:
+            for option in KIND_OPTIONS[GROUPS[g]][1:]:
+                table, why = self.evaluate({**self.f32, g: option})
+                if why:
+                    break
+                cost[g, option] = severity(table) / work[g]
+                allowed[g].append(option)
+        choice = {g: allowed[g][-1] for g in self.groups}
+        while choice != self.f32:
+            table, why = self.evaluate(choice)
+            if not why:
+                return choice, table, []
+            worst = max((g for g in self.groups if choice[g] != "f32"),
+                        key=lambda group: cost[group, choice[group]])
+            allowed[worst].pop()
+            choice[worst] = allowed[worst][-1]
+        return self.f32, self.base, ["no group passes the gate in reduced precision"]
+
+    def calibrate_bench(self):
+        """Sets the ticks per timing from fp32's tick (about BENCH_MS); fp32's median tick."""
+        self.bench_ticks = max(MIN_BENCH_TICKS, int(BENCH_MS / self.bench(self.f32)))
+        return self.bench(self.f32)
+
+    def bench(self, precision, path=None):
+        """Median tick (ms) of the blob of `precision` (or the blob at `path`)."""
+        return bench_tick_ms(path or self.blob(precision), self.bench_ticks, binary=self.binary)
+
+    def tick_ms(self, precision, path=None):
+        """Median tick (ms) of `precision` (or `path`) and of fp32, one after another."""
+        return {"blob": self.bench(precision, path), "f32": self.bench(self.f32)}
+
+
+def group_work(config, tensors):
+    """{group: multiply-accumulates per tick}: a conv's weights times its output
+    positions (stem at 1/2 of the crop, layerN at 1/2^(N+1)) times the cameras."""
+    cams = config["cameras"]
+    work = {}
+    for name, arr in tensors.items():
+        group = tensor_group(name)
+        if group is None:
+            continue
+        macs = arr.size
+        if GROUPS[group] == "conv":
+            scale = 2 if group == "stem" else 2 ** (int(group[-1]) + 1)
+            macs *= -(-cams[0]["crop_height"] // scale) * -(-cams[0]["crop_width"] // scale)
+            macs *= len(cams) if config["shared_trunk"] else 1
+        work[group] = work.get(group, 0) + macs
+    return work
+
+
+def document(table, precision, episode, tick_ms, candidates):
+    """The accuracy table as stored in the blob's metadata (tools/accuracy_table.h)."""
+    decisions = {k: {f: d[f] for f in ("ticks", "kept", "smallest_reference_margin",
+                                       "smallest_margin_tick", "smallest_headroom")}
+                 for k, d in table["decisions"].items()}
+    return {"format": FORMAT, "episode": os.path.basename(episode), "ticks": table["ticks"],
+            "safety": SAFETY, "precision": precision, "max_abs_error": table["max_abs_error"],
+            "bounds": table["bounds"], "decisions": decisions, "tick_ms": tick_ms,
+            "candidates": candidates}
+
+
+def choose(policy, episode, bounds, binary=None, log=print):
+    """Runs the gate on a float policy: (precision, accuracy document, reasons it is fp32)."""
+    obs = load_observations(episode, policy.cfg)
+    gate = Gate(policy.cfg.to_dict(), policy_tensors(policy), record(policy, obs), episode,
+                bounds, binary, log)
+    log(f"gate: {len(gate.groups)} groups on {episode} ({len(next(iter(obs.values())))} ticks), "
+        f"bounds {bounds}, decisions kept with headroom >= {SAFETY:g}")
+    precision, table, reasons = gate.search()
+    tick_ms = gate.tick_ms(precision)
+    if not reasons and tick_ms["blob"] >= tick_ms["f32"]:
+        reasons = [f"the passing mix {describe(precision)} is not faster than fp32 "
+                   f"({tick_ms['blob']:.1f} vs {tick_ms['f32']:.1f} ms)"]
+        precision, table, tick_ms["blob"] = gate.f32, gate.base, tick_ms["f32"]
+    return precision, document(table, precision, episode, tick_ms, gate.candidates), reasons
+
+
+def print_document(doc, reasons=()):
+    """The gate's verdict and accuracy table, as export and the gate print them."""
+    if reasons:
+        print("gate: fp32: " + "; ".join(reasons))
+    print(f"gate: precision {describe(doc['precision'])}")
+    errors = ", ".join(f"{k} {v:.2e}" for k, v in doc["max_abs_error"].items())
+    print(f"gate: max abs error {errors}")
+    for name, d in doc["decisions"].items():
+        print(f"gate: {name} kept on {d['kept']}/{d['ticks']} ticks, smallest reference margin "
+              f"{d['smallest_reference_margin']:.3g} (tick {d['smallest_margin_tick']}), "
+              f"headroom {d['smallest_headroom']:.3g} (needs {doc['safety']:g})")
+    t = doc["tick_ms"]
+    print(f"gate: tick {t['blob']:.1f} ms vs fp32 {t['f32']:.1f} ms (x{t['f32'] / t['blob']:.2f}, "
+          f"hydra-rt bench, one after another; {doc['candidates']} candidate(s) evaluated)")
+
+
+def blob_precision(tensors):
+    """{group: precision} of a blob's [Tensor], in GROUPS order."""
+    found = {tensor_group(t.name): BLOB_DTYPE_PRECISION[t.array.dtype] for t in tensors}
+    return {g: found[g] for g in GROUPS if g in found}
+
+
+def _float_policy(path, trust):
+    if path.endswith(".hblob"):
+        _, tensors, _ = read_blob_tensors(path)
+        if any(t.array.dtype != np.float32 for t in tensors):
+            raise ValueError(f"{path} holds reduced-precision weights; pass --float with the "
+                             "f32 blob or checkpoint it was exported from")
+        return load_blob_policy(path)
+    return read_policy_checkpoint(path, trust)[0]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("blob")
+    ap.add_argument("--observations", required=True, help="the episode npz (obs/<key> arrays)")
+    ap.add_argument("--float", dest="float_source",
+                    help="the float policy: an f32 .hblob or a hydra-rt checkpoint "
+                    "(default: BLOB itself when it is all f32)")
+    ap.add_argument("--bound", help="max abs error per output, default " +
+                    ",".join(f"{k}={v:g}" for k, v in DEFAULT_BOUNDS.items()))
+    ap.add_argument("--write", action="store_true", help="store the measured table in BLOB")
+    ap.add_argument("--hydra-rt", default=hydra_rt_path())
+    ap.add_argument(TRUST_FLAG, dest="trust_checkpoint", action="store_true",
+                    help="--float checkpoint: unpickle even non-weight types (runs its code)")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    try:
+        config, tensors, _ = read_blob_tensors(args.blob)
+        policy = _float_policy(args.float_source or args.blob, args.trust_checkpoint)
+        if policy.cfg.to_dict() != config:
+            raise ValueError(f"the float policy's config differs from {args.blob}'s")
+        bounds = parse_bounds(args.bound)
+        obs = load_observations(args.observations, policy.cfg)
+        gate = Gate(config, policy_tensors(policy), record(policy, obs), args.observations,
+                    bounds, args.hydra_rt)
+        table = measure(gate.reference, run_episode(args.blob, args.observations, args.hydra_rt),
+                        bounds)
+        gate.calibrate_bench()
+        doc = document(table, blob_precision(tensors), args.observations,
+                       gate.tick_ms(None, args.blob), candidates=1)
+    except (OSError, ValueError, HydraRtError, CheckpointError) as e:
+        print(f"gate: {e}", file=sys.stderr)
+        return 2
+    why = failures(table)
+    print_document(doc)
+    print("gate: " + ("FAIL: " + "; ".join(why) if why else "PASS"))
+    if args.write:
+        write_blob(args.blob, config, tensors, doc)
+        print(f"gate: stored the table in {args.blob}")
+    return 1 if why else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

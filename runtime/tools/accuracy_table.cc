@@ -1,0 +1,127 @@
+#include "tools/accuracy_table.h"
+
+#include <cstdio>
+
+#include "util/json.h"
+#include "util/json_fields.h"
+#include "util/status_macros.h"
+
+namespace hydra::tools {
+namespace {
+
+constexpr char kDocument[] = "accuracy table";
+
+// An object of named values; `read` parses one member's value.
+template <typename Read>
+Status Members(json::Fields& f, const std::string& key, Read read) {
+  const json::Value* v = f.Get(key);
+  if (v == nullptr) return f.Error(key, "is missing");
+  if (!v->is_object()) return f.Error(key, "must be an object");
+  for (const auto& m : v->members()) HYDRA_RETURN_IF_ERROR(read(f.Name(key) + "." + m.first, m));
+  return Status::Ok();
+}
+
+Status NonNegative(const std::string& where, const json::Value& v, double* out) {
+  if (!v.is_number() || !(v.as_number() >= 0))
+    return json::FieldError(where, "must be a non-negative number", kDocument);
+  *out = v.as_number();
+  return Status::Ok();
+}
+
+Status ParseDecision(const std::string& where, const json::Value& v, AccuracyTable::Decision* d) {
+  if (!v.is_object()) return json::FieldError(where, "must be an object", kDocument);
+  json::Fields f(v, where + ".", kDocument);
+  HYDRA_RETURN_IF_ERROR(f.Int("ticks", 0, 100000000, &d->ticks));
+  HYDRA_RETURN_IF_ERROR(f.Int("kept", 0, d->ticks, &d->kept));
+  HYDRA_RETURN_IF_ERROR(
+      f.Number("smallest_reference_margin", 0, 1e30, &d->smallest_reference_margin));
+  HYDRA_RETURN_IF_ERROR(f.Int("smallest_margin_tick", 0, d->ticks, &d->smallest_margin_tick));
+  HYDRA_RETURN_IF_ERROR(f.Number("smallest_headroom", 0, 1e30, &d->smallest_headroom));
+  return f.NoUnknown();
+}
+
+}  // namespace
+
+Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
+  json::Value root;
+  Status s = json::Parse(text, &root);
+  if (!s.ok()) return Status(StatusCode::kInvalidArgument, "accuracy table: " + s.message());
+  if (!root.is_object()) return json::FieldError("(root)", "must be an object", kDocument);
+  AccuracyTable t;
+  json::Fields f(root, "", kDocument);
+  std::string format;
+  HYDRA_RETURN_IF_ERROR(f.String("format", &format));
+  if (format != "hydra-accuracy")
+    return f.Error("format", "is \"" + format + "\", expected \"hydra-accuracy\"");
+  HYDRA_RETURN_IF_ERROR(f.String("episode", &t.episode, 255));
+  HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &t.ticks));
+  HYDRA_RETURN_IF_ERROR(f.Number("safety", 1, 1e6, &t.safety));
+  HYDRA_RETURN_IF_ERROR(f.Int("candidates", 1, 1000000, &t.candidates));
+  HYDRA_RETURN_IF_ERROR(Members(f, "precision", [&](const std::string& where, const auto& m) {
+    if (!m.second.is_string() || m.second.as_string().empty() || m.second.as_string().size() > 16)
+      return json::FieldError(where, "must be a precision name (1..16 characters)", kDocument);
+    t.precision.emplace_back(m.first, m.second.as_string());
+    return Status::Ok();
+  }));
+  for (auto [key, list] : {std::pair{"max_abs_error", &t.max_abs_error}, {"bounds", &t.bounds}})
+    HYDRA_RETURN_IF_ERROR(Members(f, key, [&](const std::string& where, const auto& m) {
+      double v = 0;
+      const Status number = NonNegative(where, m.second, &v);
+      if (number.ok()) list->emplace_back(m.first, v);
+      return number;
+    }));
+  HYDRA_RETURN_IF_ERROR(Members(f, "decisions", [&](const std::string& where, const auto& m) {
+    Decision d;
+    d.name = m.first;
+    const Status parsed = ParseDecision(where, m.second, &d);
+    if (parsed.ok()) t.decisions.push_back(d);
+    return parsed;
+  }));
+  const json::Value* tick = f.Get("tick_ms");
+  if (tick == nullptr || !tick->is_object()) return f.Error("tick_ms", "must be an object");
+  json::Fields tf(*tick, "tick_ms.", kDocument);
+  HYDRA_RETURN_IF_ERROR(tf.Number("blob", 0, 1e9, &t.tick_ms));
+  HYDRA_RETURN_IF_ERROR(tf.Number("f32", 0, 1e9, &t.f32_tick_ms));
+  HYDRA_RETURN_IF_ERROR(tf.NoUnknown());
+  HYDRA_RETURN_IF_ERROR(f.NoUnknown());
+  *out = std::move(t);
+  return Status::Ok();
+}
+
+std::string AccuracyTable::Format() const {
+  std::string s = "accuracy table (exporter gate, episode " + episode + ", " +
+                  std::to_string(ticks) + " ticks, " + std::to_string(candidates) +
+                  " candidates):\n  precision:";
+  for (const auto& [group, p] : precision) s += " " + group + "=" + p;
+  char line[256];
+  for (const auto& [name, err] : max_abs_error) {
+    std::string bound = "-";
+    for (const auto& [b, v] : bounds)
+      if (b == name) {
+        std::snprintf(line, sizeof line, "%.1e", v);
+        bound = line;
+      }
+    std::snprintf(line, sizeof line, "\n  %-12s max abs error %10.3e  bound %s", name.c_str(), err,
+                  bound.c_str());
+    s += line;
+  }
+  for (const Decision& d : decisions) {
+    std::snprintf(line, sizeof line,
+                  "\n  %-12s kept on %d/%d ticks, smallest reference margin %.3g (tick %d), "
+                  "headroom %.3g (needs %.3g)",
+                  d.name.c_str(), d.kept, d.ticks, d.smallest_reference_margin,
+                  d.smallest_margin_tick, d.smallest_headroom, safety);
+    s += line;
+  }
+  std::snprintf(line, sizeof line, "\n  tick %.2f ms vs fp32 %.2f ms (measured at export)\n",
+                tick_ms, f32_tick_ms);
+  return s + line;
+}
+
+Status ReadAccuracyTable(const Blob& blob, AccuracyTable* out, bool* present) {
+  *present = !blob.metadata_json().empty();
+  if (!*present) return Status::Ok();
+  return AccuracyTable::FromJson(blob.metadata_json(), out);
+}
+
+}  // namespace hydra::tools

@@ -1,0 +1,40 @@
+// The accuracy table the exporter's gate (exporter/gate.py) stores in a
+// blob's metadata: the precision of each tensor group and what that blob
+// measured against the float PyTorch policy on one episode.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "hydra/blob.h"
+
+namespace hydra::tools {
+
+struct AccuracyTable {
+  struct Decision {
+    std::string name;  // "mode" or "gmm_component"
+    int ticks = 0, kept = 0;
+    double smallest_reference_margin = 0;
+    int smallest_margin_tick = 0;
+    double smallest_headroom = 0;  // how many times the errors could grow before a flip
+  };
+  std::string episode;
+  int ticks = 0;
+  double safety = 0;                                           // the headroom the gate demands
+  std::vector<std::pair<std::string, std::string>> precision;  // group -> f32 / f16 / int8
+  std::vector<std::pair<std::string, double>> max_abs_error, bounds;
+  std::vector<Decision> decisions;
+  double tick_ms = 0, f32_tick_ms = 0;  // median ticks, one after another
+  int candidates = 0;
+
+  // Parses and validates; errors name the field ("accuracy table field 'ticks' ...").
+  static Status FromJson(std::string_view json, AccuracyTable* out);
+  std::string Format() const;
+};
+
+// `blob`'s accuracy table; *present = false (and Ok) when it has no metadata.
+Status ReadAccuracyTable(const Blob& blob, AccuracyTable* out, bool* present);
+
+}  // namespace hydra::tools

@@ -1,0 +1,88 @@
+// hydra-rt inspect MODEL
+//
+// What a blob holds: its config in brief, every tensor with its dtype, shape
+// and bytes, the bytes per dtype, and the accuracy table when it has one.
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "hydra/blob.h"
+#include "hydra/model_config.h"
+#include "tools/accuracy_table.h"
+#include "tools/commands.h"
+
+namespace hydra::tools {
+namespace {
+
+std::string Widths(const std::vector<int>& w) {
+  std::string s = "[";
+  for (size_t i = 0; i < w.size(); ++i) s += (i ? ", " : "") + std::to_string(w[i]);
+  return s + "]";
+}
+
+std::string ConfigSummary(const ModelConfig& c) {
+  std::string s = std::to_string(c.cameras.size()) + " camera(s)";
+  for (const CameraConfig& cam : c.cameras)
+    s += "\n  camera " + cam.name + ": " + std::to_string(cam.height) + "x" +
+         std::to_string(cam.width) + ", crop " + std::to_string(cam.crop_height) + "x" +
+         std::to_string(cam.crop_width) + (cam.swap_channels ? ", channels swapped" : "");
+  char line[256];
+  std::snprintf(
+      line, sizeof line, "\n  trunk: %s ResNet-18, image scale %g, %d keypoints%s\n  low-dim:",
+      c.shared_trunk ? "one shared" : "one per camera", c.image_scale, c.num_keypoints,
+      c.keypoint_feature_dim > 0 ? (" -> Linear " + std::to_string(c.keypoint_feature_dim)).c_str()
+                                 : "");
+  s += line;
+  for (const LowDimConfig& d : c.low_dim) s += " " + d.name + "(" + std::to_string(d.dim) + ")";
+  s += "\n  LSTM " + std::to_string(c.lstm_layers) + "x" + std::to_string(c.lstm_hidden) +
+       (c.post_lstm_dim > 0 ? " -> Linear " + std::to_string(c.post_lstm_dim) : "") +
+       ", reset every " + std::to_string(c.reset_every) + " ticks";
+  s += "\n  action head: " +
+       (c.gmm ? "GMM, " + std::to_string(c.gmm_modes) + " modes" : std::string("deterministic")) +
+       ", hidden " + Widths(c.action_hidden) + ", " + std::to_string(c.action_dim) + " dims";
+  s += "\n  mode head: " + (c.has_mode_head ? "hidden " + Widths(c.mode_hidden) : "none");
+  s += "\n  SparseNet: " + (c.has_sparse_head ? "hidden " + Widths(c.sparse_hidden) : "none");
+  return s + "\n";
+}
+
+}  // namespace
+
+int InspectCommand(int argc, char** argv) {
+  if (argc != 2 || argv[1][0] == '-') {
+    std::fprintf(stderr, "usage: hydra-rt inspect MODEL\n");
+    return 2;
+  }
+  const std::string model = argv[1];
+  std::unique_ptr<Blob> blob;
+  Status s = Blob::Open(model, &blob);
+  ModelConfig config;
+  if (s.ok()) s = ModelConfig::FromJson(blob->config_json(), &config);
+  AccuracyTable table;
+  bool has_table = false;
+  if (s.ok()) s = ReadAccuracyTable(*blob, &table, &has_table);
+  if (!s.ok()) {
+    std::fprintf(stderr, "inspect: %s: %s\n", model.c_str(), s.message().c_str());
+    return 2;
+  }
+  std::printf("%s: hydra-rt blob version %u, %zu bytes\nconfig: %s", model.c_str(), blob->version(),
+              blob->size(), ConfigSummary(config).c_str());
+  std::printf("tensors (%zu):\n  %-48s %-5s %-22s %12s\n", blob->tensors().size(), "name", "dtype",
+              "shape", "bytes");
+  std::map<std::string, std::pair<int, size_t>> per_dtype;
+  for (const TensorView& t : blob->tensors()) {
+    const size_t bytes = t.bytes + 4 * t.scale_count;
+    std::printf("  %-48s %-5s %-22s %12zu\n", t.name.c_str(), DTypeName(t.dtype),
+                t.ShapeString().c_str(), bytes);
+    auto& d = per_dtype[DTypeName(t.dtype)];
+    ++d.first;
+    d.second += bytes;
+  }
+  std::printf("bytes per dtype:");
+  for (const auto& [dtype, d] : per_dtype)
+    std::printf(" %s %zu (%d tensors);", dtype.c_str(), d.second, d.first);
+  std::printf("\n%s", has_table ? table.Format().c_str()
+                                : "no accuracy table (export with --dtype auto to measure one)\n");
+  return 0;
+}
+
+}  // namespace hydra::tools

@@ -1,0 +1,127 @@
+"""The accuracy gate (exporter/gate.py) on the sensitive fixtures: --dtype auto
+keeps every decision with its safety margin and the bounds, the stored table
+describes the blob's bytes, hydra-rt check / inspect print it, and the gate
+re-runs on an existing blob; bad input is a one-line error (exit 2)."""
+import numpy as np
+import pytest
+import torch
+
+from exporter import export, gate
+from exporter.accuracy import SAFETY, failures, measure
+from exporter.blob_format import read_blob_tensors
+from exporter.export import export_policy
+from exporter.reference import random_inputs
+from exporter.runtime_cli import run_episode
+from hydra_cli import hydra_rt, needs_hydra_rt
+from models.checkpoint import save_policy_checkpoint
+from models.config import ModelConfig
+from models.policy import random_policy
+from sensitive_fixtures import episode, write_episode
+
+torch.set_num_threads(1)
+pytestmark = needs_hydra_rt
+
+
+@pytest.fixture(autouse=True)
+def short_timing(monkeypatch):
+    monkeypatch.setattr(gate, "BENCH_MS", 500)
+
+
+def checkpoint(fx, tmp_path):
+    path = tmp_path / "policy.pt"
+    save_policy_checkpoint(path, fx.policy)
+    return str(path)
+
+
+@pytest.mark.parametrize("name", ["robomimic_gmm", "authors_real"])
+def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, capsys, name):
+    fx = sensitive(name)
+    blob, ref = tmp_path / "auto.hblob", tmp_path / "auto.href"
+    assert export.main(["--checkpoint", checkpoint(fx, tmp_path), "--dtype", "auto",
+                        "--observations", fx.episode, "--out", str(blob),
+                        "--reference", str(ref)]) == 0
+    out = capsys.readouterr().out
+    print(out)
+    _, tensors, doc = read_blob_tensors(blob)
+    assert doc["precision"] == gate.blob_precision(tensors)
+    table = measure(fx.reference, run_episode(blob, fx.episode))
+    assert failures(table) == []
+    for k, err in table["max_abs_error"].items():
+        assert err == pytest.approx(doc["max_abs_error"][k], rel=1e-6), k
+    assert table["max_abs_error"]["action"] <= 1e-2
+    for d in doc["decisions"].values():
+        assert d["kept"] == d["ticks"] == 30 and d["smallest_headroom"] >= SAFETY
+    if set(doc["precision"].values()) != {"f32"}:
+        assert doc["tick_ms"]["blob"] < doc["tick_ms"]["f32"]
+    else:
+        assert "gate: fp32:" in out
+    assert f"{doc['candidates']} candidate(s) evaluated" in out
+    r = hydra_rt("check", blob, ref)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "accuracy table (exporter gate, episode" in r.stdout
+    assert "smallest reference margin" in r.stdout and "30/30 ticks" in r.stdout
+    r = hydra_rt("inspect", blob)
+    assert r.returncode == 0, r.stderr
+    assert "lstm.0.weight" in r.stdout and "kept on 30/30 ticks" in r.stdout
+
+
+def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys):
+    fx = sensitive("robomimic_gmm")
+    ckpt = checkpoint(fx, tmp_path)
+    blob = tmp_path / "int8.hblob"
+    export_policy(fx.policy, blob, precision="conv=int8,linear=int8")
+    new_episode = tmp_path / "new_episode.npz"
+    write_episode(new_episode, episode(fx.policy.cfg, seed=7))
+    rc = gate.main([str(blob), "--observations", str(new_episode), "--float", ckpt, "--write"])
+    out = capsys.readouterr().out
+    _, tensors, doc = read_blob_tensors(blob)
+    assert rc == 1 and "gate: FAIL" in out, out
+    assert doc["episode"] == "new_episode.npz" and doc["precision"]["layer2"] == "int8"
+    assert doc["decisions"]["gmm_component"]["kept"] < 30 or \
+        doc["max_abs_error"]["action"] > 1e-2
+    r = hydra_rt("inspect", blob)
+    assert "episode new_episode.npz" in r.stdout
+    assert gate.main([str(blob), "--observations", str(new_episode)]) == 2
+    assert "holds reduced-precision weights; pass --float" in capsys.readouterr().err
+
+
+@pytest.fixture
+def low_dim(tmp_path):
+    cfg = ModelConfig.preset("low_dim")
+    policy = random_policy(cfg, seed=1)
+    ckpt, ep = tmp_path / "p.pt", tmp_path / "ep.npz"
+    save_policy_checkpoint(ckpt, policy)
+    np.savez(ep, **{"obs/" + k: v for k, v in random_inputs(cfg, 12, seed=2).items()})
+    return ["--checkpoint", str(ckpt), "--observations", str(ep), "--out",
+            str(tmp_path / "m.hblob")], tmp_path / "m.hblob"
+
+
+def test_when_nothing_passes_the_blob_is_fp32_and_says_why(low_dim, capsys):
+    args, blob = low_dim
+    assert export.main(args + ["--dtype", "auto", "--bound", "action=1e-9"]) == 0
+    out = capsys.readouterr().out
+    assert "gate: fp32: even fp32 fails the gate: action error" in out, out
+    _, tensors, doc = read_blob_tensors(blob)
+    assert {t.array.dtype for t in tensors} == {np.dtype(np.float32)}
+    assert doc["candidates"] == 1 and doc["bounds"]["action"] == 1e-9
+
+
+@pytest.mark.parametrize("extra,message", [
+    (["--bound", "action=-1"], "--bound action: needs a positive number, got '-1'"),
+    (["--bound", "speed=1"], "--bound: unknown output 'speed'"),
+    (["--hydra-rt", "/nonexistent/hydra-rt"], "hydra-rt not found at /nonexistent/hydra-rt")])
+def test_bad_gate_input_is_one_line_exit_2(low_dim, capsys, extra, message):
+    args, _ = low_dim
+    assert export.main(args + ["--dtype", "auto"] + extra) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("extra,message", [
+    (["--dtype", "auto", "--precision", "lstm=f16"], "exclude each other"),
+    (["--bound", "action=1"], "--bound needs --dtype auto")])
+def test_conflicting_options_exit_2(low_dim, capsys, extra, message):
+    args, _ = low_dim
+    with pytest.raises(SystemExit) as e:
+        export.main(args + extra)
+    assert e.value.code == 2 and message in capsys.readouterr().err
