@@ -70,7 +70,8 @@ def describe(precision):
 
 def summary(table):
     errors = ", ".join(f"{k} {v:.2e}" for k, v in table["max_abs_error"].items())
-    decisions = ", ".join(f"{k} {d['kept']}/{d['ticks']} kept, headroom {d['smallest_headroom']:.3g}"
+    decisions = ", ".join(f"{k} {d['kept']}/{d['ticks']} kept, "
+                          f"headroom {d['smallest_headroom']:.3g}"
                           for k, d in table["decisions"].items())
     return f"{errors}; {decisions}" if decisions else errors
 

@@ -25,7 +25,8 @@ class HydraRtError(Exception):
 
 def _run(binary, *args):
     if not os.path.exists(binary):
-        raise HydraRtError(f"hydra-rt not found at {binary} (build it, or set HYDRA_RT / --hydra-rt)")
+        raise HydraRtError(f"hydra-rt not found at {binary} "
+                           "(build it, or set HYDRA_RT / --hydra-rt)")
     r = subprocess.run([binary, *map(str, args)], capture_output=True, text=True)
     if r.returncode != 0:
         detail = (r.stderr.strip() or r.stdout.strip()).splitlines()

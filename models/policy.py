@@ -215,14 +215,20 @@ def calibrate_batchnorm(policy: HydraPolicy, seed=0, batches=2):
     if not cfg.cameras:
         return policy
     g = torch.Generator().manual_seed(seed)
+    return calibrate_batchnorm_on(
+        policy, (random_observation(cfg, batch=4, steps=1, generator=g) for _ in range(batches)))
+
+
+def calibrate_batchnorm_on(policy: HydraPolicy, batches):
+    """BatchNorm running statistics as the cumulative average of train-mode
+    forwards over `batches` (each {input: [B, T, ...] tensor}); eval mode after."""
     for m in policy.modules():
         if isinstance(m, nn.BatchNorm2d):
             m.reset_running_stats()
             m.momentum = None
     policy.train()
     with torch.no_grad():
-        for _ in range(batches):
-            obs = random_observation(cfg, batch=4, steps=1, generator=g)
+        for obs in batches:
             policy.encode(obs)
     return policy.eval()
 

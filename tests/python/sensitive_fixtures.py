@@ -45,7 +45,7 @@ if REPO not in sys.path:
 
 from models.checkpoint import save_policy_checkpoint  # noqa: E402
 from models.config import CameraSpec, LowDimSpec, ModelConfig  # noqa: E402
-from models.policy import HydraPolicy  # noqa: E402
+from models.policy import HydraPolicy, calibrate_batchnorm_on  # noqa: E402
 from models.synthetic_demos import demonstrate, down_quat  # noqa: E402
 from models.synthetic_render import render_scene  # noqa: E402
 from exporter.reference import record  # noqa: E402
@@ -82,8 +82,9 @@ def _camera_frames(ticks, hole, hole_yaw, size, rng):
     for t in ticks:
         pos, peg = t["pos"], t["peg"]
         shift = np.r_[centre - pos[:2], 0.0]
-        for views, p, q, o in ((fixed, pos, peg, hole), (follow, pos + shift, peg + shift, hole + shift)):
-            img = render_scene(p, t["yaw"], t["grip"], q, t["peg_yaw"], o, hole_yaw, (h, w))
+        for views, offset in ((fixed, 0.0), (follow, shift)):
+            img = render_scene(pos + offset, t["yaw"], t["grip"], peg + offset, t["peg_yaw"],
+                               hole + offset, hole_yaw, (h, w))
             img = img * light + rng.normal(0, 4, img.shape)
             views.append(np.clip(np.rint(img), 0, 255).astype(np.uint8))
     return np.stack(fixed), np.stack(follow)
@@ -99,9 +100,11 @@ def episode(cfg, seed, ticks=TICKS):
     pos = np.array([t["pos"] for t in picked], np.float32)
     quat = np.array([down_quat(t["yaw"]) for t in picked], np.float32)
     grip = np.array([[t["grip"]] for t in picked], np.float32)
-    low = {3: pos, 4: quat, 1: grip, 2: np.c_[grip, -grip] * 0.04}
+    fingers = np.c_[grip, -grip] * 0.04  # robomimic's two finger positions
+    low = {"ee_position": pos, "ee_orientation": quat, "gripper_pos": grip,
+           "robot0_eef_pos": pos, "robot0_eef_quat": quat, "robot0_gripper_qpos": fingers}
     obs = {c.name: f for c, f in zip(cfg.cameras, (fixed, follow))}
-    obs.update({d.name: low[d.dim] for d in cfg.low_dim})
+    obs.update({d.name: low[d.name] for d in cfg.low_dim})
     return obs
 
 
@@ -122,18 +125,6 @@ def _trained_like_weights(policy, g):
     for enc in policy.encoders:
         enc.keypoints.conv.weight.data.normal_(0, 512 ** -0.5, generator=g)
         enc.keypoints.conv.bias.data.uniform_(-0.1, 0.1, generator=g)
-
-
-def _calibrate_batchnorm(policy, obs):
-    """BatchNorm running statistics from the frames of `obs` ({input: [N, ...]}), train mode."""
-    for m in policy.modules():
-        if isinstance(m, nn.BatchNorm2d):
-            m.reset_running_stats()
-            m.momentum = None
-    policy.train()
-    with torch.no_grad():
-        policy.encode({k: torch.from_numpy(v)[None] for k, v in obs.items()})
-    policy.eval()
 
 
 def _small_margin_shift(d):
@@ -185,7 +176,8 @@ def sensitive_policy(name, seed=0):
     g = torch.Generator().manual_seed(seed)
     _trained_like_weights(policy, g)
     calibration = episode(cfg, seed + 1, ticks=CALIBRATION_FRAMES)
-    _calibrate_batchnorm(policy, calibration)
+    calibrate_batchnorm_on(policy, [{k: torch.from_numpy(v)[None]
+                                     for k, v in calibration.items()}])
     obs = episode(cfg, seed + 2)
     _small_margin_decisions(policy, obs, seed)
     return policy.eval(), obs
