@@ -15,7 +15,8 @@ Speed (a cost model): KIND_OPTIONS lists each kind's options slowest first,
 and a group's work is its multiply-accumulates per tick (group_work); timing
 each group alone on this shared 2-core machine moved by more than the LSTM's
 whole cost. The final pick is timed against fp32 with `hydra-rt bench` (about
-BENCH_MS of ticks each, one after another) and kept only if faster.
+BENCH_MS of ticks each, in turn, the lower of TIMING_ROUNDS) and kept only if
+faster.
 
 `python3 -m exporter.gate` measures an existing blob on a new episode against
 its float policy (the blob itself when it is all f32, else --float) and with
@@ -42,6 +43,7 @@ from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoin
 FORMAT = "hydra-accuracy"
 BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
 MIN_BENCH_TICKS = 10
+TIMING_ROUNDS = 2
 BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
                         np.dtype(np.int8): "int8"}
 
@@ -153,8 +155,11 @@ class Gate:
         return bench_tick_ms(path or self.blob(precision), self.bench_ticks, binary=self.binary)
 
     def tick_ms(self, precision, path=None):
-        """Median tick (ms) of `precision` (or `path`) and of fp32, one after another."""
-        return {"blob": self.bench(precision, path), "f32": self.bench(self.f32)}
+        """Median tick (ms) of `precision` (or `path`) and of fp32: the lower of
+        TIMING_ROUNDS timings each, taken in turn (other jobs on a shared machine
+        slow one timing, rarely both rounds)."""
+        rounds = [(self.bench(precision, path), self.bench(self.f32)) for _ in range(TIMING_ROUNDS)]
+        return {"blob": min(r[0] for r in rounds), "f32": min(r[1] for r in rounds)}
 
 
 def group_work(config, tensors):
@@ -215,7 +220,8 @@ def print_document(doc, reasons=()):
               f"headroom {d['smallest_headroom']:.3g} (needs {doc['safety']:g})")
     t = doc["tick_ms"]
     print(f"gate: tick {t['blob']:.1f} ms vs fp32 {t['f32']:.1f} ms (x{t['f32'] / t['blob']:.2f}, "
-          f"hydra-rt bench, one after another; {doc['candidates']} candidate(s) evaluated)")
+          f"hydra-rt bench, the lower of {TIMING_ROUNDS} in turn; "
+          f"{doc['candidates']} candidate(s) evaluated)")
 
 
 def blob_precision(tensors):
