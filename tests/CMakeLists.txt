@@ -10,6 +10,8 @@ endfunction()
 
 hydra_test(json_test cpp/json_test.cc)
 target_link_libraries(json_test PRIVATE hydra_util)
+hydra_test(npz_test cpp/npz_test.cc)
+target_link_libraries(npz_test PRIVATE hydra_tools)
 
 # Seeded random blobs + PyTorch references for the C++ tests (needs python3-torch).
 set(HYDRA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/fixtures)

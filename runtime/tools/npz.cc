@@ -103,13 +103,18 @@ Status ParseNpy(const std::string& where, const uint8_t* p, uint64_t size, NpyAr
     }
     i = j + 1;
   }
+  int64_t count = 1;
+  for (int64_t d : out->shape)
+    if (__builtin_mul_overflow(count, d, &count))
+      return Status(StatusCode::kCorrupt,
+                    where + ": the element count of shape " + out->Describe() + " overflows");
   const uint64_t item = out->dtype == "u1" ? 1 : out->dtype == "f4" ? 4 : 8;
   const uint64_t body = size - start - header_len;
-  if (out->numel() < 0 || static_cast<uint64_t>(out->numel()) > body / item)
+  if (static_cast<uint64_t>(count) > body / item)
     return Status(StatusCode::kCorrupt,
                   where + ": data is shorter than its shape " + out->Describe());
   const uint8_t* data = p + start + header_len;
-  out->data.assign(data, data + out->numel() * item);
+  out->data.assign(data, data + count * item);
   return Status::Ok();
 }
 
@@ -179,8 +184,13 @@ Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
     if (!z.Has(at + 46, name_len + extra_len)) return Corrupt(path, "central directory");
     const std::string name(reinterpret_cast<const char*>(&file[at + 46]), name_len);
     // zip64 extra field: 8-byte sizes/offset for the fields saturated above.
-    for (uint64_t x = at + 46 + name_len; x + 4 <= at + 46 + name_len + extra_len;) {
+    const uint64_t extra_end = at + 46 + name_len + extra_len;
+    for (uint64_t x = at + 46 + name_len; x + 4 <= extra_end;) {
       const uint64_t id = z.Le(x, 2), n = z.Le(x + 2, 2);
+      if (n > extra_end - x - 4)
+        return Corrupt(path, "entry '" + name + "': extra field " + std::to_string(id) +
+                                 " declares " + std::to_string(n) + " bytes, " +
+                                 std::to_string(extra_end - x - 4) + " remain");
       uint64_t f = x + 4;
       if (id == 1) {
         for (uint64_t* v : {&usize, &csize, &local}) {

@@ -18,7 +18,7 @@ struct NpyArray {
   std::vector<int64_t> shape;
   std::vector<uint8_t> data;  // little-endian, C order
 
-  int64_t numel() const;
+  int64_t numel() const;  // fits in int64_t for every array ReadNpz returns
   std::string Describe() const;  // e.g. "u1 [13, 84, 84, 3]"
 };
 

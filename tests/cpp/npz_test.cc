@@ -1,0 +1,108 @@
+// The npz reader on crafted archives: each gives a named error, none reads
+// out of bounds or overflows.
+#include "tools/npz.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+namespace hydra::tools {
+namespace {
+
+using Bytes = std::vector<uint8_t>;
+
+// A file per test: ctest runs the tests of this binary in parallel.
+std::string TempPath(const std::string& suffix) {
+  return ::testing::TempDir() + "/hydra_npz_" +
+         ::testing::UnitTest::GetInstance()->current_test_info()->name() + suffix;
+}
+
+Bytes ReadBytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return Bytes(std::istreambuf_iterator<char>(f), {});
+}
+
+void WriteBytes(const std::string& path, const Bytes& b) {
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
+}
+
+// WriteNpz's bytes for one f32 array "a" of shape [3, 1].
+Bytes OneArrayNpz() {
+  const std::vector<float> values = {1.f, 2.f, 3.f};
+  const std::string path = TempPath(".good.npz");
+  EXPECT_TRUE(WriteNpz(path, {{"a", {3, 1}, &values}}).ok());
+  return ReadBytes(path);
+}
+
+Status ReadBack(const Bytes& b, std::map<std::string, NpyArray>* out) {
+  const std::string path = TempPath(".npz");
+  WriteBytes(path, b);
+  return ReadNpz(path, out);
+}
+
+void PutLe(Bytes* b, size_t off, uint64_t v, int n) {
+  for (int i = 0; i < n; ++i) (*b)[off + i] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+size_t CentralDirectory(const Bytes& b) {
+  const size_t end = b.size() - 22;  // no archive comment
+  return b[end + 16] | b[end + 17] << 8 | b[end + 18] << 16 | size_t{b[end + 19]} << 24;
+}
+
+TEST(Npz, WrittenArrayReadsBack) {
+  std::map<std::string, NpyArray> arrays;
+  const Status s = ReadBack(OneArrayNpz(), &arrays);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(arrays.count("a"), 1u);
+  EXPECT_EQ(arrays["a"].Describe(), "f4 [3, 1]");
+  float v[3];
+  std::memcpy(v, arrays["a"].data.data(), sizeof v);
+  EXPECT_EQ(v[2], 3.f);
+}
+
+// The central entry's sizes are saturated (0xFFFFFFFF, "see zip64") and its
+// zip64 extra field declares 24 bytes but holds none: the last entry ends
+// just before the 22-byte end record, so reading them would leave the file.
+TEST(Npz, Zip64ExtraFieldLongerThanTheEntryIsRejected) {
+  Bytes b = OneArrayNpz();
+  const size_t dir = CentralDirectory(b);
+  const size_t name_len = b[dir + 28] | b[dir + 29] << 8;
+  PutLe(&b, dir + 20, 0xFFFFFFFFu, 4);  // compressed size
+  PutLe(&b, dir + 24, 0xFFFFFFFFu, 4);  // uncompressed size
+  PutLe(&b, dir + 42, 0xFFFFFFFFu, 4);  // local header offset
+  PutLe(&b, dir + 30, 4, 2);            // extra length: the field's header only
+  const uint8_t field[4] = {0x01, 0x00, 24, 0x00};
+  b.insert(b.begin() + dir + 46 + name_len, field, field + 4);
+  std::map<std::string, NpyArray> arrays;
+  const Status s = ReadBack(b, &arrays);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kCorrupt);
+  EXPECT_NE(s.message().find("entry 'a.npy': extra field 1 declares 24 bytes, 0 remain"),
+            std::string::npos)
+      << s.message();
+}
+
+// A shape whose element count overflows int64: 3 * 9223372036854775807.
+TEST(Npz, ShapeWhoseElementCountOverflowsIsRejected) {
+  Bytes b = OneArrayNpz();
+  const std::string text(b.begin(), b.end());
+  const std::string shape = "(3,1), }", huge = "(3,9223372036854775807), }";
+  const size_t at = text.find(shape);
+  ASSERT_NE(at, std::string::npos);
+  // Overwrite the header's space padding: the entry keeps its length.
+  ASSERT_EQ(text.substr(at + shape.size(), huge.size() - shape.size()),
+            std::string(huge.size() - shape.size(), ' '));
+  std::memcpy(b.data() + at, huge.data(), huge.size());
+  std::map<std::string, NpyArray> arrays;
+  const Status s = ReadBack(b, &arrays);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kCorrupt);
+  EXPECT_NE(s.message().find("the element count of shape f4 [3, 9223372036854775807] overflows"),
+            std::string::npos)
+      << s.message();
+}
+
+}  // namespace
+}  // namespace hydra::tools
