@@ -2,6 +2,7 @@
 add_library(hydra_util STATIC
   util/status.cc
   util/json.cc
+  util/regular_file.cc
 )
 target_include_directories(hydra_util PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 

@@ -43,7 +43,8 @@ struct TensorView {
 
 class Blob {
  public:
-  // Maps and validates the file at `path`.
+  // Maps and validates the file at `path`; anything but a regular file (a
+  // FIFO, directory or device) is a kIoError naming what it is, never a hang.
   static Status Open(const std::string& path, std::unique_ptr<Blob>* out);
   // Validates `size` bytes the caller keeps alive for the Blob's lifetime.
   static Status FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out);

@@ -1,8 +1,6 @@
 // Blob validation. Rule: every offset and size read from the file is checked
 // against the real length before it is used, with overflow-safe arithmetic.
-#include <fcntl.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +11,7 @@
 #include "blob/blob_format.h"
 #include "hydra/blob.h"
 #include "util/crc32.h"
+#include "util/regular_file.h"
 
 namespace hydra {
 namespace {
@@ -91,25 +90,21 @@ const TensorView* Blob::Find(std::string_view name) const {
 }
 
 Status Blob::Open(const std::string& path, std::unique_ptr<Blob>* out) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    return Status(errno == ENOENT ? StatusCode::kNotFound : StatusCode::kIoError,
-                  "cannot open " + path + ": " + std::strerror(errno));
-  struct stat st {};
-  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    return Status(StatusCode::kIoError, path + " is not a regular file");
-  }
-  const size_t size = static_cast<size_t>(st.st_size);
+  int fd = -1;
+  uint64_t file_size = 0;
+  Status opened = OpenRegularFile(path, &fd, &file_size);
+  if (!opened.ok()) return opened;
+  const size_t size = static_cast<size_t>(file_size);
   if (size < kHeaderSize) {
     ::close(fd);
     return Corrupt(path + " is " + U64(size) + " bytes, shorter than the " + U64(kHeaderSize) +
                    "-byte header");
   }
   void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  const int mmap_errno = errno;
   ::close(fd);
   if (map == MAP_FAILED)
-    return Status(StatusCode::kIoError, "cannot mmap " + path + ": " + std::strerror(errno));
+    return Status(StatusCode::kIoError, "cannot mmap " + path + ": " + std::strerror(mmap_errno));
   std::unique_ptr<Blob> b(new Blob());
   b->mapping_ = map;
   b->size_ = size;

@@ -2,9 +2,11 @@
 
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include "util/crc32.h"
+#include "util/regular_file.h"
 
 namespace hydra::tools {
 namespace {
@@ -27,17 +29,6 @@ struct Bytes {
 
 Status Corrupt(const std::string& path, const std::string& what) {
   return Status(StatusCode::kCorrupt, path + ": not a valid .npz (" + what + ")");
-}
-
-Status ReadFile(const std::string& path, std::vector<uint8_t>* out) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
-  if (!f) return Status(StatusCode::kIoError, "cannot open " + path);
-  uint8_t chunk[1 << 16];
-  size_t n;
-  while ((n = std::fread(chunk, 1, sizeof chunk, f.get())) > 0)
-    out->insert(out->end(), chunk, chunk + n);
-  if (std::ferror(f.get())) return Status(StatusCode::kIoError, "cannot read " + path);
-  return Status::Ok();
 }
 
 // The value after `'field':` in an npy header dict, up to the next top-level comma.
@@ -157,7 +148,7 @@ std::string NpyArray::Describe() const {
 
 Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
   std::vector<uint8_t> file;
-  Status s = ReadFile(path, &file);
+  Status s = ReadRegularFile(path, std::numeric_limits<uint64_t>::max(), &file);
   if (!s.ok()) return s;
   const Bytes z{file};
   if (file.size() < 22) return Corrupt(path, "too short");

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "blob/blob_format.h"
+#include "fifo_guard.h"
 #include "fixture_path.h"
 #include "hydra/blob.h"
 #include "hydra/policy.h"
@@ -88,6 +89,27 @@ TEST_F(BadBlob, GoodBlobLoads) {
   std::unique_ptr<Policy> p;
   const Status s = Policy::Load(testing::Fixture("low_dim.hblob"), {}, &p);
   ASSERT_TRUE(s.ok()) << s.message();
+}
+
+TEST_F(BadBlob, NamedPipeIsAnErrorNotAHang) {
+  const std::string fifo = ::testing::TempDir() + "/hydra_blob_fifo.hblob";
+  const Status blob = testing::ReadFromFifo(fifo, [](const std::string& path) {
+    std::unique_ptr<Blob> b;
+    return Blob::Open(path, &b);
+  });
+  EXPECT_EQ(blob.code(), StatusCode::kIoError);
+  EXPECT_HAS(blob.message(), fifo + " is a named pipe (FIFO), not a regular file");
+  const Status policy = testing::ReadFromFifo(fifo, [](const std::string& path) {
+    std::unique_ptr<Policy> p;
+    return Policy::Load(path, {}, &p);
+  });
+  EXPECT_HAS(policy.message(), "is a named pipe (FIFO), not a regular file");
+}
+
+TEST_F(BadBlob, DirectoryAndDeviceAreErrors) {
+  std::unique_ptr<Blob> b;
+  EXPECT_HAS(Blob::Open(::testing::TempDir(), &b).message(), "is a directory, not a regular file");
+  EXPECT_HAS(Blob::Open("/dev/null", &b).message(), "is a character device, not a regular file");
 }
 
 TEST_F(BadBlob, EmptyFile) { EXPECT_HAS(BlobError({}), "shorter than the 128-byte header"); }

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <iterator>
 
+#include "fifo_guard.h"
+
 namespace hydra::tools {
 namespace {
 
@@ -60,6 +62,16 @@ TEST(Npz, WrittenArrayReadsBack) {
   float v[3];
   std::memcpy(v, arrays["a"].data.data(), sizeof v);
   EXPECT_EQ(v[2], 3.f);
+}
+
+TEST(Npz, NamedPipeIsAnErrorNotAHang) {
+  const Status s = testing::ReadFromFifo(TempPath(".fifo.npz"), [](const std::string& path) {
+    std::map<std::string, NpyArray> arrays;
+    return ReadNpz(path, &arrays);
+  });
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find("is a named pipe (FIFO), not a regular file"), std::string::npos)
+      << s.message();
 }
 
 // The central entry's sizes are saturated (0xFFFFFFFF, "see zip64") and its
