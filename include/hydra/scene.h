@@ -20,15 +20,23 @@
 //                 gripper parts are inflated by the safety margin, which only
 //                 the four primitives support exactly)
 //
+// Limits: at most kMaxGripperParts gripper parts and kMaxObstacles obstacles
+// (a 10,000-box scene loads, sets up and checks a segment in ~0.2 s on a
+// Zen 3 core), and JSON text (a scene file) of at most kMaxSceneFileBytes.
+//
 // Error contract: nothing throws. Parse/Load fail with kInvalidArgument naming
 // the JSON path of the first problem (bad JSON, unknown key, missing field,
 // wrong type, unknown shape, non-positive or non-finite size, non-unit
-// quaternion, duplicate name within gripper or obstacles, flat or oversized
-// convex point set, workspace min >= max); Load fails with kIoError when the
-// file cannot be read.
+// quaternion, empty, non-UTF-8 or duplicate name within gripper or obstacles,
+// flat or oversized convex point set, workspace min >= max, too many parts)
+// and Load for a file over kMaxSceneFileBytes; Load fails with kIoError when
+// the file cannot be read or is not a regular file (a FIFO, directory or
+// device is refused, never waited on).
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,6 +53,9 @@ enum class ShapeType { kBox, kSphere, kCapsule, kCylinder, kConvex };
 const char* ShapeTypeName(ShapeType type);
 
 constexpr int kMaxConvexPoints = 64;
+constexpr size_t kMaxGripperParts = 64;
+constexpr size_t kMaxObstacles = 10000;
+constexpr uint64_t kMaxSceneFileBytes = uint64_t{8} << 20;  // 8 MiB
 
 struct Shape {
   ShapeType type = ShapeType::kBox;

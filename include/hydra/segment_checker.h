@@ -13,7 +13,9 @@
 // cylinder radius + margin and length + 2·margin.
 //
 // Verdicts, for the first violation along the path (pieces in order; within a
-// piece the earlier of contact and workspace exit, contact on a tie):
+// piece the earlier of contact and workspace exit, contact on a tie; contact
+// is looked for only up to the exit, so however far outside the piece ends,
+// it is kOutsideWorkspace unless it touches something before leaving):
 //   kFree             nothing touched; time_of_contact = 1.0, no obstacle.
 //   kCollision        the inflated gripper touches `obstacle` at
 //                     `time_of_contact` (in [0, 1]) of piece `piece`; FCL may

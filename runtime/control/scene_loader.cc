@@ -1,11 +1,12 @@
 // JSON scene file -> Scene (format in include/hydra/scene.h).
-#include <fstream>
+#include <cstdint>
 #include <initializer_list>
-#include <sstream>
 #include <string>
+#include <vector>
 
 #include "hydra/scene.h"
 #include "util/json.h"
+#include "util/regular_file.h"
 
 namespace hydra {
 namespace {
@@ -128,6 +129,10 @@ Status ReadParts(const Value& v, const std::string& path, std::vector<ScenePart>
 }  // namespace
 
 Status ParseScene(std::string_view json_text, Scene* out) {
+  if (json_text.size() > kMaxSceneFileBytes)
+    return Status(StatusCode::kInvalidArgument,
+                  "scene: " + std::to_string(json_text.size()) + " bytes of JSON, more than the " +
+                      std::to_string(kMaxSceneFileBytes) + " allowed");
   Value root;
   Status s = json::Parse(json_text, &root);
   if (!s.ok()) return Status(StatusCode::kInvalidArgument, "scene: " + s.message());
@@ -154,12 +159,12 @@ Status ParseScene(std::string_view json_text, Scene* out) {
 }
 
 Status LoadSceneFile(const std::string& path, Scene* out) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Status(StatusCode::kIoError, "scene: cannot open " + path);
-  std::ostringstream text;
-  text << file.rdbuf();
-  if (file.bad()) return Status(StatusCode::kIoError, "scene: cannot read " + path);
-  Status s = ParseScene(text.str(), out);
+  std::vector<uint8_t> text;
+  Status s = ReadRegularFile(path, kMaxSceneFileBytes, &text);
+  if (!s.ok())
+    return Status(s.code() == StatusCode::kInvalidArgument ? s.code() : StatusCode::kIoError,
+                  "scene: " + s.message());
+  s = ParseScene(std::string_view(reinterpret_cast<const char*>(text.data()), text.size()), out);
   if (!s.ok()) return Status(s.code(), path + ": " + s.message());
   return s;
 }

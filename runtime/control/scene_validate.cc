@@ -51,12 +51,51 @@ Status ValidateShape(const Shape& shape, const std::string& path, bool gripper) 
   return Bad(path + ".shape", "unknown shape type");
 }
 
-Status ValidateParts(const std::vector<ScenePart>& parts, const std::string& list, bool gripper) {
+// Offset of the first byte that breaks UTF-8 (RFC 3629: no overlong forms,
+// surrogates or code points above U+10FFFF), or npos.
+size_t InvalidUtf8At(const std::string& s) {
+  for (size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    int extra = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // range of the first continuation byte
+    if (c < 0x80) {
+      extra = 0;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      extra = 1;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      extra = 2;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      extra = 3;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (s.size() - i <= static_cast<size_t>(extra)) return i;
+    for (int k = 1; k <= extra; ++k) {
+      const unsigned char d = static_cast<unsigned char>(s[i + k]);
+      if (d < (k == 1 ? lo : 0x80) || d > (k == 1 ? hi : 0xBF)) return i;
+    }
+    i += 1 + extra;
+  }
+  return std::string::npos;
+}
+
+Status ValidateParts(const std::vector<ScenePart>& parts, const std::string& list, bool gripper,
+                     size_t max_parts) {
+  if (parts.size() > max_parts)
+    return Bad(list, std::to_string(parts.size()) + " parts, more than the " +
+                         std::to_string(max_parts) + " allowed");
   std::set<std::string> names;
   for (size_t i = 0; i < parts.size(); ++i) {
     const ScenePart& part = parts[i];
     const std::string path = list + "[" + std::to_string(i) + "]";
     if (part.name.empty()) return Bad(path + ".name", "must not be empty");
+    const size_t bad = InvalidUtf8At(part.name);
+    if (bad != std::string::npos)
+      return Bad(path + ".name", "is not valid UTF-8 (byte " + std::to_string(bad) + ")");
     if (!names.insert(part.name).second) {
       return Bad(path + ".name", "duplicate name \"" + part.name + "\" in " + list);
     }
@@ -88,8 +127,8 @@ const char* ShapeTypeName(ShapeType type) {
 
 Status ValidateScene(const Scene& scene) {
   if (scene.gripper.empty()) return Bad("gripper", "needs at least one part");
-  Status s = ValidateParts(scene.gripper, "gripper", true);
-  if (s.ok()) s = ValidateParts(scene.obstacles, "obstacles", false);
+  Status s = ValidateParts(scene.gripper, "gripper", true, kMaxGripperParts);
+  if (s.ok()) s = ValidateParts(scene.obstacles, "obstacles", false, kMaxObstacles);
   if (!s.ok() || !scene.workspace) return s;
   for (int i = 0; i < 3; ++i) {
     const double lo = scene.workspace->min[i], hi = scene.workspace->max[i];

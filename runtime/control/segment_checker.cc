@@ -215,12 +215,16 @@ Status SegmentChecker::CheckPath(const PosePath& path, SegmentCheck* out) const 
   for (int piece = 0; piece + 1 < path.size; ++piece) {
     const Pose from = Normalized(path.poses[piece]);
     const Pose to = Normalized(path.poses[piece + 1]);
-    Contact contact;
-    Status s = impl_->PieceContact(from, to, &contact);
-    if (!s.ok()) return s;
     const std::optional<double> exit =
         impl_->workspace ? WorkspaceExit(*impl_->workspace, from, to) : std::nullopt;
-    if (contact.obstacle != nullptr && (!exit || contact.time <= *exit)) {
+    // Contact is looked for up to the workspace exit only: past it the piece
+    // is unsafe anyway, and a far-off end would swamp FCL's motion bound.
+    const double searched = exit.value_or(1.0);
+    Contact contact;
+    Status s = impl_->PieceContact(from, exit ? Interpolate(from, to, searched) : to, &contact);
+    if (!s.ok()) return s;
+    contact.time *= searched;
+    if (contact.obstacle != nullptr) {
       check.verdict = piece == 0 && contact.time == 0.0 ? SegmentVerdict::kStartsInContact
                                                         : SegmentVerdict::kCollision;
       check.piece = piece;

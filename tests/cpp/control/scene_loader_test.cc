@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "../fifo_guard.h"
 #include "hydra/scene.h"
 
 namespace hydra {
@@ -149,6 +151,71 @@ TEST(SceneLoader, LoadsFilesAndReportsUnreadableOnes) {
   const Status missing = LoadSceneFile(path, &scene);
   EXPECT_EQ(missing.code(), StatusCode::kIoError);
   EXPECT_NE(missing.message().find(path), std::string::npos);
+}
+
+TEST(SceneLoader, NamedPipeIsAnErrorNotAHang) {
+  const Status s = testing::ReadFromFifo(::testing::TempDir() + "scene_loader_fifo.json",
+                                         [](const std::string& path) {
+                                           Scene scene;
+                                           return LoadSceneFile(path, &scene);
+                                         });
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find("is a named pipe (FIFO), not a regular file"), std::string::npos)
+      << s.message();
+}
+
+// A scene of `n` unit boxes named b0, b1, ...
+std::string ManyBoxes(size_t n) {
+  std::string s =
+      R"({"gripper": [{"name": "g", "shape": "box", "size": [1, 1, 1]}], "obstacles": [)";
+  for (size_t i = 0; i < n; ++i)
+    s += (i ? "," : "") + std::string(R"({"name":"b)") + std::to_string(i) +
+         R"(","shape":"box","size":[1,1,1]})";
+  return s + "]}";
+}
+
+TEST(SceneLoader, ObstacleCountIsCapped) {
+  Scene scene;
+  const Status ok = ParseScene(ManyBoxes(kMaxObstacles), &scene);
+  EXPECT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(scene.obstacles.size(), kMaxObstacles);
+  ExpectError(ManyBoxes(kMaxObstacles + 1), "obstacles: 10001 parts, more than the 10000 allowed");
+  scene.obstacles.resize(kMaxObstacles + 1, scene.obstacles[0]);
+  EXPECT_NE(ValidateScene(scene).message().find("more than the 10000 allowed"), std::string::npos);
+}
+
+// The issue's input: 10^6 boxes (about 40 MB) is refused by its size, at once.
+TEST(SceneLoader, MillionBoxSceneFileIsRefusedQuickly) {
+  const std::string path = ::testing::TempDir() + "scene_loader_million.json";
+  const std::string text = ManyBoxes(1000000);
+  ASSERT_GT(text.size(), kMaxSceneFileBytes);
+  std::ofstream(path) << text;
+  const auto start = std::chrono::steady_clock::now();
+  Scene scene;
+  const Status file = LoadSceneFile(path, &scene);
+  const Status parse = ParseScene(text, &scene);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::remove(path.c_str());
+  EXPECT_EQ(file.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(file.message().find("more than the 8388608 allowed"), std::string::npos)
+      << file.message();
+  EXPECT_NE(parse.message().find("scene: " + std::to_string(text.size()) +
+                                 " bytes of JSON, more than the 8388608 allowed"),
+            std::string::npos)
+      << parse.message();
+  EXPECT_LT(seconds, 1.0);
+}
+
+TEST(SceneLoader, NamesMustBeValidUtf8) {
+  ExpectError(Edit("\"ball\"", "\"b\xffll\""), "obstacles[1].name: is not valid UTF-8 (byte 1)");
+  ExpectError(Edit("\"palm\"", "\"\xc0\xafpalm\""), "gripper[0].name: is not valid UTF-8 (byte 0)");
+  ExpectError(Edit("\"can\"", "\"can\xed\xa0\x80\""),
+              "obstacles[2].name: is not valid UTF-8 (byte 3)");
+  ExpectError(Edit("\"post\"", "\"post\xe2\x82\""),
+              "obstacles[3].name: is not valid UTF-8 (byte 4)");
+  // Multi-byte characters, raw or escaped, are fine.
+  EXPECT_TRUE(Parse(Edit("\"ball\"", "\"b\xc3\xa4ll \xf0\x9f\x8e\xb1 \\u00e9\"")).ok());
 }
 
 }  // namespace

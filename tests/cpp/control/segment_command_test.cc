@@ -123,6 +123,24 @@ TEST_F(SegmentCommandTest, LeavingTheWorkspaceIsUnsafe) {
   EXPECT_TRUE(v.Find("obstacle")->is_null());
 }
 
+// The input: an end 1e300 m away inside a +-2 m workspace leaves the
+// workspace; it does not start in contact (FCL's bound on such a motion is
+// 1e300 m, so a contact check over all of it reports touching at t = 0).
+TEST_F(SegmentCommandTest, FarEndLeavesTheWorkspaceRatherThanStartingInContact) {
+  const json::Value v =
+      Result(Segment(Args({{scene_}, kFrom, {"--to", "-1e300", "0", "0", "0", "0", "0", "1"}})));
+  EXPECT_EQ(v.Find("verdict")->as_string(), "outside_workspace");
+  EXPECT_TRUE(v.Find("collides")->as_bool());
+  EXPECT_DOUBLE_EQ(v.Find("time_of_contact")->as_number(), 2e-300);
+  EXPECT_TRUE(v.Find("obstacle")->is_null());
+  // Towards the wall (x = 0.5): it is hit before the exit at x = 2.
+  const json::Value hit =
+      Result(Segment(Args({{scene_}, kFrom, {"--to", "1e300", "0", "0", "0", "0", "0", "1"}})));
+  EXPECT_EQ(hit.Find("verdict")->as_string(), "collision");
+  EXPECT_EQ(hit.Find("obstacle")->as_string(), "wall \"A\"");
+  EXPECT_NEAR(hit.Find("time_of_contact")->as_number() * 1e300, 0.485, 1e-3);
+}
+
 TEST_F(SegmentCommandTest, BadInputExitsTwoWithAMessage) {
   ExpectBadInput(Args({{scene_}, kFrom}), "missing --to");
   ExpectBadInput(Args({kFrom, kTo}), "missing SCENE.json");
