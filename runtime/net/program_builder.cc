@@ -1,4 +1,6 @@
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <set>
 
 #include "net/program.h"
@@ -72,6 +74,34 @@ class Builder {
     return Status::Ok();
   }
 
+  // IEEE half: an exponent of all ones is Inf (zero mantissa) or NaN.
+  static Status CheckFiniteHalf(const std::string& name, const uint16_t* v, int64_t n) {
+    for (int64_t i = 0; i < n; ++i)
+      if ((v[i] & 0x7C00u) == 0x7C00u)
+        return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
+                                                        ((v[i] & 0x3FFu) ? "NaN" : "Inf") +
+                                                        " at element " + std::to_string(i));
+    return Status::Ok();
+  }
+
+  // An int8 row scale must be finite, > 0 and small enough that the row's
+  // largest int32 accumulation (127 * 255 per column) times it stays a finite
+  // float: then an input with |x| <= 255 cannot overflow the output.
+  static Status CheckScales(const std::string& name, const TensorView& t) {
+    const int64_t cols = t.numel() / t.dims[0];
+    const double bound = std::numeric_limits<float>::max() / (127.0 * 255.0 * cols);
+    for (size_t i = 0; i < t.scale_count; ++i)
+      if (!(t.scales[i] > 0.f) || !(t.scales[i] <= bound)) {
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "has scale %g at row %zu; int8 scales must be in (0, %.3g] (FLT_MAX / "
+                      "(127 * 255 * %lld columns))",
+                      t.scales[i], i, bound, static_cast<long long>(cols));
+        return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' " + text);
+      }
+    return Status::Ok();
+  }
+
   // A float32 tensor with exactly `dims`, all finite.
   Status Weight(const std::string& name, std::vector<int64_t> dims, const float** out) {
     const TensorView* t = nullptr;
@@ -84,8 +114,8 @@ class Builder {
     return Status::Ok();
   }
 
-  // A weight matrix: f32, int8 with one positive finite scale per row, or
-  // (2-d only) f16.
+  // A weight matrix: f32 or (2-d only) f16, all finite, or int8 with one
+  // bounded positive scale per row.
   Status Matrix(const std::string& name, std::vector<int64_t> dims, Op* op) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
@@ -96,17 +126,14 @@ class Builder {
     }
     if (t->dtype == DType::kF16 && dims.size() == 2) {
       op->hweight = static_cast<const uint16_t*>(t->data);
+      HYDRA_RETURN_IF_ERROR(CheckFiniteHalf(name, op->hweight, t->numel()));
       return Status::Ok();
     }
     if (t->dtype != DType::kI8 || t->quant_axis != 0)
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
                         "; weight matrices must be f32, int8 per row or (linear) f16");
-    HYDRA_RETURN_IF_ERROR(CheckFinite(name + " scales", t->scales, t->scale_count));
-    for (size_t i = 0; i < t->scale_count; ++i)
-      if (!(t->scales[i] > 0.f))
-        return Status(StatusCode::kInvalidArgument,
-                      "tensor '" + name + "' has a non-positive scale at row " + std::to_string(i));
+    HYDRA_RETURN_IF_ERROR(CheckScales(name, *t));
     op->qweight = static_cast<const int8_t*>(t->data);
     op->weight_scale = t->scales;
     return Status::Ok();

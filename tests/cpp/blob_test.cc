@@ -59,6 +59,13 @@ size_t EntryOffset(const Bytes& b, const std::string& name) {
   return 0;
 }
 
+// File offset of tensor `name`'s data, or (scales) of its int8 scales.
+size_t DataAt(const Bytes& b, const std::string& name, bool scales = false) {
+  const size_t e = EntryOffset(b, name);
+  return Get<uint64_t>(b, blob::kOffDataOffset) +
+         Get<uint64_t>(b, e + (scales ? blob::kEntScaleOffset : blob::kEntDataOffset));
+}
+
 class BadBlob : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -206,12 +213,57 @@ TEST_F(BadBlob, MissingTensor) {
 
 TEST_F(BadBlob, NaNWeightIsRejected) {
   Bytes b = good_;
-  const size_t e = EntryOffset(b, "sparse.2.weight");
-  const uint64_t off =
-      Get<uint64_t>(b, blob::kOffDataOffset) + Get<uint64_t>(b, e + blob::kEntDataOffset);
-  Put<float>(b, off + 4 * 17, std::nanf(""));
+  Put<float>(b, DataAt(b, "sparse.2.weight") + 4 * 17, std::nanf(""));
   Reseal(b);
   EXPECT_HAS(PolicyError(b), "tensor 'sparse.2.weight' holds NaN at element 17");
+}
+
+TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
+  const Bytes f16 = ReadFile(testing::Fixture("small_two_camera_f16.hblob"));
+  ASSERT_FALSE(f16.empty());
+  Bytes nan = f16;
+  Put<uint16_t>(nan, DataAt(nan, "action.1.weight") + 2 * 40, 0x7E00);  // quiet NaN
+  Reseal(nan);
+  EXPECT_HAS(PolicyError(nan), "tensor 'action.1.weight' holds NaN at element 40");
+  Bytes inf = f16;
+  Put<uint16_t>(inf, DataAt(inf, "lstm.1.weight") + 2 * 5, 0xFC00);  // -Inf
+  Reseal(inf);
+  EXPECT_HAS(PolicyError(inf), "tensor 'lstm.1.weight' holds Inf at element 5");
+  Bytes largest = f16;  // 65504, the largest finite half, loads
+  Put<uint16_t>(largest, DataAt(largest, "lstm.1.weight") + 2 * 5, 0x7BFF);
+  Reseal(largest);
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(WriteTemp(largest), {}, &p);
+  EXPECT_TRUE(s.ok()) << s.message();
+}
+
+TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
+  const Bytes int8 = ReadFile(testing::Fixture("small_two_camera_int8.hblob"));
+  ASSERT_FALSE(int8.empty());
+  // lstm.0.weight is [148, 109]: scales up to FLT_MAX / (127 * 255 * 109) = 9.64e31.
+  const struct {
+    float scale;
+    const char* error;
+  } cases[] = {
+      {3e38f,
+       "tensor 'lstm.0.weight' has scale 3e+38 at row 2; int8 scales must be in (0, "
+       "9.64e+31] (FLT_MAX / (127 * 255 * 109 columns))"},
+      {1e32f, "has scale 1e+32 at row 2"},
+      {0.f, "has scale 0 at row 2"},
+      {-1.f, "has scale -1 at row 2"},
+      {std::nanf(""), "has scale nan at row 2"},
+      {INFINITY, "has scale inf at row 2"},
+  };
+  for (const auto& c : cases) {
+    Bytes b = int8;
+    Put<float>(b, DataAt(b, "lstm.0.weight", true) + 4 * 2, c.scale);
+    Reseal(b);
+    EXPECT_HAS(PolicyError(b), c.error);
+  }
+  Bytes conv = int8;  // a conv's columns are kernel * kernel * padded channels: 7 * 7 * 4
+  Put<float>(conv, DataAt(conv, "encoder0.trunk.conv1.weight", true), 3e38f);
+  Reseal(conv);
+  EXPECT_HAS(PolicyError(conv), "(127 * 255 * 196 columns)");
 }
 
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {
