@@ -5,17 +5,22 @@ packages=(
   build-essential cmake pkg-config clang-format
   libeigen3-dev libopencv-dev libfcl-dev libccd-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest python3-onnx
-  libopenblas0-pthread
+  libopenblas0-pthread locales
 )
+sudo_cmd=""
+[ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
-  sudo_cmd=""
-  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
   $sudo_cmd apt-get update
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y "${missing[@]}"
+fi
+# A comma-decimal locale, for the JSON reader's locale test (tests/cpp/json_test.cc).
+if ! locale -a 2>/dev/null | grep -qix 'de_DE\.utf-\?8'; then
+  $sudo_cmd sed -i 's/^# *\(de_DE\.UTF-8 UTF-8\)/\1/' /etc/locale.gen
+  $sudo_cmd locale-gen
 fi
 # The ONNX Runtime benchmark peer (Node.js + onnxruntime-node) and its tests.
 bash "$(dirname "$0")/../bench/ort/setup.sh"

@@ -1,5 +1,6 @@
 #include "util/json.h"
 
+#include <clocale>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -8,6 +9,13 @@ namespace hydra::json {
 
 namespace {
 constexpr int kMaxDepth = 64;
+
+// strtod in the "C" locale whatever LC_NUMERIC the host program set (in a
+// comma-decimal locale plain strtod reads "0.3" as 0).
+double StrtodC(const char* text) {
+  static const locale_t c_locale = newlocale(LC_ALL_MASK, "C", locale_t{});
+  return strtod_l(text, nullptr, c_locale);
+}
 }  // namespace
 
 const Value* Value::Find(std::string_view key) const {
@@ -275,7 +283,7 @@ class Parser {
     }
     const std::string text(s_.substr(start, pos_ - start));
     v->type_ = Type::kNumber;
-    v->number_ = std::strtod(text.c_str(), nullptr);
+    v->number_ = StrtodC(text.c_str());
     if (!std::isfinite(v->number_)) return Fail("number out of range");
     return true;
   }

@@ -1,6 +1,7 @@
 // A small strict JSON reader (RFC 8259) for model configs and scene files.
 // Parsing is bounded (nesting depth, input length) and reports the byte offset
 // of the first error. Objects keep key order and reject duplicate keys.
+// Numbers are read in the "C" locale, whatever LC_NUMERIC the process set.
 #pragma once
 
 #include <cstddef>

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <clocale>
+#include <cstdlib>
+
 namespace hydra::json {
 namespace {
 
@@ -30,6 +33,24 @@ TEST(Json, RejectsMalformedInputWithOffset) {
     EXPECT_FALSE(s.ok()) << text;
     EXPECT_NE(s.message().find("bad JSON at byte"), std::string::npos) << s.message();
   }
+}
+
+// A host program (a ROS node, a GUI) may set a comma-decimal LC_NUMERIC.
+TEST(Json, NumbersIgnoreTheProcessLocale) {
+  const char* set = nullptr;
+  for (const char* name : {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "fr_FR.utf8"})
+    if ((set = std::setlocale(LC_NUMERIC, name)) != nullptr) break;
+  if (set == nullptr)
+    GTEST_SKIP() << "no comma-decimal locale is installed (scripts/install_deps.sh makes de_DE)";
+  ASSERT_STREQ(std::localeconv()->decimal_point, ",");
+  ASSERT_EQ(std::strtod("0.3", nullptr), 0.0);  // the hazard: strtod stops at the '.'
+  Value v;
+  const Status s = Parse(R"({"margin": 0.3, "scale": -1.5e-3, "t": 2.5E2})", &v);
+  std::setlocale(LC_NUMERIC, "C");
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(v.Find("margin")->as_number(), 0.3);
+  EXPECT_EQ(v.Find("scale")->as_number(), -1.5e-3);
+  EXPECT_EQ(v.Find("t")->as_number(), 250.0);
 }
 
 TEST(Json, BoundsNestingDepth) {
