@@ -44,7 +44,7 @@
 #pragma once
 
 #include <memory>
-#include <string_view>
+#include <string>
 
 #include "hydra/pose.h"
 #include "hydra/scene.h"
@@ -61,7 +61,7 @@ struct SegmentCheck {
   SegmentVerdict verdict = SegmentVerdict::kFree;
   int piece = 0;
   double time_of_contact = 1.0;
-  std::string_view obstacle;  // empty unless an obstacle was touched; owned by the checker
+  std::string obstacle;  // empty unless an obstacle was touched; a copy, safe to keep
 
   bool safe() const { return verdict == SegmentVerdict::kFree; }
 };

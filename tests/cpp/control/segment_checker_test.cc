@@ -98,6 +98,20 @@ TEST(SegmentChecker, EndingOneMillimetreShortIsRejectedWithA5mmMarginOnly) {
   EXPECT_NEAR(padded.time_of_contact, 0.485 / 0.489, 1e-3);  // inflated front 0.015 ahead
 }
 
+TEST(SegmentChecker, ResultOutlivesTheChecker) {
+  Scene scene = CubeGripperScene();
+  scene.obstacles.push_back(Box("a block with a name too long for the small-string buffer", 0.1,
+                                0.1, 0.1, At(0.55, 0, 0)));
+  SegmentCheck kept;
+  {
+    const auto checker = MakeChecker(scene);
+    kept = Check(*checker, At(0, 0, 0), At(1, 0, 0));
+  }
+  scene.obstacles.clear();
+  EXPECT_EQ(kept.verdict, SegmentVerdict::kCollision);
+  EXPECT_EQ(kept.obstacle, "a block with a name too long for the small-string buffer");
+}
+
 TEST(SegmentChecker, StartInContactIsReportedEvenWhenMovingAway) {
   Scene scene = CubeGripperScene();
   scene.obstacles.push_back(Box("block", 0.1, 0.1, 0.1, At(0.55, 0, 0)));
