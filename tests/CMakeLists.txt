@@ -37,6 +37,7 @@ endforeach()
 hydra_test(arena_test cpp/arena_test.cc)
 target_link_libraries(arena_test PRIVATE hydra_rt)
 hydra_fixture_test(blob_test cpp/blob_test.cc)
+hydra_fixture_test(reference_test cpp/reference_test.cc)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
 
 add_subdirectory(cpp/control)

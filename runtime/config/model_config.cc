@@ -1,6 +1,5 @@
 #include "hydra/model_config.h"
 
-#include <cmath>
 #include <set>
 
 #include "util/json.h"
@@ -27,8 +26,7 @@ class Fields {
   Status Int(const std::string& key, int lo, int hi, int* out) {
     const json::Value* v = Get(key);
     if (v == nullptr) return FieldError(Name(key), "is missing");
-    if (!v->is_number() || v->as_number() != std::floor(v->as_number()) || v->as_number() < lo ||
-        v->as_number() > hi)
+    if (!json::IsIntegerIn(*v, lo, hi))
       return FieldError(Name(key), "must be an integer in [" + std::to_string(lo) + ", " +
                                        std::to_string(hi) + "]");
     *out = static_cast<int>(v->as_number());
@@ -69,8 +67,7 @@ class Fields {
                                             : "must be a list of at most 8 widths");
     out->clear();
     for (const auto& w : v->items()) {
-      if (!w.is_number() || w.as_number() != std::floor(w.as_number()) || w.as_number() < 1 ||
-          w.as_number() > 16384)
+      if (!json::IsIntegerIn(w, 1, 16384))
         return FieldError(Name(key), "widths must be integers in [1, 16384]");
       out->push_back(static_cast<int>(w.as_number()));
     }

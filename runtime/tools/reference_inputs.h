@@ -15,7 +15,9 @@ namespace hydra::tools {
 
 class ReferenceInputs {
  public:
-  // Opens a "hydra-reference" file and checks its inputs against `config`.
+  // Opens a "hydra-reference" file and checks its inputs against `config` and
+  // its metadata JSON (ticks, reset ticks, input and output names) against
+  // its tensors and `config`; a disagreement is kCorrupt, naming the field.
   static Status Open(const std::string& path, const ModelConfig& config,
                      std::unique_ptr<ReferenceInputs>* out);
   // Seeded pseudo-random frames and low-dim values.

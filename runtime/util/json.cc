@@ -25,6 +25,11 @@ const Value* Value::Find(std::string_view key) const {
   return nullptr;
 }
 
+bool IsIntegerIn(const Value& v, double lo, double hi) {
+  return v.is_number() && v.as_number() == std::floor(v.as_number()) && v.as_number() >= lo &&
+         v.as_number() <= hi;
+}
+
 const char* TypeName(Type type) {
   switch (type) {
     case Type::kNull:

@@ -48,6 +48,9 @@ class Value {
 // Parses one JSON document (surrounding whitespace allowed, nothing else).
 Status Parse(std::string_view text, Value* out);
 
+// Whether `v` is a number with an integral value in [lo, hi].
+bool IsIntegerIn(const Value& v, double lo, double hi);
+
 // Name of a type, e.g. "object".
 const char* TypeName(Type type);
 

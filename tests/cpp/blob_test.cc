@@ -3,73 +3,37 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <random>
 
 #include "blob/blob_format.h"
+#include "blob_bytes.h"
 #include "fifo_guard.h"
 #include "fixture_path.h"
 #include "hydra/blob.h"
 #include "hydra/policy.h"
-#include "util/crc32.h"
 
 namespace hydra {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
-
-Bytes ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(f), {});
-}
+using testing::Bytes;
+using testing::DataAt;
+using testing::EntryOffset;
+using testing::Get;
+using testing::Put;
+using testing::ReadBytes;
+using testing::Reseal;
 
 // A file per test: ctest runs the tests of this binary in parallel.
 std::string WriteTemp(const Bytes& b) {
-  const std::string path = ::testing::TempDir() + "/hydra_" +
-                           ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-                           ".hblob";
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
+  const std::string path = testing::TempPath(".hblob");
+  testing::WriteBytes(path, b);
   return path;
-}
-
-template <typename T>
-T Get(const Bytes& b, size_t off) {
-  T v;
-  std::memcpy(&v, b.data() + off, sizeof(T));
-  return v;
-}
-template <typename T>
-void Put(Bytes& b, size_t off, T v) {
-  std::memcpy(b.data() + off, &v, sizeof(T));
-}
-void Reseal(Bytes& b) {
-  Put<uint32_t>(b, blob::kOffChecksum,
-                Crc32(b.data() + blob::kHeaderSize, b.size() - blob::kHeaderSize));
-}
-
-size_t EntryOffset(const Bytes& b, const std::string& name) {
-  const uint64_t table = Get<uint64_t>(b, blob::kOffTableOffset);
-  const uint32_t count = Get<uint32_t>(b, blob::kOffTensorCount);
-  for (uint32_t i = 0; i < count; ++i) {
-    const size_t e = table + size_t{i} * blob::kEntrySize;
-    if (name == reinterpret_cast<const char*>(b.data() + e)) return e;
-  }
-  ADD_FAILURE() << "no tensor " << name;
-  return 0;
-}
-
-// File offset of tensor `name`'s data, or (scales) of its int8 scales.
-size_t DataAt(const Bytes& b, const std::string& name, bool scales = false) {
-  const size_t e = EntryOffset(b, name);
-  return Get<uint64_t>(b, blob::kOffDataOffset) +
-         Get<uint64_t>(b, e + (scales ? blob::kEntScaleOffset : blob::kEntDataOffset));
 }
 
 class BadBlob : public ::testing::Test {
  protected:
   void SetUp() override {
-    good_ = ReadFile(testing::Fixture("low_dim.hblob"));
+    good_ = ReadBytes(testing::Fixture("low_dim.hblob"));
     ASSERT_GT(good_.size(), 4096u);
   }
   // Blob-level error for these bytes; fails the test if the blob opens.
@@ -219,7 +183,7 @@ TEST_F(BadBlob, NaNWeightIsRejected) {
 }
 
 TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
-  const Bytes f16 = ReadFile(testing::Fixture("small_two_camera_f16.hblob"));
+  const Bytes f16 = ReadBytes(testing::Fixture("small_two_camera_f16.hblob"));
   ASSERT_FALSE(f16.empty());
   Bytes nan = f16;
   Put<uint16_t>(nan, DataAt(nan, "action.1.weight") + 2 * 40, 0x7E00);  // quiet NaN
@@ -238,7 +202,7 @@ TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
 }
 
 TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
-  const Bytes int8 = ReadFile(testing::Fixture("small_two_camera_int8.hblob"));
+  const Bytes int8 = ReadBytes(testing::Fixture("small_two_camera_int8.hblob"));
   ASSERT_FALSE(int8.empty());
   // lstm.0.weight is [148, 109]: scales up to FLT_MAX / (127 * 255 * 109) = 9.64e31.
   const struct {
@@ -268,14 +232,7 @@ TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
 
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {
   Bytes b = good_;
-  const uint64_t off = Get<uint64_t>(b, blob::kOffConfigOffset);
-  const uint64_t size = Get<uint64_t>(b, blob::kOffConfigSize);
-  std::string cfg(reinterpret_cast<const char*>(b.data() + off), size);
-  const size_t pos = cfg.find("\"lstm_hidden\": 400");
-  ASSERT_NE(pos, std::string::npos);
-  cfg.replace(pos, 18, "\"lstm_hidden\": -40");
-  std::memcpy(b.data() + off, cfg.data(), size);
-  Reseal(b);
+  testing::EditConfig(b, "\"lstm_hidden\": 400", "\"lstm_hidden\": -40");
   EXPECT_HAS(PolicyError(b), "config field 'lstm_hidden' must be an integer");
 }
 

@@ -5,42 +5,27 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
+#include "byte_files.h"
 #include "fifo_guard.h"
 
 namespace hydra::tools {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
-
-// A file per test: ctest runs the tests of this binary in parallel.
-std::string TempPath(const std::string& suffix) {
-  return ::testing::TempDir() + "/hydra_npz_" +
-         ::testing::UnitTest::GetInstance()->current_test_info()->name() + suffix;
-}
-
-Bytes ReadBytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(f), {});
-}
-
-void WriteBytes(const std::string& path, const Bytes& b) {
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
-}
+using testing::Bytes;
+using testing::TempPath;
 
 // WriteNpz's bytes for one f32 array "a" of shape [3, 1].
 Bytes OneArrayNpz() {
   const std::vector<float> values = {1.f, 2.f, 3.f};
   const std::string path = TempPath(".good.npz");
   EXPECT_TRUE(WriteNpz(path, {{"a", {3, 1}, &values}}).ok());
-  return ReadBytes(path);
+  return testing::ReadBytes(path);
 }
 
 Status ReadBack(const Bytes& b, std::map<std::string, NpyArray>* out) {
   const std::string path = TempPath(".npz");
-  WriteBytes(path, b);
+  testing::WriteBytes(path, b);
   return ReadNpz(path, out);
 }
 
