@@ -38,6 +38,8 @@ hydra_test(arena_test cpp/arena_test.cc)
 target_link_libraries(arena_test PRIVATE hydra_rt)
 hydra_fixture_test(blob_test cpp/blob_test.cc)
 hydra_fixture_test(reference_test cpp/reference_test.cc)
+hydra_fixture_test(corruption_sweep_test cpp/corruption_sweep_test.cc)
+target_link_libraries(corruption_sweep_test PRIVATE hydra_control)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
 
 add_subdirectory(cpp/control)

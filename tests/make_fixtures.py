@@ -19,8 +19,13 @@ FIXTURES = {
         open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read()),
     "small_gmm": lambda: ModelConfig.from_json(
         open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read()),
+    # A few KB: the corruption sweep loads thousands of damaged copies.
+    "tiny": lambda: ModelConfig.from_json(
+        open(os.path.join(REPO, "tests/fixtures/tiny.json")).read()),
 }
 
+
+TICKS = {"tiny": 6}
 
 # Quantized twins: the same policies with f16 / int8 weights (exporter/quantize.py).
 QUANTIZED = ("small_two_camera", "small_gmm")
@@ -34,7 +39,8 @@ def main(out_dir):
         for dtype in ("f32", "f16", "int8") if name in QUANTIZED else ("f32",):
             stem = name if dtype == "f32" else f"{name}_{dtype}"
             export_policy(policy, os.path.join(out_dir, stem + ".hblob"),
-                          os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype)
+                          os.path.join(out_dir, stem + ".href"), ticks=TICKS.get(name, 24), seed=5,
+                          dtype=dtype)
             print("fixture", stem)
 
 

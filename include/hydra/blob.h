@@ -2,7 +2,8 @@
 // exporter/blob_format.py for the byte layout). Open() memory-maps the file
 // and checks every header field, table entry and data range against the real
 // file length with overflow-safe arithmetic, plus the CRC-32 of everything
-// after the header. Any failure is a Status naming the field or tensor;
+// after the header, and that all padding between sections and tensors is
+// zero. Any failure is a Status naming the field or tensor;
 // nothing is read out of bounds. The same container carries policies
 // (config "format": "hydra-policy") and parity references ("hydra-reference").
 #pragma once

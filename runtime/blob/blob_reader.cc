@@ -38,6 +38,13 @@ bool MulOverflows(uint64_t a, uint64_t b, uint64_t* out) {
 
 std::string U64(uint64_t v) { return std::to_string(v); }
 
+// Offset of the first non-zero byte in p[begin, end), or end.
+uint64_t FirstNonZero(const uint8_t* p, uint64_t begin, uint64_t end) {
+  for (uint64_t i = begin; i < end; ++i)
+    if (p[i] != 0) return i;
+  return end;
+}
+
 }  // namespace
 
 const char* DTypeName(DType dtype) {
@@ -188,6 +195,15 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
     return Corrupt("checksum mismatch (stored " + U64(Load<uint32_t>(p + kOffChecksum)) +
                    ", computed " + U64(crc) + "): the file is damaged");
 
+  // Padding is zero (the writer zero-fills): every byte of the file is either
+  // checked or covered by a field, so no change to it goes unnoticed.
+  const uint64_t gaps[][2] = {{kHeaderSize, config_offset},
+                              {config_offset + config_size, table_offset},
+                              {table_offset + table_bytes, data_offset}};
+  for (const auto& gap : gaps)
+    if (const uint64_t at = FirstNonZero(p, gap[0], gap[1]); at != gap[1])
+      return Corrupt("padding byte " + U64(at) + " between sections is not zero");
+
   config_ = std::string_view(reinterpret_cast<const char*>(p + config_offset), config_size);
 
   struct Range {
@@ -271,6 +287,13 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
     if (ranges[i].begin < ranges[i - 1].end)
       return Corrupt("tensors '" + tensors_[ranges[i - 1].tensor].name + "' and '" +
                      tensors_[ranges[i].tensor].name + "' overlap in the data section");
+  const uint8_t* data = p + data_offset;
+  for (size_t i = 0; i <= ranges.size(); ++i) {
+    const uint64_t begin = i == 0 ? 0 : ranges[i - 1].end;
+    const uint64_t end = i == ranges.size() ? data_size : ranges[i].begin;
+    if (const uint64_t at = FirstNonZero(data, begin, end); at != end)
+      return Corrupt("data section padding byte " + U64(at) + " is not zero");
+  }
   return Status::Ok();
 }
 
