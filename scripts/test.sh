@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The full test suite on a fresh Debian 12 machine: dependencies, build,
-# ctest (C++), pytest (Python, including parity through build/hydra-rt).
+# ctest (C++), pytest (Python, including parity through build/hydra-rt), then
+# ctest again under sanitizers (scripts/sanitize.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -10,3 +11,5 @@ case "$build_dir" in /*) ;; *) build_dir="$(pwd)/$build_dir" ;; esac
 export HYDRA_BUILD_DIR="$build_dir"
 (cd "$HYDRA_BUILD_DIR" && ctest --output-on-failure -j2)
 /usr/bin/python3 -m pytest -q tests/python
+# The same ctest suite under ASan + UBSan, and the threaded tests under TSan.
+bash scripts/sanitize.sh

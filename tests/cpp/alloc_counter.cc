@@ -1,15 +1,19 @@
-// Interposes the malloc family over glibc's implementation.
+// Counts the malloc family: by interposing it over glibc's implementation, or,
+// in a sanitizer build (whose runtime owns malloc, so interposing would mix
+// two allocators), through the sanitizer's own allocation hook.
 #include "alloc_counter.h"
 
 #include <atomic>
 #include <cerrno>
 
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-}
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define HYDRA_SANITIZER_MALLOC 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define HYDRA_SANITIZER_MALLOC 1
+#endif
 
 namespace {
 std::atomic<bool> counting{false};
@@ -19,7 +23,27 @@ void Note() {
 }
 }  // namespace
 
+#ifdef HYDRA_SANITIZER_MALLOC
+
+// sanitizer/allocator_interface.h, which GCC does not ship.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                             size_t),
+                                                         void (*free_hook)(const volatile void*));
+
+namespace {
+void OnMalloc(const volatile void*, size_t) { Note(); }
+void OnFree(const volatile void*) {}
+const int installed = __sanitizer_install_malloc_and_free_hooks(OnMalloc, OnFree);
+}  // namespace
+
+#else
+
 extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+
 void* malloc(size_t n) {
   Note();
   return __libc_malloc(n);
@@ -48,6 +72,8 @@ int posix_memalign(void** out, size_t a, size_t n) {
   return 0;
 }
 }
+
+#endif
 
 namespace hydra::testing {
 

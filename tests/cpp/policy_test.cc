@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -26,6 +27,20 @@ std::unique_ptr<tools::ReferenceInputs> Inputs(const std::string& name, const Po
   const Status s = tools::ReferenceInputs::Open(Fixture(name + ".href"), p.config(), &r);
   EXPECT_TRUE(s.ok()) << s.message();
   return r;
+}
+
+// The counter itself counts, however it is implemented in this build.
+TEST(AllocCounter, CountsMallocAndNew) {
+  // Called through volatile pointers, so the compiler cannot elide them.
+  void* (*volatile allocate)(size_t) = std::malloc;
+  void* (*volatile allocate_new)(size_t) = ::operator new;
+  hydra::testing::StartCountingAllocations();
+  void* a = allocate(24);
+  void* b = allocate_new(24);
+  const size_t n = hydra::testing::StopCountingAllocations();
+  std::free(a);
+  ::operator delete(b);
+  EXPECT_EQ(n, 2u);
 }
 
 class PolicyFixtures : public ::testing::TestWithParam<const char*> {};
