@@ -11,6 +11,7 @@ endif()
 
 option(HYDRA_WERROR "Treat warnings as errors" ON)
 option(HYDRA_BUILD_TESTS "Build the ctest suite" ON)
+option(HYDRA_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
 if(HYDRA_WERROR)
   add_compile_options(-Werror)
@@ -20,6 +21,11 @@ endif()
 # waypoint controller) then part from the Python twin. The fast kernels opt
 # back in (runtime/CMakeLists.txt).
 add_compile_options(-ffp-contract=off)
+if(HYDRA_FUZZ)
+  # Every library instrumented for coverage, ASan and UBSan; the fuzzers link libFuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
@@ -30,4 +36,7 @@ add_subdirectory(runtime)
 if(HYDRA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(HYDRA_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

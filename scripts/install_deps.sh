@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libopencv-dev libfcl-dev libccd-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest python3-onnx
   libopenblas0-pthread locales
+  clang libclang-rt-14-dev
 )
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The full test suite on a fresh Debian 12 machine: dependencies, build,
 # ctest (C++), pytest (Python, including parity through build/hydra-rt), then
-# ctest again under sanitizers (scripts/sanitize.sh).
+# ctest again under sanitizers (scripts/sanitize.sh), then the fuzzers (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -13,3 +13,5 @@ export HYDRA_BUILD_DIR="$build_dir"
 /usr/bin/python3 -m pytest -q tests/python
 # The same ctest suite under ASan + UBSan, and the threaded tests under TSan.
 bash scripts/sanitize.sh
+# Each libFuzzer target for 30 s (scripts/fuzz_hour.sh runs them for an hour).
+bash scripts/fuzz.sh 30

@@ -148,8 +148,13 @@ std::string NpyArray::Describe() const {
 
 Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
   std::vector<uint8_t> file;
-  Status s = ReadRegularFile(path, std::numeric_limits<uint64_t>::max(), &file);
-  if (!s.ok()) return s;
+  const Status s = ReadRegularFile(path, std::numeric_limits<uint64_t>::max(), &file);
+  return s.ok() ? ParseNpz(path, file, out) : s;
+}
+
+Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
+                std::map<std::string, NpyArray>* out) {
+  Status s;
   const Bytes z{file};
   if (file.size() < 22) return Corrupt(path, "too short");
   uint64_t end = file.size() - 22;

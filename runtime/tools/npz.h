@@ -18,12 +18,15 @@ struct NpyArray {
   std::vector<int64_t> shape;
   std::vector<uint8_t> data;  // little-endian, C order
 
-  int64_t numel() const;  // fits in int64_t for every array ReadNpz returns
+  int64_t numel() const;         // fits in int64_t for every array ReadNpz returns
   std::string Describe() const;  // e.g. "u1 [13, 84, 84, 3]"
 };
 
 // Every array of an .npz, by key (the entry name without ".npy").
 Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out);
+// The same for the bytes of an .npz; `path` only names it in errors.
+Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
+                std::map<std::string, NpyArray>* out);
 
 struct NpzEntry {
   std::string key;

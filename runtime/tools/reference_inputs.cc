@@ -115,14 +115,22 @@ Status CheckMetadata(const json::Value& meta, const Blob& blob, const ModelConfi
 
 Status ReferenceInputs::Open(const std::string& path, const ModelConfig& config,
                              std::unique_ptr<ReferenceInputs>* out) {
+  std::unique_ptr<Blob> blob;
+  HYDRA_RETURN_IF_ERROR(Blob::Open(path, &blob));
+  const Status s = FromBlob(std::move(blob), config, out);
+  return s.ok() ? s : Status(s.code(), path + ": " + s.message());
+}
+
+Status ReferenceInputs::FromBlob(std::unique_ptr<Blob> blob, const ModelConfig& config,
+                                 std::unique_ptr<ReferenceInputs>* out) {
   auto r = std::unique_ptr<ReferenceInputs>(new ReferenceInputs());
   r->config_ = &config;
-  HYDRA_RETURN_IF_ERROR(Blob::Open(path, &r->blob_));
+  r->blob_ = std::move(blob);
   json::Value meta;
   HYDRA_RETURN_IF_ERROR(json::Parse(r->blob_->config_json(), &meta));
   const json::Value* format = meta.Find("format");
   if (format == nullptr || !format->is_string() || format->as_string() != "hydra-reference")
-    return Status(StatusCode::kInvalidArgument, path + " is not a hydra-reference file");
+    return Status(StatusCode::kInvalidArgument, "not a hydra-reference file");
   r->ticks_ = -1;
   auto tick_count = [&](const std::string& name, const TensorView& t) -> Status {
     if (r->ticks_ < 0) r->ticks_ = static_cast<int>(t.dims[0]);
@@ -156,8 +164,7 @@ Status ReferenceInputs::Open(const std::string& path, const ModelConfig& config,
     r->low_dim_.push_back(t->f32());
   }
   if (r->ticks_ <= 0) return Status(StatusCode::kInvalidArgument, "reference has no ticks");
-  const Status checked = CheckMetadata(meta, *r->blob_, config, r->ticks_);
-  if (!checked.ok()) return Status(checked.code(), path + ": " + checked.message());
+  HYDRA_RETURN_IF_ERROR(CheckMetadata(meta, *r->blob_, config, r->ticks_));
   *out = std::move(r);
   return Status::Ok();
 }

@@ -20,6 +20,9 @@ class ReferenceInputs {
   // its tensors and `config`; a disagreement is kCorrupt, naming the field.
   static Status Open(const std::string& path, const ModelConfig& config,
                      std::unique_ptr<ReferenceInputs>* out);
+  // The same checks on a blob already open; errors do not name a file.
+  static Status FromBlob(std::unique_ptr<Blob> blob, const ModelConfig& config,
+                         std::unique_ptr<ReferenceInputs>* out);
   // Seeded pseudo-random frames and low-dim values.
   static std::unique_ptr<ReferenceInputs> Synthetic(const ModelConfig& config, int ticks,
                                                     uint32_t seed);

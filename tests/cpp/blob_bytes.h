@@ -8,8 +8,8 @@
 #include <string>
 
 #include "blob/blob_format.h"
+#include "blob_seal.h"
 #include "byte_files.h"
-#include "util/crc32.h"
 
 namespace hydra::testing {
 
@@ -22,13 +22,6 @@ T Get(const Bytes& b, size_t off) {
 template <typename T>
 void Put(Bytes& b, size_t off, T v) {
   std::memcpy(b.data() + off, &v, sizeof(T));
-}
-
-// Stores the CRC-32 of everything after the header, so a deliberate change
-// reaches the checks behind the checksum.
-inline void Reseal(Bytes& b) {
-  Put<uint32_t>(b, blob::kOffChecksum,
-                Crc32(b.data() + blob::kHeaderSize, b.size() - blob::kHeaderSize));
 }
 
 inline size_t EntryOffset(const Bytes& b, const std::string& name) {
