@@ -10,6 +10,8 @@ endfunction()
 
 hydra_test(json_test cpp/json_test.cc)
 target_link_libraries(json_test PRIVATE hydra_util)
+hydra_test(npz_test cpp/npz_test.cc)
+target_link_libraries(npz_test PRIVATE hydra_tools)
 
 # Seeded random blobs + PyTorch references for the C++ tests (needs python3-torch).
 set(HYDRA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/fixtures)
@@ -37,6 +39,9 @@ target_link_libraries(accuracy_table_test PRIVATE hydra_tools)
 hydra_test(arena_test cpp/arena_test.cc)
 target_link_libraries(arena_test PRIVATE hydra_rt)
 hydra_fixture_test(blob_test cpp/blob_test.cc)
+hydra_fixture_test(reference_test cpp/reference_test.cc)
+hydra_fixture_test(corruption_sweep_test cpp/corruption_sweep_test.cc)
+target_link_libraries(corruption_sweep_test PRIVATE hydra_control)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
 
 add_subdirectory(cpp/control)

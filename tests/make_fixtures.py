@@ -19,8 +19,13 @@ FIXTURES = {
         open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read()),
     "small_gmm": lambda: ModelConfig.from_json(
         open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read()),
+    # A few KB: the corruption sweep loads thousands of damaged copies.
+    "tiny": lambda: ModelConfig.from_json(
+        open(os.path.join(REPO, "tests/fixtures/tiny.json")).read()),
 }
 
+
+TICKS = {"tiny": 6}
 
 # Quantized twins: the same policies with f16 / int8 / mixed weights
 # (exporter/quantize.py); _int8 is int8 everywhere (the int8 Linear/LSTM
@@ -39,8 +44,8 @@ def main(out_dir):
             stem = name if twin == "f32" else f"{name}_{twin}"
             dtype, spec = PRECISIONS[twin]
             export_policy(policy, os.path.join(out_dir, stem + ".hblob"),
-                          os.path.join(out_dir, stem + ".href"), ticks=24, seed=5, dtype=dtype,
-                          precision=spec)
+                          os.path.join(out_dir, stem + ".href"), ticks=TICKS.get(name, 24), seed=5,
+                          dtype=dtype, precision=spec)
             print("fixture", stem)
 
 

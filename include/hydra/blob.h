@@ -2,7 +2,8 @@
 // exporter/blob_format.py for the byte layout). Open() memory-maps the file
 // and checks every header field, table entry and data range against the real
 // file length with overflow-safe arithmetic, plus the CRC-32 of everything
-// after the header. Any failure is a Status naming the field or tensor;
+// after the header, and that all padding between sections and tensors is
+// zero. Any failure is a Status naming the field or tensor;
 // nothing is read out of bounds. The same container carries policies
 // (config "format": "hydra-policy") and parity references ("hydra-reference").
 // Version 2 blobs may carry a metadata JSON document (the exporter's accuracy
@@ -45,7 +46,8 @@ struct TensorView {
 
 class Blob {
  public:
-  // Maps and validates the file at `path`.
+  // Maps and validates the file at `path`; anything but a regular file (a
+  // FIFO, directory or device) is a kIoError naming what it is, never a hang.
   static Status Open(const std::string& path, std::unique_ptr<Blob>* out);
   // Validates `size` bytes the caller keeps alive for the Blob's lifetime.
   static Status FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out);

@@ -13,7 +13,9 @@
 // cylinder radius + margin and length + 2·margin.
 //
 // Verdicts, for the first violation along the path (pieces in order; within a
-// piece the earlier of contact and workspace exit, contact on a tie):
+// piece the earlier of contact and workspace exit, contact on a tie; contact
+// is looked for only up to the exit, so however far outside the piece ends,
+// it is kOutsideWorkspace unless it touches something before leaving):
 //   kFree             nothing touched; time_of_contact = 1.0, no obstacle.
 //   kCollision        the inflated gripper touches `obstacle` at
 //                     `time_of_contact` (in [0, 1]) of piece `piece`; FCL may
@@ -42,7 +44,7 @@
 #pragma once
 
 #include <memory>
-#include <string_view>
+#include <string>
 
 #include "hydra/pose.h"
 #include "hydra/scene.h"
@@ -59,7 +61,7 @@ struct SegmentCheck {
   SegmentVerdict verdict = SegmentVerdict::kFree;
   int piece = 0;
   double time_of_contact = 1.0;
-  std::string_view obstacle;  // empty unless an obstacle was touched; owned by the checker
+  std::string obstacle;  // empty unless an obstacle was touched; a copy, safe to keep
 
   bool safe() const { return verdict == SegmentVerdict::kFree; }
 };

@@ -1,8 +1,6 @@
 // Blob validation. Rule: every offset and size read from the file is checked
 // against the real length before it is used, with overflow-safe arithmetic.
-#include <fcntl.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +11,7 @@
 #include "blob/blob_format.h"
 #include "hydra/blob.h"
 #include "util/crc32.h"
+#include "util/regular_file.h"
 
 namespace hydra {
 namespace {
@@ -38,6 +37,13 @@ bool MulOverflows(uint64_t a, uint64_t b, uint64_t* out) {
 }
 
 std::string U64(uint64_t v) { return std::to_string(v); }
+
+// Offset of the first non-zero byte in p[begin, end), or end.
+uint64_t FirstNonZero(const uint8_t* p, uint64_t begin, uint64_t end) {
+  for (uint64_t i = begin; i < end; ++i)
+    if (p[i] != 0) return i;
+  return end;
+}
 
 }  // namespace
 
@@ -91,25 +97,21 @@ const TensorView* Blob::Find(std::string_view name) const {
 }
 
 Status Blob::Open(const std::string& path, std::unique_ptr<Blob>* out) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    return Status(errno == ENOENT ? StatusCode::kNotFound : StatusCode::kIoError,
-                  "cannot open " + path + ": " + std::strerror(errno));
-  struct stat st {};
-  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    return Status(StatusCode::kIoError, path + " is not a regular file");
-  }
-  const size_t size = static_cast<size_t>(st.st_size);
+  int fd = -1;
+  uint64_t file_size = 0;
+  Status opened = OpenRegularFile(path, &fd, &file_size);
+  if (!opened.ok()) return opened;
+  const size_t size = static_cast<size_t>(file_size);
   if (size < kHeaderSize) {
     ::close(fd);
     return Corrupt(path + " is " + U64(size) + " bytes, shorter than the " + U64(kHeaderSize) +
                    "-byte header");
   }
   void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  const int mmap_errno = errno;
   ::close(fd);
   if (map == MAP_FAILED)
-    return Status(StatusCode::kIoError, "cannot mmap " + path + ": " + std::strerror(errno));
+    return Status(StatusCode::kIoError, "cannot mmap " + path + ": " + std::strerror(mmap_errno));
   std::unique_ptr<Blob> b(new Blob());
   b->mapping_ = map;
   b->size_ = size;
@@ -209,6 +211,15 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
     return Corrupt("checksum mismatch (stored " + U64(Load<uint32_t>(p + kOffChecksum)) +
                    ", computed " + U64(crc) + "): the file is damaged");
 
+  // Padding is zero (the writer zero-fills): every byte of the file is either
+  // checked or covered by a field, so no change to it goes unnoticed.
+  const uint64_t gaps[][2] = {{kHeaderSize, config_offset},
+                              {config_offset + config_size, table_offset},
+                              {table_offset + table_bytes, data_offset}};
+  for (const auto& gap : gaps)
+    if (const uint64_t at = FirstNonZero(p, gap[0], gap[1]); at != gap[1])
+      return Corrupt("padding byte " + U64(at) + " between sections is not zero");
+
   config_ = std::string_view(reinterpret_cast<const char*>(p + config_offset), config_size);
   metadata_ = std::string_view(reinterpret_cast<const char*>(p + meta_offset), meta_size);
 
@@ -293,6 +304,13 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
     if (ranges[i].begin < ranges[i - 1].end)
       return Corrupt("tensors '" + tensors_[ranges[i - 1].tensor].name + "' and '" +
                      tensors_[ranges[i].tensor].name + "' overlap in the data section");
+  const uint8_t* data = p + data_offset;
+  for (size_t i = 0; i <= ranges.size(); ++i) {
+    const uint64_t begin = i == 0 ? 0 : ranges[i - 1].end;
+    const uint64_t end = i == ranges.size() ? data_size : ranges[i].begin;
+    if (const uint64_t at = FirstNonZero(data, begin, end); at != end)
+      return Corrupt("data section padding byte " + U64(at) + " is not zero");
+  }
   return Status::Ok();
 }
 

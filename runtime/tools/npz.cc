@@ -2,9 +2,11 @@
 
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include "util/crc32.h"
+#include "util/regular_file.h"
 
 namespace hydra::tools {
 namespace {
@@ -27,17 +29,6 @@ struct Bytes {
 
 Status Corrupt(const std::string& path, const std::string& what) {
   return Status(StatusCode::kCorrupt, path + ": not a valid .npz (" + what + ")");
-}
-
-Status ReadFile(const std::string& path, std::vector<uint8_t>* out) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
-  if (!f) return Status(StatusCode::kIoError, "cannot open " + path);
-  uint8_t chunk[1 << 16];
-  size_t n;
-  while ((n = std::fread(chunk, 1, sizeof chunk, f.get())) > 0)
-    out->insert(out->end(), chunk, chunk + n);
-  if (std::ferror(f.get())) return Status(StatusCode::kIoError, "cannot read " + path);
-  return Status::Ok();
 }
 
 // The value after `'field':` in an npy header dict, up to the next top-level comma.
@@ -103,13 +94,18 @@ Status ParseNpy(const std::string& where, const uint8_t* p, uint64_t size, NpyAr
     }
     i = j + 1;
   }
+  int64_t count = 1;
+  for (int64_t d : out->shape)
+    if (__builtin_mul_overflow(count, d, &count))
+      return Status(StatusCode::kCorrupt,
+                    where + ": the element count of shape " + out->Describe() + " overflows");
   const uint64_t item = out->dtype == "u1" ? 1 : out->dtype == "f4" ? 4 : 8;
   const uint64_t body = size - start - header_len;
-  if (out->numel() < 0 || static_cast<uint64_t>(out->numel()) > body / item)
+  if (static_cast<uint64_t>(count) > body / item)
     return Status(StatusCode::kCorrupt,
                   where + ": data is shorter than its shape " + out->Describe());
   const uint8_t* data = p + start + header_len;
-  out->data.assign(data, data + out->numel() * item);
+  out->data.assign(data, data + count * item);
   return Status::Ok();
 }
 
@@ -152,8 +148,13 @@ std::string NpyArray::Describe() const {
 
 Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
   std::vector<uint8_t> file;
-  Status s = ReadFile(path, &file);
-  if (!s.ok()) return s;
+  const Status s = ReadRegularFile(path, std::numeric_limits<uint64_t>::max(), &file);
+  return s.ok() ? ParseNpz(path, file, out) : s;
+}
+
+Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
+                std::map<std::string, NpyArray>* out) {
+  Status s;
   const Bytes z{file};
   if (file.size() < 22) return Corrupt(path, "too short");
   uint64_t end = file.size() - 22;
@@ -179,8 +180,13 @@ Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
     if (!z.Has(at + 46, name_len + extra_len)) return Corrupt(path, "central directory");
     const std::string name(reinterpret_cast<const char*>(&file[at + 46]), name_len);
     // zip64 extra field: 8-byte sizes/offset for the fields saturated above.
-    for (uint64_t x = at + 46 + name_len; x + 4 <= at + 46 + name_len + extra_len;) {
+    const uint64_t extra_end = at + 46 + name_len + extra_len;
+    for (uint64_t x = at + 46 + name_len; x + 4 <= extra_end;) {
       const uint64_t id = z.Le(x, 2), n = z.Le(x + 2, 2);
+      if (n > extra_end - x - 4)
+        return Corrupt(path, "entry '" + name + "': extra field " + std::to_string(id) +
+                                 " declares " + std::to_string(n) + " bytes, " +
+                                 std::to_string(extra_end - x - 4) + " remain");
       uint64_t f = x + 4;
       if (id == 1) {
         for (uint64_t* v : {&usize, &csize, &local}) {

@@ -1,6 +1,7 @@
 // A small strict JSON reader (RFC 8259) for model configs and scene files.
 // Parsing is bounded (nesting depth, input length) and reports the byte offset
 // of the first error. Objects keep key order and reject duplicate keys.
+// Numbers are read in the "C" locale, whatever LC_NUMERIC the process set.
 #pragma once
 
 #include <cstddef>
@@ -46,6 +47,9 @@ class Value {
 
 // Parses one JSON document (surrounding whitespace allowed, nothing else).
 Status Parse(std::string_view text, Value* out);
+
+// Whether `v` is a number with an integral value in [lo, hi].
+bool IsIntegerIn(const Value& v, double lo, double hi);
 
 // Name of a type, e.g. "object".
 const char* TypeName(Type type);

@@ -1,7 +1,5 @@
 #include "util/json_fields.h"
 
-#include <cmath>
-
 namespace hydra::json {
 
 Status FieldError(const std::string& field, const std::string& what, const std::string& document) {
@@ -11,8 +9,7 @@ Status FieldError(const std::string& field, const std::string& what, const std::
 Status Fields::Int(const std::string& key, int lo, int hi, int* out) {
   const Value* v = Get(key);
   if (v == nullptr) return Error(key, "is missing");
-  if (!v->is_number() || v->as_number() != std::floor(v->as_number()) || v->as_number() < lo ||
-      v->as_number() > hi)
+  if (!IsIntegerIn(*v, lo, hi))
     return Error(key,
                  "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   *out = static_cast<int>(v->as_number());
@@ -66,9 +63,7 @@ Status Fields::Widths(const std::string& key, bool nullable, std::vector<int>* o
                                : "must be a list of at most 8 widths");
   out->clear();
   for (const auto& w : v->items()) {
-    if (!w.is_number() || w.as_number() != std::floor(w.as_number()) || w.as_number() < 1 ||
-        w.as_number() > 16384)
-      return Error(key, "widths must be integers in [1, 16384]");
+    if (!IsIntegerIn(w, 1, 16384)) return Error(key, "widths must be integers in [1, 16384]");
     out->push_back(static_cast<int>(w.as_number()));
   }
   return Status::Ok();

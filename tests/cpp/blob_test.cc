@@ -3,59 +3,31 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <random>
 
 #include "blob/blob_format.h"
+#include "blob_bytes.h"
+#include "fifo_guard.h"
 #include "fixture_path.h"
 #include "hydra/blob.h"
 #include "hydra/policy.h"
-#include "util/crc32.h"
 
 namespace hydra {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
-
-Bytes ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(f), {});
-}
+using testing::Bytes;
+using testing::DataAt;
+using testing::EntryOffset;
+using testing::Get;
+using testing::Put;
+using testing::ReadBytes;
+using testing::Reseal;
 
 // A file per test: ctest runs the tests of this binary in parallel.
 std::string WriteTemp(const Bytes& b) {
-  const std::string path = ::testing::TempDir() + "/hydra_" +
-                           ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-                           ".hblob";
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), b.size());
+  const std::string path = testing::TempPath(".hblob");
+  testing::WriteBytes(path, b);
   return path;
-}
-
-template <typename T>
-T Get(const Bytes& b, size_t off) {
-  T v;
-  std::memcpy(&v, b.data() + off, sizeof(T));
-  return v;
-}
-template <typename T>
-void Put(Bytes& b, size_t off, T v) {
-  std::memcpy(b.data() + off, &v, sizeof(T));
-}
-void Reseal(Bytes& b) {
-  Put<uint32_t>(b, blob::kOffChecksum,
-                Crc32(b.data() + blob::kHeaderSize, b.size() - blob::kHeaderSize));
-}
-
-size_t EntryOffset(const Bytes& b, const std::string& name) {
-  const uint64_t table = Get<uint64_t>(b, blob::kOffTableOffset);
-  const uint32_t count = Get<uint32_t>(b, blob::kOffTensorCount);
-  for (uint32_t i = 0; i < count; ++i) {
-    const size_t e = table + size_t{i} * blob::kEntrySize;
-    if (name == reinterpret_cast<const char*>(b.data() + e)) return e;
-  }
-  ADD_FAILURE() << "no tensor " << name;
-  return 0;
 }
 
 // `b` (a version 1 blob) as version 2 with `metadata` between its config
@@ -83,7 +55,7 @@ Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
 class BadBlob : public ::testing::Test {
  protected:
   void SetUp() override {
-    good_ = ReadFile(testing::Fixture("low_dim.hblob"));
+    good_ = ReadBytes(testing::Fixture("low_dim.hblob"));
     ASSERT_GT(good_.size(), 4096u);
   }
   // Blob-level error for these bytes; fails the test if the blob opens.
@@ -110,6 +82,27 @@ TEST_F(BadBlob, GoodBlobLoads) {
   std::unique_ptr<Policy> p;
   const Status s = Policy::Load(testing::Fixture("low_dim.hblob"), {}, &p);
   ASSERT_TRUE(s.ok()) << s.message();
+}
+
+TEST_F(BadBlob, NamedPipeIsAnErrorNotAHang) {
+  const std::string fifo = ::testing::TempDir() + "/hydra_blob_fifo.hblob";
+  const Status blob = testing::ReadFromFifo(fifo, [](const std::string& path) {
+    std::unique_ptr<Blob> b;
+    return Blob::Open(path, &b);
+  });
+  EXPECT_EQ(blob.code(), StatusCode::kIoError);
+  EXPECT_HAS(blob.message(), fifo + " is a named pipe (FIFO), not a regular file");
+  const Status policy = testing::ReadFromFifo(fifo, [](const std::string& path) {
+    std::unique_ptr<Policy> p;
+    return Policy::Load(path, {}, &p);
+  });
+  EXPECT_HAS(policy.message(), "is a named pipe (FIFO), not a regular file");
+}
+
+TEST_F(BadBlob, DirectoryAndDeviceAreErrors) {
+  std::unique_ptr<Blob> b;
+  EXPECT_HAS(Blob::Open(::testing::TempDir(), &b).message(), "is a directory, not a regular file");
+  EXPECT_HAS(Blob::Open("/dev/null", &b).message(), "is a character device, not a regular file");
 }
 
 TEST_F(BadBlob, EmptyFile) { EXPECT_HAS(BlobError({}), "shorter than the 128-byte header"); }
@@ -242,24 +235,62 @@ TEST_F(BadBlob, MissingTensor) {
 
 TEST_F(BadBlob, NaNWeightIsRejected) {
   Bytes b = good_;
-  const size_t e = EntryOffset(b, "sparse.2.weight");
-  const uint64_t off =
-      Get<uint64_t>(b, blob::kOffDataOffset) + Get<uint64_t>(b, e + blob::kEntDataOffset);
-  Put<float>(b, off + 4 * 17, std::nanf(""));
+  Put<float>(b, DataAt(b, "sparse.2.weight") + 4 * 17, std::nanf(""));
   Reseal(b);
   EXPECT_HAS(PolicyError(b), "tensor 'sparse.2.weight' holds NaN at element 17");
 }
 
+TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
+  const Bytes f16 = ReadBytes(testing::Fixture("small_two_camera_f16.hblob"));
+  ASSERT_FALSE(f16.empty());
+  Bytes nan = f16;
+  Put<uint16_t>(nan, DataAt(nan, "action.1.weight") + 2 * 40, 0x7E00);  // quiet NaN
+  Reseal(nan);
+  EXPECT_HAS(PolicyError(nan), "tensor 'action.1.weight' holds NaN at element 40");
+  Bytes inf = f16;
+  Put<uint16_t>(inf, DataAt(inf, "lstm.1.weight") + 2 * 5, 0xFC00);  // -Inf
+  Reseal(inf);
+  EXPECT_HAS(PolicyError(inf), "tensor 'lstm.1.weight' holds Inf at element 5");
+  Bytes largest = f16;  // 65504, the largest finite half, loads
+  Put<uint16_t>(largest, DataAt(largest, "lstm.1.weight") + 2 * 5, 0x7BFF);
+  Reseal(largest);
+  std::unique_ptr<Policy> p;
+  const Status s = Policy::Load(WriteTemp(largest), {}, &p);
+  EXPECT_TRUE(s.ok()) << s.message();
+}
+
+TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
+  const Bytes int8 = ReadBytes(testing::Fixture("small_two_camera_int8.hblob"));
+  ASSERT_FALSE(int8.empty());
+  // lstm.0.weight is [148, 109]: scales up to FLT_MAX / (127 * 255 * 109) = 9.64e31.
+  const struct {
+    float scale;
+    const char* error;
+  } cases[] = {
+      {3e38f,
+       "tensor 'lstm.0.weight' has scale 3e+38 at row 2; int8 scales must be in (0, "
+       "9.64e+31] (FLT_MAX / (127 * 255 * 109 columns))"},
+      {1e32f, "has scale 1e+32 at row 2"},
+      {0.f, "has scale 0 at row 2"},
+      {-1.f, "has scale -1 at row 2"},
+      {std::nanf(""), "has scale nan at row 2"},
+      {INFINITY, "has scale inf at row 2"},
+  };
+  for (const auto& c : cases) {
+    Bytes b = int8;
+    Put<float>(b, DataAt(b, "lstm.0.weight", true) + 4 * 2, c.scale);
+    Reseal(b);
+    EXPECT_HAS(PolicyError(b), c.error);
+  }
+  Bytes conv = int8;  // a conv's columns are kernel * kernel * padded channels: 7 * 7 * 4
+  Put<float>(conv, DataAt(conv, "encoder0.trunk.conv1.weight", true), 3e38f);
+  Reseal(conv);
+  EXPECT_HAS(PolicyError(conv), "(127 * 255 * 196 columns)");
+}
+
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {
   Bytes b = good_;
-  const uint64_t off = Get<uint64_t>(b, blob::kOffConfigOffset);
-  const uint64_t size = Get<uint64_t>(b, blob::kOffConfigSize);
-  std::string cfg(reinterpret_cast<const char*>(b.data() + off), size);
-  const size_t pos = cfg.find("\"lstm_hidden\": 400");
-  ASSERT_NE(pos, std::string::npos);
-  cfg.replace(pos, 18, "\"lstm_hidden\": -40");
-  std::memcpy(b.data() + off, cfg.data(), size);
-  Reseal(b);
+  testing::EditConfig(b, "\"lstm_hidden\": 400", "\"lstm_hidden\": -40");
   EXPECT_HAS(PolicyError(b), "config field 'lstm_hidden' must be an integer");
 }
 
