@@ -214,7 +214,8 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   // Padding is zero (the writer zero-fills): every byte of the file is either
   // checked or covered by a field, so no change to it goes unnoticed.
   const uint64_t gaps[][2] = {{kHeaderSize, config_offset},
-                              {config_offset + config_size, table_offset},
+                              {config_offset + config_size, meta_size ? meta_offset : table_offset},
+                              {header_end, table_offset},
                               {table_offset + table_bytes, data_offset}};
   for (const auto& gap : gaps)
     if (const uint64_t at = FirstNonZero(p, gap[0], gap[1]); at != gap[1])

@@ -140,6 +140,17 @@ TEST_F(BadBlob, UnknownVersion) {
   EXPECT_HAS(BlobError(b), "format version 7 is not supported (this build reads versions 1..2)");
 }
 
+TEST_F(BadBlob, PaddingAroundTheMetadataMustBeZero) {
+  const std::string meta = "{\"format\": \"hydra-accuracy\"}";
+  Bytes b = WithMetadata(good_, meta);
+  const uint64_t meta_end =
+      Get<uint64_t>(b, blob::kOffMetadataOffset) + Get<uint64_t>(b, blob::kOffMetadataSize);
+  ASSERT_LT(meta_end, Get<uint64_t>(b, blob::kOffTableOffset));
+  b[meta_end] = 1;
+  Reseal(b);
+  EXPECT_HAS(BlobError(b), "padding byte " + std::to_string(meta_end) + " between sections");
+}
+
 TEST_F(BadBlob, VersionTwoMetadataIsExposedAndTheBlobLoads) {
   const Bytes b = WithMetadata(good_, "{\"format\": \"hydra-accuracy\"}");
   std::unique_ptr<Blob> blob;
