@@ -32,9 +32,10 @@ set(HYDRA_FAST_KERNELS
 )
 # -Wno-maybe-uninitialized: GCC 12 flags its own AVX-512 intrinsic headers.
 set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi;-Wno-maybe-uninitialized")
-# The direct conv copies border rows of a few floats: inline, not as memmove calls.
+# The direct conv copies border rows of a few floats: inline, not as memmove
+# calls (GCC's flag; the clang fuzz build does without).
 set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTIONS
-             "-fno-tree-loop-distribute-patterns")
+             "$<$<CXX_COMPILER_ID:GNU>:-fno-tree-loop-distribute-patterns>")
 add_library(hydra_rt STATIC
   util/crc32.cc
   blob/blob_reader.cc
