@@ -63,13 +63,15 @@ Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
     t.precision.emplace_back(m.first, m.second.as_string());
     return Status::Ok();
   }));
-  for (auto [key, list] : {std::pair{"max_abs_error", &t.max_abs_error}, {"bounds", &t.bounds}})
-    HYDRA_RETURN_IF_ERROR(Members(f, key, [&](const std::string& where, const auto& m) {
+  for (const auto& field : {std::pair{"max_abs_error", &t.max_abs_error}, {"bounds", &t.bounds}}) {
+    auto* list = field.second;  // a plain variable: C++17 lambdas cannot capture a binding
+    HYDRA_RETURN_IF_ERROR(Members(f, field.first, [&](const std::string& where, const auto& m) {
       double v = 0;
       const Status number = NonNegative(where, m.second, &v);
       if (number.ok()) list->emplace_back(m.first, v);
       return number;
     }));
+  }
   HYDRA_RETURN_IF_ERROR(Members(f, "decisions", [&](const std::string& where, const auto& m) {
     Decision d;
     d.name = m.first;
