@@ -32,15 +32,15 @@ configure_and_build "$asan" "-fsanitize=address,undefined -fno-sanitize-recover=
     ctest --output-on-failure -j"$jobs"
 )
 
-# TSan: the worker pool and parallel kernel tests, and the policy tests that
-# step with 1-3 threads on low_dim and on small_two_camera in each dtype (f32,
-# f16, int8). The small_gmm fixtures run the same parallel kernels (per-camera
+# TSan: the worker pool and parallel kernel tests, the locked + pinned
+# 2-thread policy, and the policy tests that step with 1-3 threads on low_dim
+# and on small_two_camera in each dtype (f32, f16, int8; not _mixed). The small_gmm fixtures run the same parallel kernels (per-camera
 # trunks instead of a shared one); under TSan they would double the ~5 min.
 tsan="${HYDRA_TSAN_BUILD_DIR:-build-tsan}"
 configure_and_build "$tsan" "-fsanitize=thread" worker_pool_test policy_test
-threaded_policy='Fixtures/PolicyFixtures\.(OutputsAreBitwiseIdenticalForAnyThreadCount|StepAllocatesNothingOver100Ticks)/"(low_dim|small_two_camera.*)"'
+threaded_policy='Fixtures/PolicyFixtures\.(OutputsAreBitwiseIdenticalForAnyThreadCount|StepAllocatesNothingOver100Ticks)/"(low_dim|small_two_camera(_f16|_int8)?)"'
 (
   cd "$tsan"
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
-    ctest --output-on-failure -j"$jobs" -R "^((WorkerPool|ParallelKernels)\\.|$threaded_policy)"
+    ctest --output-on-failure -j"$jobs" -R "^((WorkerPool|ParallelKernels|PolicyOptions)\\.|$threaded_policy)"
 )
