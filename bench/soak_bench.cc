@@ -20,22 +20,12 @@
 #include <vector>
 
 #include "hydra/policy.h"
+#include "tools/proc_status.h"
 #include "tools/reference_inputs.h"
 #include "util/status_macros.h"
 
 namespace hydra::bench {
 namespace {
-
-long ResidentKiB() {
-  std::FILE* f = std::fopen("/proc/self/status", "r");
-  if (f == nullptr) return -1;
-  char line[256];
-  long kib = -1;
-  while (std::fgets(line, sizeof line, f) != nullptr)
-    if (std::sscanf(line, "VmRSS: %ld kB", &kib) == 1) break;
-  std::fclose(f);
-  return kib;
-}
 
 // FNV-1a over the bytes of one tick's outputs.
 uint64_t Hash(const PolicyOutput& o) {
@@ -78,7 +68,7 @@ Status Soak(const std::string& model, const std::string& reference, int ticks,
     if (!s.ok()) return Status(s.code(), "tick " + std::to_string(t) + ": " + s.message());
     run->hashes[t] = Hash(out);
     if (t >= settle && (t - settle) % sample_every == 0) {
-      const long rss = ResidentKiB();
+      const long rss = tools::ProcStatusKiB("VmRSS");
       if (run->rss_first == 0) run->rss_first = rss;
       run->rss_max = std::max(run->rss_max, rss);
       run->rss_last = rss;

@@ -18,6 +18,7 @@
 #include "kernels/kernels.h"
 #include "tools/commands.h"
 #include "tools/control_bench.h"
+#include "tools/proc_status.h"
 #include "tools/reference_inputs.h"
 
 namespace hydra::tools {
@@ -36,16 +37,7 @@ Summary Summarize(std::vector<double> s) {
 
 // Peak resident set of this process image (VmHWM). getrusage's ru_maxrss
 // would also count the parent that forked us before exec.
-long PeakRssKiB() {
-  std::FILE* f = std::fopen("/proc/self/status", "r");
-  if (f == nullptr) return -1;
-  char line[256];
-  long kib = -1;
-  while (std::fgets(line, sizeof line, f) != nullptr)
-    if (std::sscanf(line, "VmHWM: %ld kB", &kib) == 1) break;
-  std::fclose(f);
-  return kib;
-}
+long PeakRssKiB() { return ProcStatusKiB("VmHWM"); }
 
 bool ParseInt(const char* s, int lo, int* out) {
   char* end = nullptr;
