@@ -87,11 +87,13 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
     for (int ky = 0; ky < k; ++ky) {
       for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
       const int iy = y0[0] + ky;
-      const bool valid = iy >= 0 && iy < s.in_height;
-      const float* base =
-          valid ? image[0] + (static_cast<size_t>(iy) * s.in_width + x0[0]) * cin : kZeros;
       const float* x[R];
-      for (int r = 0; r < R; ++r) x[r] = valid ? base + r * step : kZeros;
+      if (iy < 0 || iy >= s.in_height) {
+        for (int r = 0; r < R; ++r) x[r] = kZeros;
+      } else {
+        const float* base = image[0] + (static_cast<size_t>(iy) * s.in_width + x0[0]) * cin;
+        for (int r = 0; r < R; ++r) x[r] = base + r * step;
+      }
       Accumulate<V, R, NV>(row, wrow, x, acc);
     }
   } else {
