@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(hydra_rt VERSION 0.1.0 LANGUAGES CXX)
+project(hydra_rt VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,6 +33,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(bench)
 add_subdirectory(runtime)
+add_subdirectory(runtime/c_api)
 if(HYDRA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

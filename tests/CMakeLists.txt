@@ -45,5 +45,6 @@ target_link_libraries(corruption_sweep_test PRIVATE hydra_control)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
 
 add_subdirectory(cpp/control)
+add_subdirectory(c)
 hydra_test(worker_pool_test cpp/worker_pool_test.cc)
 target_link_libraries(worker_pool_test PRIVATE hydra_rt)

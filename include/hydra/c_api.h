@@ -1,0 +1,260 @@
+/* hydra-rt C API: policy, mode machine and segment checker for C and any
+ * language with a C FFI (ctypes, cffi, Rust, a ROS node).
+ *
+ *   hydra_policy* policy = NULL;
+ *   if (hydra_policy_load("model.hblob", NULL, &policy) != HYDRA_OK) {
+ *     fprintf(stderr, "%s\n", hydra_last_error());
+ *     return 1;
+ *   }
+ *   hydra_policy_set_image(policy, "agentview_image", frame, 84, 84, 0);
+ *   hydra_policy_set_low_dim(policy, "robot0_eef_pos", eef_pos, 3);
+ *   hydra_policy_output out;
+ *   hydra_policy_step(policy, &out);
+ *   ...
+ *   hydra_policy_free(policy);
+ *
+ * Conventions:
+ *   - Objects are opaque handles made by *_load / *_create / *_parse and
+ *     released by the matching *_free (NULL is accepted and ignored).
+ *   - Fallible calls return a hydra_status. On failure the calling thread's
+ *     hydra_last_error() names what was wrong (the input, field or file); a
+ *     call that succeeds clears it. Out-parameters are written only on success.
+ *   - No C++ exception crosses this API: an unexpected one (for example out of
+ *     memory) becomes HYDRA_INTERNAL with its message.
+ *   - Handles are not synchronized: use one from one thread at a time, except
+ *     hydra_segment_checker_check, which may run on one checker from several
+ *     threads at once.
+ *   - Quaternions are xyzw; positions in metres; time in seconds.
+ * The C++ headers in include/hydra/ hold the full contracts this API wraps
+ * (policy.h, mode_machine.h, segment_checker.h, scene.h). */
+#ifndef HYDRA_C_API_H_
+#define HYDRA_C_API_H_
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(_WIN32)
+#define HYDRA_C_EXPORT __declspec(dllexport)
+#else
+#define HYDRA_C_EXPORT __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- Status ------------------------------------------------------------ */
+
+/* The first seven mirror hydra::StatusCode value for value. */
+typedef enum hydra_status {
+  HYDRA_OK = 0,
+  HYDRA_INVALID_ARGUMENT = 1,    /* caller input is malformed (NaN, wrong size, unknown name) */
+  HYDRA_CORRUPT = 2,             /* a file's bytes disagree with its own format */
+  HYDRA_UNSUPPORTED = 3,         /* well-formed, but this build cannot run it */
+  HYDRA_NOT_FOUND = 4,           /* a named thing (file, tensor, key) is absent */
+  HYDRA_IO_ERROR = 5,            /* the OS refused (open, mmap, read) */
+  HYDRA_FAILED_PRECONDITION = 6, /* the call is not valid in the object's current state */
+  HYDRA_INTERNAL = 100           /* an unexpected C++ exception (e.g. out of memory) was caught */
+} hydra_status;
+
+/* hydra::StatusCodeName's names ("ok", "invalid argument", "corrupt", ...), "internal". */
+HYDRA_C_EXPORT const char* hydra_status_name(hydra_status status);
+
+/* The message of this thread's last failed call; "" after a success. Valid
+ * until this thread's next call that returns a hydra_status. */
+HYDRA_C_EXPORT const char* hydra_last_error(void);
+
+/* ---- Policy ------------------------------------------------------------ */
+
+#define HYDRA_MAX_ACTION_DIM 16
+
+/* One step's prediction (the mode machine's input). */
+typedef struct hydra_policy_output {
+  bool has_mode;        /* the policy has a mode head */
+  float mode_logits[2]; /* [sparse, dense] */
+  int mode;             /* 0 sparse, 1 dense (argmax; 1 without a mode head) */
+  int action_dim;       /* dense action, e.g. [dpos(3), drot rpy(3), gripper] */
+  float action[HYDRA_MAX_ACTION_DIM];
+  bool has_waypoint; /* the policy has a waypoint (sparse) head */
+  float waypoint_position[3];
+  float waypoint_quat_xyzw[4];
+  bool has_waypoint_gripper;
+  float waypoint_gripper;
+} hydra_policy_output;
+
+/* ---- Scene and segment checker ------------------------------------------ */
+
+typedef struct hydra_pose {
+  double position[3];
+  double quat_xyzw[4];
+} hydra_pose;
+
+typedef struct hydra_scene hydra_scene;
+
+/* A scene from a JSON file or text (schema in hydra/scene.h); errors name the
+ * JSON path of the first problem. */
+HYDRA_C_EXPORT hydra_status hydra_scene_load(const char* path, hydra_scene** out);
+HYDRA_C_EXPORT hydra_status hydra_scene_parse(const char* json, size_t length, hydra_scene** out);
+HYDRA_C_EXPORT void hydra_scene_free(hydra_scene* scene);
+
+typedef struct hydra_segment_checker hydra_segment_checker;
+
+/* A checker for `scene` (which may be freed afterwards) with the gripper
+ * inflated by `margin` metres. */
+HYDRA_C_EXPORT hydra_status hydra_segment_checker_create(const hydra_scene* scene, double margin,
+                                                         hydra_segment_checker** out);
+HYDRA_C_EXPORT void hydra_segment_checker_free(hydra_segment_checker* checker);
+
+typedef enum hydra_segment_verdict {
+  HYDRA_SEGMENT_FREE = 0,
+  HYDRA_SEGMENT_COLLISION = 1,
+  HYDRA_SEGMENT_STARTS_IN_CONTACT = 2,
+  HYDRA_SEGMENT_OUTSIDE_WORKSPACE = 3
+} hydra_segment_verdict;
+
+typedef struct hydra_segment_check {
+  hydra_segment_verdict verdict;
+  bool safe;              /* verdict == HYDRA_SEGMENT_FREE */
+  int piece;              /* path piece of the violation (0 for a single segment) */
+  double time_of_contact; /* in [0, 1] along the piece; 1.0 when free */
+  const char* obstacle;   /* the obstacle touched, or NULL; owned by the checker */
+} hydra_segment_check;
+
+/* "free", "collision", "starts_in_contact", "outside_workspace". */
+HYDRA_C_EXPORT const char* hydra_segment_verdict_name(hydra_segment_verdict verdict);
+
+/* Whether the gripper may sweep from `from` to `to` (straight line, shortest
+ * rotation). HYDRA_INVALID_ARGUMENT for a non-finite pose or non-unit
+ * quaternion; HYDRA_UNSUPPORTED when FCL fails (treat the path as unsafe). */
+HYDRA_C_EXPORT hydra_status hydra_segment_checker_check(const hydra_segment_checker* checker,
+                                                        const hydra_pose* from,
+                                                        const hydra_pose* to,
+                                                        hydra_segment_check* out);
+
+/* ---- Mode machine ------------------------------------------------------ */
+
+typedef struct hydra_controller_params {
+  double max_pos_step;  /* m per tick */
+  double max_rot_step;  /* rad per tick */
+  double pos_tolerance; /* m */
+  double rot_tolerance; /* rad */
+  bool normalized_output;
+  double pos_scale; /* m per unit of normalized output */
+  double rot_scale; /* rad per unit of normalized output */
+} hydra_controller_params;
+
+typedef enum hydra_controller_preset {
+  HYDRA_CONTROLLER_REAL_ROBOT = 0, /* Polymetis at 10 Hz: 0.025 m, 0.25 rad per tick, metric */
+  HYDRA_CONTROLLER_SIM = 1         /* robosuite at 20 Hz: 0.05 m, 0.5 rad, normalized */
+} hydra_controller_preset;
+
+HYDRA_C_EXPORT void hydra_controller_params_init(hydra_controller_params* params,
+                                                 hydra_controller_preset preset);
+
+typedef enum hydra_mode_rule_kind {
+  HYDRA_MODE_RULE_ARGMAX = 0,    /* sparse unless logit[dense] > logit[sparse] */
+  HYDRA_MODE_RULE_HYSTERESIS = 1 /* softmax thresholds enter_sparse / exit_sparse */
+} hydra_mode_rule_kind;
+
+typedef enum hydra_unsafe_policy {
+  HYDRA_UNSAFE_REJECT = 0, /* an unsafe waypoint is not latched */
+  HYDRA_UNSAFE_SHORTEN = 1 /* latch the checker's stop pose before the violation, if safe */
+} hydra_unsafe_policy;
+
+typedef struct hydra_mode_machine_config {
+  hydra_controller_params controller; /* real robot by default */
+  hydra_mode_rule_kind mode_rule;
+  double enter_sparse; /* hysteresis thresholds, 0 <= exit <= enter <= 1 */
+  double exit_sparse;
+  double timeout_s; /* a latched waypoint is released after this long; default 5 */
+  hydra_unsafe_policy unsafe;
+  bool recheck_while_following; /* re-check the path from the current pose each tick */
+} hydra_mode_machine_config;
+
+HYDRA_C_EXPORT void hydra_mode_machine_config_init(hydra_mode_machine_config* config);
+
+typedef struct hydra_mode_machine hydra_mode_machine;
+
+/* `checker` may be NULL (no collision or workspace checks); otherwise it must
+ * outlive the machine. HYDRA_INVALID_ARGUMENT for bad parameters. */
+HYDRA_C_EXPORT hydra_status hydra_mode_machine_create(const hydra_mode_machine_config* config,
+                                                      const hydra_segment_checker* checker,
+                                                      hydra_mode_machine** out);
+HYDRA_C_EXPORT void hydra_mode_machine_free(hydra_mode_machine* machine);
+
+typedef enum hydra_command_source {
+  HYDRA_COMMAND_DENSE = 0,    /* the policy's dense action */
+  HYDRA_COMMAND_WAYPOINT = 1, /* the controller's action toward the latched waypoint */
+  HYDRA_COMMAND_HOLD = 2      /* error: send no new target (action_dim 0) */
+} hydra_command_source;
+
+typedef enum hydra_release_reason {
+  HYDRA_RELEASE_NONE = 0,
+  HYDRA_RELEASE_REACHED = 1,
+  HYDRA_RELEASE_TIMEOUT = 2,
+  HYDRA_RELEASE_UNSAFE = 3,
+  HYDRA_RELEASE_INVALID_INPUT = 4
+} hydra_release_reason;
+
+typedef enum hydra_latch_rejection {
+  HYDRA_REJECT_NONE = 0,
+  HYDRA_REJECT_NO_WAYPOINT = 1,       /* sparse mode but the policy has no waypoint */
+  HYDRA_REJECT_INVALID_WAYPOINT = 2,  /* non-finite or non-unit waypoint */
+  HYDRA_REJECT_COLLISION = 3,         /* the path touches an obstacle (check says where) */
+  HYDRA_REJECT_STARTS_IN_CONTACT = 4, /* the gripper already touches an obstacle */
+  HYDRA_REJECT_OUTSIDE_WORKSPACE = 5, /* the path leaves the workspace */
+  HYDRA_REJECT_CHECK_FAILED = 6       /* the checker returned an error (detail) */
+} hydra_latch_rejection;
+
+/* "dense", "waypoint", "hold"; the release and rejection names as in
+ * hydra/mode_machine.h (e.g. "reached", "collision"). */
+HYDRA_C_EXPORT const char* hydra_command_source_name(hydra_command_source source);
+HYDRA_C_EXPORT const char* hydra_release_reason_name(hydra_release_reason reason);
+HYDRA_C_EXPORT const char* hydra_latch_rejection_name(hydra_latch_rejection rejection);
+
+typedef struct hydra_command {
+  hydra_command_source source;
+  int action_dim;
+  double action[HYDRA_MAX_ACTION_DIM];
+} hydra_command;
+
+typedef struct hydra_step_event {
+  int mode;            /* the mode rule's decision this tick: 0 sparse, 1 dense */
+  bool latched;        /* a waypoint is latched after this tick */
+  bool latched_now;    /* it was latched on this tick */
+  bool shortened;      /* the latched waypoint is a shortened prediction */
+  hydra_pose waypoint; /* the latched waypoint (also on the tick that releases it) */
+  hydra_release_reason release;
+  hydra_latch_rejection rejection;
+  hydra_segment_check check; /* the unsafe check behind a rejection, shortening or unsafe release */
+  const char* detail;        /* why, for invalid waypoints/inputs and checker failures, else "";
+                                owned by the machine, valid until its next tick */
+  int segment_ticks;         /* ticks since latching, the latching tick being 1; 0 if none */
+  double segment_seconds;    /* clock time since latching */
+} hydra_step_event;
+
+typedef struct hydra_tick_result {
+  hydra_command command;
+  hydra_step_event event;
+} hydra_tick_result;
+
+/* One control tick (see hydra/mode_machine.h): `policy` is this tick's policy
+ * output, `current` the end-effector pose, `time_s` the control clock (must
+ * not decrease). Always fills *out, also on error: a bad policy output, pose
+ * or clock returns HYDRA_INVALID_ARGUMENT, releases any waypoint and commands
+ * HYDRA_COMMAND_HOLD. (The one exception to "out-parameters only on
+ * success".) */
+HYDRA_C_EXPORT hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine,
+                                                    const hydra_policy_output* policy,
+                                                    const hydra_pose* current, double time_s,
+                                                    hydra_tick_result* out);
+/* Forgets any latched waypoint and the mode rule's history (new episode). */
+HYDRA_C_EXPORT void hydra_mode_machine_reset(hydra_mode_machine* machine);
+HYDRA_C_EXPORT bool hydra_mode_machine_latched(const hydra_mode_machine* machine);
+
+#ifdef __cplusplus
+}  // extern "C"
+#endif
+
+#endif  // HYDRA_C_API_H_

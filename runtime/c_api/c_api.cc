@@ -1,0 +1,348 @@
+// The C API (include/hydra/c_api.h) over the public C++ API.
+//
+// Every entry point that returns a hydra_status runs its body in Run(),
+// which catches any exception; the void and value getters only read fields
+// and cannot throw.
+#include "hydra/c_api.h"
+
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <new>
+#include <string>
+#include <unordered_set>
+
+#include "hydra/control_clock.h"
+#include "hydra/mode_machine.h"
+#include "hydra/policy_output.h"
+#include "hydra/pose.h"
+#include "hydra/scene.h"
+#include "hydra/segment_checker.h"
+#include "hydra/status.h"
+
+using hydra::Status;
+using hydra::StatusCode;
+
+static_assert(HYDRA_OK == static_cast<int>(StatusCode::kOk) &&
+                  HYDRA_INVALID_ARGUMENT == static_cast<int>(StatusCode::kInvalidArgument) &&
+                  HYDRA_CORRUPT == static_cast<int>(StatusCode::kCorrupt) &&
+                  HYDRA_UNSUPPORTED == static_cast<int>(StatusCode::kUnsupported) &&
+                  HYDRA_NOT_FOUND == static_cast<int>(StatusCode::kNotFound) &&
+                  HYDRA_IO_ERROR == static_cast<int>(StatusCode::kIoError) &&
+                  HYDRA_FAILED_PRECONDITION == static_cast<int>(StatusCode::kFailedPrecondition),
+              "hydra_status mirrors hydra::StatusCode");
+static_assert(HYDRA_MAX_ACTION_DIM == hydra::kMaxActionDim);
+// The C enums are cast to and from their C++ twins: same order, same values.
+static_assert(HYDRA_SEGMENT_OUTSIDE_WORKSPACE ==
+              static_cast<int>(hydra::SegmentVerdict::kOutsideWorkspace));
+static_assert(HYDRA_COMMAND_HOLD == static_cast<int>(hydra::CommandSource::kHold));
+static_assert(HYDRA_RELEASE_INVALID_INPUT == static_cast<int>(hydra::ReleaseReason::kInvalidInput));
+static_assert(HYDRA_REJECT_CHECK_FAILED == static_cast<int>(hydra::LatchRejection::kCheckFailed));
+
+struct hydra_scene {
+  hydra::Scene scene;
+};
+
+struct hydra_segment_checker {
+  std::unique_ptr<hydra::SegmentChecker> checker;
+  // The obstacle names, so a check result can point at a string that lives
+  // as long as the checker (node-based: the strings never move).
+  std::unordered_set<std::string> obstacle_names;
+
+  const char* ObstacleName(const std::string& name) const {
+    if (name.empty()) return nullptr;
+    const auto it = obstacle_names.find(name);
+    return it == obstacle_names.end() ? nullptr : it->c_str();
+  }
+};
+
+struct hydra_mode_machine {
+  hydra::ManualClock clock;  // set from each tick's time_s
+  const hydra_segment_checker* checker = nullptr;
+  std::unique_ptr<hydra::ModeMachine> machine;
+  std::string detail;  // the last tick's event detail
+};
+
+namespace {
+
+thread_local std::string last_error;
+// Points into last_error, or at a literal when even copying the message failed.
+thread_local const char* last_error_text = "";
+
+void SetLastError(const char* message) noexcept {
+  try {
+    last_error = message;
+    last_error_text = last_error.c_str();
+  } catch (...) {
+    last_error_text = "out of memory while recording an error";
+  }
+}
+
+hydra_status Finish(const Status& s) noexcept {
+  if (s.ok()) {
+    last_error.clear();
+    last_error_text = "";
+    return HYDRA_OK;
+  }
+  SetLastError(s.message().c_str());
+  return static_cast<hydra_status>(s.code());
+}
+
+// Runs body(function) (returning a hydra::Status) with no exception escaping.
+template <typename Body>
+hydra_status Run(const char* function, Body&& body) noexcept {
+  try {
+    return Finish(body(function));
+  } catch (const std::bad_alloc&) {
+    SetLastError((std::string(function) + ": out of memory").c_str());
+  } catch (const std::exception& e) {
+    SetLastError((std::string(function) + ": " + e.what()).c_str());
+  } catch (...) {
+    SetLastError(function);
+  }
+  return HYDRA_INTERNAL;
+}
+
+Status NullArgument(const char* function, const char* argument) {
+  return Status(StatusCode::kInvalidArgument, std::string(function) + ": " + argument + " is NULL");
+}
+
+hydra::Pose ToPose(const hydra_pose& p) {
+  hydra::Pose pose;
+  std::memcpy(pose.position.data(), p.position, sizeof(p.position));
+  std::memcpy(pose.quat_xyzw.data(), p.quat_xyzw, sizeof(p.quat_xyzw));
+  return pose;
+}
+
+hydra_pose FromPose(const hydra::Pose& pose) {
+  hydra_pose p;
+  std::memcpy(p.position, pose.position.data(), sizeof(p.position));
+  std::memcpy(p.quat_xyzw, pose.quat_xyzw.data(), sizeof(p.quat_xyzw));
+  return p;
+}
+
+hydra_segment_check FromCheck(const hydra::SegmentCheck& check,
+                              const hydra_segment_checker* checker) {
+  hydra_segment_check c;
+  c.verdict = static_cast<hydra_segment_verdict>(check.verdict);
+  c.safe = check.safe();
+  c.piece = check.piece;
+  c.time_of_contact = check.time_of_contact;
+  c.obstacle = checker == nullptr ? nullptr : checker->ObstacleName(check.obstacle);
+  return c;
+}
+
+hydra::PolicyOutput ToPolicyOutput(const hydra_policy_output& o) {
+  hydra::PolicyOutput out;
+  out.has_mode = o.has_mode;
+  std::memcpy(out.mode_logits.data(), o.mode_logits, sizeof(o.mode_logits));
+  out.action_dim = o.action_dim;
+  std::memcpy(out.action.data(), o.action, sizeof(o.action));
+  out.has_waypoint = o.has_waypoint;
+  std::memcpy(out.waypoint_position.data(), o.waypoint_position, sizeof(o.waypoint_position));
+  std::memcpy(out.waypoint_quat_xyzw.data(), o.waypoint_quat_xyzw, sizeof(o.waypoint_quat_xyzw));
+  out.has_waypoint_gripper = o.has_waypoint_gripper;
+  out.waypoint_gripper = o.waypoint_gripper;
+  return out;
+}
+
+hydra::WaypointControllerParams ToControllerParams(const hydra_controller_params& p) {
+  hydra::WaypointControllerParams params;
+  params.max_pos_step = p.max_pos_step;
+  params.max_rot_step = p.max_rot_step;
+  params.pos_tolerance = p.pos_tolerance;
+  params.rot_tolerance = p.rot_tolerance;
+  params.normalized_output = p.normalized_output;
+  params.pos_scale = p.pos_scale;
+  params.rot_scale = p.rot_scale;
+  return params;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* hydra_status_name(hydra_status status) {
+  if (status == HYDRA_INTERNAL) return "internal";
+  if (status < HYDRA_OK || status > HYDRA_FAILED_PRECONDITION) return "unknown";
+  return hydra::StatusCodeName(static_cast<StatusCode>(status));
+}
+
+const char* hydra_last_error(void) { return last_error_text; }
+
+// ---- Scene and segment checker ----
+
+hydra_status hydra_scene_load(const char* path, hydra_scene** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (path == nullptr) return NullArgument(fn, "path");
+    if (out == nullptr) return NullArgument(fn, "out");
+    auto scene = std::make_unique<hydra_scene>();
+    Status s = hydra::LoadSceneFile(path, &scene->scene);
+    if (s.ok()) *out = scene.release();
+    return s;
+  });
+}
+
+hydra_status hydra_scene_parse(const char* json, size_t length, hydra_scene** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (json == nullptr) return NullArgument(fn, "json");
+    if (out == nullptr) return NullArgument(fn, "out");
+    auto scene = std::make_unique<hydra_scene>();
+    Status s = hydra::ParseScene(std::string_view(json, length), &scene->scene);
+    if (s.ok()) *out = scene.release();
+    return s;
+  });
+}
+
+void hydra_scene_free(hydra_scene* scene) { delete scene; }
+
+hydra_status hydra_segment_checker_create(const hydra_scene* scene, double margin,
+                                          hydra_segment_checker** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (scene == nullptr) return NullArgument(fn, "scene");
+    if (out == nullptr) return NullArgument(fn, "out");
+    auto checker = std::make_unique<hydra_segment_checker>();
+    Status s = hydra::SegmentChecker::Create(scene->scene, hydra::SegmentCheckerOptions{margin},
+                                             &checker->checker);
+    if (!s.ok()) return s;
+    for (const hydra::ScenePart& part : scene->scene.obstacles)
+      checker->obstacle_names.insert(part.name);
+    *out = checker.release();
+    return s;
+  });
+}
+
+void hydra_segment_checker_free(hydra_segment_checker* checker) { delete checker; }
+
+const char* hydra_segment_verdict_name(hydra_segment_verdict verdict) {
+  return hydra::SegmentVerdictName(static_cast<hydra::SegmentVerdict>(verdict));
+}
+
+hydra_status hydra_segment_checker_check(const hydra_segment_checker* checker,
+                                         const hydra_pose* from, const hydra_pose* to,
+                                         hydra_segment_check* out) {
+  return Run(__func__, [&](const char* fn) {
+    if (checker == nullptr) return NullArgument(fn, "checker");
+    if (from == nullptr) return NullArgument(fn, "from");
+    if (to == nullptr) return NullArgument(fn, "to");
+    if (out == nullptr) return NullArgument(fn, "out");
+    hydra::SegmentCheck check;
+    Status s = checker->checker->CheckSegment(ToPose(*from), ToPose(*to), &check);
+    if (s.ok()) *out = FromCheck(check, checker);
+    return s;
+  });
+}
+
+// ---- Mode machine ----
+
+void hydra_controller_params_init(hydra_controller_params* params, hydra_controller_preset preset) {
+  if (params == nullptr) return;
+  const hydra::WaypointControllerParams p = preset == HYDRA_CONTROLLER_SIM
+                                                ? hydra::WaypointControllerParams::Sim()
+                                                : hydra::WaypointControllerParams::RealRobot();
+  params->max_pos_step = p.max_pos_step;
+  params->max_rot_step = p.max_rot_step;
+  params->pos_tolerance = p.pos_tolerance;
+  params->rot_tolerance = p.rot_tolerance;
+  params->normalized_output = p.normalized_output;
+  params->pos_scale = p.pos_scale;
+  params->rot_scale = p.rot_scale;
+}
+
+void hydra_mode_machine_config_init(hydra_mode_machine_config* config) {
+  if (config == nullptr) return;
+  const hydra::ModeMachineConfig c;
+  hydra_controller_params_init(&config->controller, HYDRA_CONTROLLER_REAL_ROBOT);
+  config->mode_rule = c.mode_rule.kind == hydra::ModeRuleConfig::Kind::kHysteresis
+                          ? HYDRA_MODE_RULE_HYSTERESIS
+                          : HYDRA_MODE_RULE_ARGMAX;
+  config->enter_sparse = c.mode_rule.enter_sparse;
+  config->exit_sparse = c.mode_rule.exit_sparse;
+  config->timeout_s = c.timeout_s;
+  config->unsafe =
+      c.unsafe == hydra::UnsafePolicy::kShorten ? HYDRA_UNSAFE_SHORTEN : HYDRA_UNSAFE_REJECT;
+  config->recheck_while_following = c.recheck_while_following;
+}
+
+hydra_status hydra_mode_machine_create(const hydra_mode_machine_config* config,
+                                       const hydra_segment_checker* checker,
+                                       hydra_mode_machine** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (config == nullptr) return NullArgument(fn, "config");
+    if (out == nullptr) return NullArgument(fn, "out");
+    hydra::ModeMachineConfig c;
+    c.controller = ToControllerParams(config->controller);
+    c.mode_rule.kind = config->mode_rule == HYDRA_MODE_RULE_HYSTERESIS
+                           ? hydra::ModeRuleConfig::Kind::kHysteresis
+                           : hydra::ModeRuleConfig::Kind::kArgmax;
+    c.mode_rule.enter_sparse = config->enter_sparse;
+    c.mode_rule.exit_sparse = config->exit_sparse;
+    c.timeout_s = config->timeout_s;
+    c.unsafe = config->unsafe == HYDRA_UNSAFE_SHORTEN ? hydra::UnsafePolicy::kShorten
+                                                      : hydra::UnsafePolicy::kReject;
+    c.recheck_while_following = config->recheck_while_following;
+    auto machine = std::make_unique<hydra_mode_machine>();
+    machine->checker = checker;
+    Status s = hydra::ModeMachine::Create(c, &machine->clock,
+                                          checker == nullptr ? nullptr : checker->checker.get(),
+                                          &machine->machine);
+    if (s.ok()) *out = machine.release();
+    return s;
+  });
+}
+
+void hydra_mode_machine_free(hydra_mode_machine* machine) { delete machine; }
+
+const char* hydra_command_source_name(hydra_command_source source) {
+  return hydra::CommandSourceName(static_cast<hydra::CommandSource>(source));
+}
+
+const char* hydra_release_reason_name(hydra_release_reason reason) {
+  return hydra::ReleaseReasonName(static_cast<hydra::ReleaseReason>(reason));
+}
+
+const char* hydra_latch_rejection_name(hydra_latch_rejection rejection) {
+  return hydra::LatchRejectionName(static_cast<hydra::LatchRejection>(rejection));
+}
+
+hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine, const hydra_policy_output* policy,
+                                     const hydra_pose* current, double time_s,
+                                     hydra_tick_result* out) {
+  return Run(__func__, [&](const char* fn) {
+    if (machine == nullptr) return NullArgument(fn, "machine");
+    if (policy == nullptr) return NullArgument(fn, "policy");
+    if (current == nullptr) return NullArgument(fn, "current");
+    if (out == nullptr) return NullArgument(fn, "out");
+    machine->clock.Set(time_s);
+    hydra::TickResult r;
+    const Status s = machine->machine->Tick(ToPolicyOutput(*policy), ToPose(*current), &r);
+    out->command.source = static_cast<hydra_command_source>(r.command.source);
+    out->command.action_dim = r.command.action_dim;
+    std::memcpy(out->command.action, r.command.action.data(), sizeof(out->command.action));
+    const hydra::StepEvent& e = r.event;
+    hydra_step_event& c = out->event;
+    c.mode = e.mode;
+    c.latched = e.latched;
+    c.latched_now = e.latched_now;
+    c.shortened = e.shortened;
+    c.waypoint = FromPose(e.waypoint);
+    c.release = static_cast<hydra_release_reason>(e.release);
+    c.rejection = static_cast<hydra_latch_rejection>(e.rejection);
+    c.check = FromCheck(e.check, machine->checker);
+    machine->detail = e.detail;
+    c.detail = machine->detail.c_str();
+    c.segment_ticks = e.segment_ticks;
+    c.segment_seconds = e.segment_seconds;
+    return s;
+  });
+}
+
+void hydra_mode_machine_reset(hydra_mode_machine* machine) {
+  if (machine != nullptr) machine->machine->Reset();
+}
+
+bool hydra_mode_machine_latched(const hydra_mode_machine* machine) {
+  return machine != nullptr && machine->machine->latched();
+}
+
+}  // extern "C"
