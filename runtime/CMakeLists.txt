@@ -54,6 +54,7 @@ add_library(hydra_rt STATIC
   ${HYDRA_FAST_KERNELS}
   kernels/fast/cpu_features.cc
   net/program_builder.cc
+  net/op_evaluators.cc
   net/parallel_ops.cc
   util/worker_pool.cc
   preprocess/frame_preprocess.cc

@@ -5,12 +5,13 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 
-#include "hydra/arena.h"
-#include "kernels/kernels.h"
-#include "net/parallel_ops.h"
+#include "arena/arena.h"
+#include "hydra/blob.h"
+#include "net/op_evaluators.h"
 #include "net/program.h"
 #include "preprocess/frame_preprocess.h"
 #include "util/status_macros.h"
@@ -33,22 +34,13 @@ std::vector<BufferLifetime> Lifetimes(const Program& p) {
     l.first = std::min(l.first, i);
     l.last = std::max(l.last, i);
   };
-  for (size_t i = 0; i < p.ops.size(); ++i) {
-    const Op& op = p.ops[i];
-    for (const Slot* s :
-         {&op.in, &op.residual, &op.out, &op.scratch, &op.scratch2, &op.quant_scratch})
-      touch(*s, static_cast<int>(i));
-  }
+  for (size_t i = 0; i < p.ops.size(); ++i)
+    ForEachSlot(p.ops[i], [&](const Slot& s) { touch(s, static_cast<int>(i)); });
   // Outputs are read after the last op.
   const int end = static_cast<int>(p.ops.size());
   for (const Slot* s : {&p.action, &p.mode_logits, &p.waypoint, &p.gmm_means, &p.gmm_logits})
     touch(*s, end);
   return life;
-}
-
-void Activate(Activation act, int n, float* y) {
-  if (act == Activation::kRelu) ref::Relu(n, y);
-  if (act == Activation::kTanh) ref::Tanh(n, y);
 }
 
 Status NonFinite(const char* what, int i) {
@@ -57,45 +49,63 @@ Status NonFinite(const char* what, int i) {
                                                      "] is not finite; no command should be sent");
 }
 
+std::vector<InputSpec> Specs(const ModelConfig& c) {
+  std::vector<InputSpec> specs;
+  for (const CameraConfig& cam : c.cameras)
+    specs.push_back({InputSpec::Kind::kImage, cam.name, {cam.height, cam.width, 3}});
+  for (const LowDimConfig& d : c.low_dim)
+    specs.push_back({InputSpec::Kind::kLowDim, d.name, {d.dim}});
+  return specs;
+}
+
 }  // namespace
 
-Policy::Policy() = default;
-Policy::~Policy() = default;
+class Policy::Impl {
+ public:
+  Status Init(std::unique_ptr<Blob> blob, const PolicyOptions& options);
+  Status Step(const Observation& obs, PolicyOutput* out, StageTimes* times);
+  Status Bind(const InputMap& inputs, Observation* obs) const;
+  void Reset();
+  Status CheckObservation(const Observation& obs) const;
+  Status LockMemory() const;
+  int CameraIndex(std::string_view name) const;
+  int LowDimIndex(std::string_view name) const;
 
-Status Policy::Load(const std::string& path, const PolicyOptions& options,
-                    std::unique_ptr<Policy>* out) {
-  std::unique_ptr<Policy> p(new Policy());
-  HYDRA_RETURN_IF_ERROR(Blob::Open(path, &p->blob_));
-  Status s = ModelConfig::FromJson(p->blob_->config_json(), &p->config_);
-  if (!s.ok()) return Status(s.code(), path + ": " + s.message());
-  s = p->Init(options);
-  if (!s.ok()) return Status(s.code(), path + ": " + s.message());
-  *out = std::move(p);
-  return Status::Ok();
-}
+  std::unique_ptr<uint8_t[]> blob_copy_;  // LoadFromMemory's aligned copy
+  std::unique_ptr<Blob> blob_;
+  ModelConfig config_;
+  std::vector<InputSpec> inputs_;
+  Program program_;
+  std::vector<Evaluator> evaluators_;  // one per op
+  std::unique_ptr<WorkerPool> pool_;
+  std::vector<size_t> offsets_;
+  uint8_t* arena_ = nullptr;
+  std::unique_ptr<uint8_t[]> owned_arena_;
+  size_t arena_bytes_ = 0;
+  std::vector<float> h_, c_;  // LSTM state, layers x hidden
+  int64_t tick_ = 0;
+  StepContext ctx_;
+  const float* gmm_means_ = nullptr;
+  const float* gmm_logits_ = nullptr;
+};
 
-Status Policy::RequiredArenaBytes(const std::string& path, size_t* bytes) {
-  std::unique_ptr<Policy> p;
-  HYDRA_RETURN_IF_ERROR(Load(path, PolicyOptions{}, &p));
-  *bytes = p->arena_bytes();
-  return Status::Ok();
-}
-
-Status Policy::Init(const PolicyOptions& options) {
+Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& options) {
+  blob_ = std::move(blob);
+  HYDRA_RETURN_IF_ERROR(ModelConfig::FromJson(blob_->config_json(), &config_));
+  inputs_ = Specs(config_);
   if (options.threads < 1 || options.threads > 64)
     return Status(StatusCode::kInvalidArgument,
                   "threads must be in [1, 64], got " + std::to_string(options.threads));
-  reference_ = options.reference_kernels;
-  const int workers = reference_ ? 1 : options.threads;
-  program_ = std::make_unique<Program>();
-  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_.get()));
+  const bool reference = options.reference_kernels;
+  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, &program_));
+  for (const Op& op : program_.ops) evaluators_.push_back(ChooseEvaluator(op, reference));
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   if (options.pin_first_cpu >= cpus)
     return Status(StatusCode::kInvalidArgument,
                   "pin_first_cpu " + std::to_string(options.pin_first_cpu) + ": this machine has " +
                       std::to_string(cpus) + " CPUs");
-  pool_ = std::make_unique<WorkerPool>(workers, options.pin_first_cpu);
-  const std::vector<BufferLifetime> life = Lifetimes(*program_);
+  pool_ = std::make_unique<WorkerPool>(reference ? 1 : options.threads, options.pin_first_cpu);
+  const std::vector<BufferLifetime> life = Lifetimes(program_);
   const ArenaPlan plan = PlanArena(life, kAlign);
   HYDRA_RETURN_IF_ERROR(VerifyArenaPlan(life, plan, kAlign));
   offsets_ = plan.offsets;
@@ -116,14 +126,20 @@ Status Policy::Init(const PolicyOptions& options) {
   std::memset(arena_, 0, arena_bytes_);
   h_.assign(static_cast<size_t>(config_.lstm_layers) * config_.lstm_hidden, 0.f);
   c_.assign(h_.size(), 0.f);
+  ctx_.config = &config_;
+  ctx_.pool = pool_.get();
+  ctx_.arena = arena_;
+  ctx_.offsets = offsets_.data();
+  ctx_.h = h_.data();
+  ctx_.c = c_.data();
   if (config_.gmm) {
-    gmm_means_ = Resolve(program_->gmm_means.buffer, 0);
-    gmm_logits_ = Resolve(program_->gmm_logits.buffer, 0);
+    gmm_means_ = ctx_.Floats(program_.gmm_means);
+    gmm_logits_ = ctx_.Floats(program_.gmm_logits);
   }
   return options.lock_memory ? LockMemory() : Status::Ok();
 }
 
-Status Policy::LockMemory() const {
+Status Policy::Impl::LockMemory() const {
   auto lock = [](const void* p, size_t bytes, const std::string& what) {
     if (bytes == 0 || mlock(p, bytes) == 0) return Status::Ok();
     return Status(StatusCode::kIoError,
@@ -139,33 +155,25 @@ Status Policy::LockMemory() const {
   return lock(c_.data(), sizeof(float) * c_.size(), "the LSTM c state");
 }
 
-size_t Policy::weight_bytes() const { return program_->weight_bytes; }
-const std::vector<std::string>& Policy::stage_names() const { return program_->stage_names; }
-
-int Policy::CameraIndex(std::string_view name) const {
+int Policy::Impl::CameraIndex(std::string_view name) const {
   for (size_t i = 0; i < config_.cameras.size(); ++i)
     if (config_.cameras[i].name == name) return static_cast<int>(i);
   return -1;
 }
 
-int Policy::LowDimIndex(std::string_view name) const {
+int Policy::Impl::LowDimIndex(std::string_view name) const {
   for (size_t i = 0; i < config_.low_dim.size(); ++i)
     if (config_.low_dim[i].name == name) return static_cast<int>(i);
   return -1;
 }
 
-void Policy::Reset() {
+void Policy::Impl::Reset() {
   std::fill(h_.begin(), h_.end(), 0.f);
   std::fill(c_.begin(), c_.end(), 0.f);
   tick_ = 0;
 }
 
-float* Policy::Resolve(int buffer, int offset) const {
-  if (buffer == Slot::kLstmH) return const_cast<float*>(h_.data()) + offset;
-  return reinterpret_cast<float*>(arena_ + offsets_[buffer]) + offset;
-}
-
-Status Policy::CheckObservation(const Observation& obs) const {
+Status Policy::Impl::CheckObservation(const Observation& obs) const {
   for (size_t i = 0; i < config_.cameras.size(); ++i)
     HYDRA_RETURN_IF_ERROR(CheckFrame(config_.cameras[i], obs.images[i]));
   for (size_t i = 0; i < config_.low_dim.size(); ++i) {
@@ -184,129 +192,73 @@ Status Policy::CheckObservation(const Observation& obs) const {
   return Status::Ok();
 }
 
-void Policy::RunLinear(const Op& op, const float* x, float* y) {
-  if (op.qweight != nullptr && reference_)
-    ref::LinearInt8(op.rows, op.cols, op.qweight, op.weight_scale, op.bias, x, op.unsigned_input,
-                    y);
-  else if (op.qweight != nullptr)
-    ParallelLinearInt8(pool_.get(), op.rows, op.cols, op.qweight, op.weight_scale, op.row_sums,
-                       op.bias, x, op.unsigned_input,
-                       reinterpret_cast<uint8_t*>(Resolve(op.quant_scratch.buffer, 0)), y);
-  else if (op.hweight != nullptr && reference_)
-    ref::LinearF16(op.rows, op.cols, op.hweight, op.bias, x, y);
-  else if (op.hweight != nullptr)
-    ParallelLinearF16(pool_.get(), op.rows, op.cols, op.hweight, op.bias, x, y);
-  else if (reference_)
-    ref::Linear(op.rows, op.cols, op.weight, op.bias, x, y);
-  else
-    ParallelLinear(pool_.get(), op.rows, op.cols, op.weight, op.bias, x, y);
+Status Policy::Impl::Bind(const InputMap& inputs, Observation* obs) const {
+  Observation o;
+  std::array<bool, kMaxCameras> image_set{};
+  std::array<bool, kMaxLowDim> low_dim_set{};
+  for (const InputMap::ImageEntry& e : inputs.images()) {
+    const int i = CameraIndex(e.name);
+    if (i < 0)
+      return Status(StatusCode::kNotFound,
+                    "input '" + e.name + "' is not a camera of this policy (see inputs())");
+    o.images[i] = e.view;
+    image_set[i] = true;
+  }
+  for (const InputMap::LowDimEntry& e : inputs.low_dim()) {
+    const int i = LowDimIndex(e.name);
+    if (i < 0)
+      return Status(StatusCode::kNotFound,
+                    "input '" + e.name + "' is not a low-dim input of this policy (see inputs())");
+    o.low_dim[i] = e.data;
+    o.low_dim_size[i] = e.size;
+    low_dim_set[i] = true;
+  }
+  for (size_t i = 0; i < config_.cameras.size(); ++i)
+    if (!image_set[i])
+      return Status(StatusCode::kInvalidArgument,
+                    "input '" + config_.cameras[i].name + "' (camera) is missing");
+  for (size_t i = 0; i < config_.low_dim.size(); ++i)
+    if (!low_dim_set[i])
+      return Status(StatusCode::kInvalidArgument,
+                    "input '" + config_.low_dim[i].name + "' (low-dim) is missing");
+  *obs = o;
+  return Status::Ok();
 }
 
-Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times) {
+Status Policy::Impl::Step(const Observation& obs, PolicyOutput* out, StageTimes* times) {
   HYDRA_RETURN_IF_ERROR(CheckObservation(obs));
   if (tick_ % config_.reset_every == 0) {
     std::fill(h_.begin(), h_.end(), 0.f);
     std::fill(c_.begin(), c_.end(), 0.f);
   }
+  ctx_.obs = &obs;
   using Clock = std::chrono::steady_clock;
   Clock::time_point stage_start = Clock::now();
-  int stage = program_->ops.empty() ? 0 : program_->ops[0].stage;
-  for (const Op& op : program_->ops) {
+  int stage = program_.ops.empty() ? 0 : program_.ops[0].stage;
+  for (size_t i = 0; i < program_.ops.size(); ++i) {
+    const Op& op = program_.ops[i];
     if (times != nullptr && op.stage != stage) {
       const Clock::time_point now = Clock::now();
       times->seconds[stage] += std::chrono::duration<double>(now - stage_start).count();
       stage_start = now;
       stage = op.stage;
     }
-    float* y = op.out.valid() ? Resolve(op.out.buffer, op.out.offset) : nullptr;
-    const float* x = op.in.valid() ? Resolve(op.in.buffer, op.in.offset) : nullptr;
-    switch (op.kind) {
-      case OpKind::kPreprocess:
-        PreprocessFrame(config_.cameras[op.index], config_.image_scale, obs.images[op.index],
-                        Resolve(op.scratch.buffer, 0), y);
-        break;
-      case OpKind::kConv: {
-        ConvEpilogue e;
-        e.bias = op.bias;
-        e.relu = op.act == Activation::kRelu;
-        e.residual =
-            op.residual.valid() ? Resolve(op.residual.buffer, op.residual.offset) : nullptr;
-        if (op.qweight != nullptr && reference_)
-          ref::Conv2dInt8(op.conv, x, op.qweight, op.weight_scale, e, y);
-        else if (op.qweight != nullptr)
-          ParallelConvInt8(pool_.get(), op.conv, x, op.qweight, op.weight_scale, e,
-                           reinterpret_cast<uint8_t*>(Resolve(op.scratch.buffer, 0)), y);
-        else if (reference_)
-          ref::Conv2d(op.conv, x, op.weight, e, y);
-        else
-          ParallelConv(pool_.get(), op.conv, x, op.weight, e, y);
-        break;
-      }
-      case OpKind::kMaxPool:
-        if (reference_)
-          ref::MaxPool2d(op.index, op.height, op.width, op.channels, 3, 2, 1, x, y);
-        else
-          ParallelMaxPool3x3s2(pool_.get(), op.index, op.height, op.width, op.channels, x, y);
-        break;
-      case OpKind::kSpatialSoftmax:
-        if (reference_)
-          ref::SpatialSoftmax(op.channels, op.height, op.width, op.rows,
-                              config_.keypoint_temperature, x, op.weight, op.bias, y);
-        else
-          fast::SpatialSoftmax(op.channels, op.height, op.width, op.rows,
-                               config_.keypoint_temperature, x, op.weight, op.bias,
-                               Resolve(op.scratch.buffer, 0), y);
-        break;
-      case OpKind::kLowDim:
-        std::memcpy(y, obs.low_dim[op.index], sizeof(float) * op.rows);
-        break;
-      case OpKind::kLstm: {
-        const int hidden = config_.lstm_hidden;
-        const int in_dim = op.cols - hidden;
-        float* xh = Resolve(op.scratch.buffer, 0);
-        float* gates = Resolve(op.scratch2.buffer, 0);
-        float* h = y;
-        float* c = c_.data() + static_cast<size_t>(op.index) * hidden;
-        std::memcpy(xh, x, sizeof(float) * in_dim);
-        std::memcpy(xh + in_dim, h, sizeof(float) * hidden);
-        RunLinear(op, xh, gates);
-        ref::LstmCell(hidden, gates, h, c);
-        break;
-      }
-      case OpKind::kLinear:
-        RunLinear(op, x, y);
-        Activate(op.act, op.rows, y);
-        break;
-      case OpKind::kGmmSelect: {
-        const float* logits = Resolve(op.residual.buffer, op.residual.offset);
-        int best = 0;
-        for (int k = 1; k < op.rows; ++k)
-          if (logits[k] > logits[best]) best = k;
-        std::memcpy(y, x + static_cast<size_t>(best) * op.cols, sizeof(float) * op.cols);
-        break;
-      }
-      case OpKind::kWaypoint: {
-        for (int i = 0; i < op.rows; ++i) y[i] = x[i] * op.aux[i] + op.bias[i];
-        const float n = std::sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]) + 1e-8f;
-        for (int i = 3; i < 7; ++i) y[i] /= n;
-        break;
-      }
-    }
+    evaluators_[i](op, ctx_);
   }
   if (times != nullptr)
     times->seconds[stage] += std::chrono::duration<double>(Clock::now() - stage_start).count();
+  ctx_.obs = nullptr;
   ++tick_;
 
   PolicyOutput o;
-  const Program& p = *program_;
-  const float* action = Resolve(p.action.buffer, 0);
+  const float* action = ctx_.Floats(program_.action);
   o.action_dim = config_.action_dim;
   for (int i = 0; i < o.action_dim; ++i) {
     if (!std::isfinite(action[i])) return NonFinite("action", i);
     o.action[i] = action[i];
   }
   if (config_.has_mode_head) {
-    const float* m = Resolve(p.mode_logits.buffer, 0);
+    const float* m = ctx_.Floats(program_.mode_logits);
     for (int i = 0; i < 2; ++i) {
       if (!std::isfinite(m[i])) return NonFinite("mode_logits", i);
       o.mode_logits[i] = m[i];
@@ -314,7 +266,7 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
     o.has_mode = true;
   }
   if (config_.has_sparse_head) {
-    const float* w = Resolve(p.waypoint.buffer, 0);
+    const float* w = ctx_.Floats(program_.waypoint);
     for (int i = 0; i < config_.waypoint_dim(); ++i)
       if (!std::isfinite(w[i])) return NonFinite("waypoint", i);
     std::copy(w, w + 3, o.waypoint_position.begin());
@@ -326,5 +278,97 @@ Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times
   *out = o;
   return Status::Ok();
 }
+
+// ---- InputMap ----
+
+void InputMap::SetImage(std::string_view name, const ImageView& image) {
+  for (ImageEntry& e : images_)
+    if (e.name == name) {
+      e.view = image;
+      return;
+    }
+  images_.push_back({std::string(name), image});
+}
+
+void InputMap::SetLowDim(std::string_view name, const float* data, int size) {
+  for (LowDimEntry& e : low_dim_)
+    if (e.name == name) {
+      e.data = data;
+      e.size = size;
+      return;
+    }
+  low_dim_.push_back({std::string(name), data, size});
+}
+
+void InputMap::Clear() {
+  images_.clear();
+  low_dim_.clear();
+}
+
+// ---- Policy: forwards to Impl ----
+
+Policy::Policy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Policy::~Policy() = default;
+
+Status Policy::Load(const std::string& path, const PolicyOptions& options,
+                    std::unique_ptr<Policy>* out) {
+  std::unique_ptr<Blob> blob;
+  HYDRA_RETURN_IF_ERROR(Blob::Open(path, &blob));
+  auto impl = std::make_unique<Impl>();
+  const Status s = impl->Init(std::move(blob), options);
+  if (!s.ok()) return Status(s.code(), path + ": " + s.message());
+  out->reset(new Policy(std::move(impl)));
+  return Status::Ok();
+}
+
+Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOptions& options,
+                              std::unique_ptr<Policy>* out) {
+  if (data == nullptr && bytes > 0)
+    return Status(StatusCode::kInvalidArgument, "blob in memory: null data");
+  auto impl = std::make_unique<Impl>();
+  impl->blob_copy_.reset(new uint8_t[bytes + kAlign]);
+  const uintptr_t base = reinterpret_cast<uintptr_t>(impl->blob_copy_.get());
+  uint8_t* aligned = impl->blob_copy_.get() + (kAlign - base % kAlign) % kAlign;
+  if (bytes > 0) std::memcpy(aligned, data, bytes);
+  std::unique_ptr<Blob> blob;
+  Status s = Blob::FromMemory(aligned, bytes, &blob);
+  if (s.ok()) s = impl->Init(std::move(blob), options);
+  if (!s.ok()) return Status(s.code(), "blob in memory: " + s.message());
+  out->reset(new Policy(std::move(impl)));
+  return Status::Ok();
+}
+
+Status Policy::RequiredArenaBytes(const std::string& path, size_t* bytes) {
+  std::unique_ptr<Policy> p;
+  HYDRA_RETURN_IF_ERROR(Load(path, PolicyOptions{}, &p));
+  *bytes = p->arena_bytes();
+  return Status::Ok();
+}
+
+Status Policy::Step(const Observation& obs, PolicyOutput* out, StageTimes* times) {
+  return impl_->Step(obs, out, times);
+}
+
+Status Policy::Step(const InputMap& inputs, PolicyOutput* out, StageTimes* times) {
+  Observation obs;
+  HYDRA_RETURN_IF_ERROR(impl_->Bind(inputs, &obs));
+  return impl_->Step(obs, out, times);
+}
+
+Status Policy::Bind(const InputMap& inputs, Observation* obs) const {
+  return impl_->Bind(inputs, obs);
+}
+
+void Policy::Reset() { impl_->Reset(); }
+const ModelConfig& Policy::config() const { return impl_->config_; }
+const std::vector<InputSpec>& Policy::inputs() const { return impl_->inputs_; }
+int Policy::CameraIndex(std::string_view name) const { return impl_->CameraIndex(name); }
+int Policy::LowDimIndex(std::string_view name) const { return impl_->LowDimIndex(name); }
+int64_t Policy::tick() const { return impl_->tick_; }
+size_t Policy::arena_bytes() const { return impl_->arena_bytes_; }
+size_t Policy::weight_bytes() const { return impl_->program_.weight_bytes; }
+const std::vector<std::string>& Policy::stage_names() const { return impl_->program_.stage_names; }
+const float* Policy::gmm_means() const { return impl_->gmm_means_; }
+const float* Policy::gmm_logits() const { return impl_->gmm_logits_; }
 
 }  // namespace hydra

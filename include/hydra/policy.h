@@ -2,36 +2,34 @@
 //
 //   std::unique_ptr<hydra::Policy> policy;
 //   hydra::Status s = hydra::Policy::Load("model.hblob", {}, &policy);
-//   hydra::Observation obs;   // frames + low-dim, indexed as in config()
+//   hydra::InputMap in;                       // inputs by config name
+//   in.SetImage("agentview_image", frame);    // see policy->inputs()
+//   in.SetLowDim("robot0_eef_pos", pos, 3);
 //   hydra::PolicyOutput out;
-//   s = policy->Step(obs, &out);
+//   s = policy->Step(in, &out);
 //
 // Load() maps the blob, validates it (see blob.h), checks every tensor
 // against the config, builds the step program, plans one arena for all
 // activations and starts the worker threads. Step() allocates no heap
-// memory, takes no lock and creates no thread. The LSTM state lives in the Policy and is reset to
-// zeros when tick() % config().reset_every == 0, as in training.
+// memory, takes no lock and creates no thread. The LSTM state lives in the
+// Policy and is reset to zeros when tick() % config().reset_every == 0, as in
+// training.
 #pragma once
 
 #include <array>
-#include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "hydra/blob.h"
 #include "hydra/model_config.h"
 #include "hydra/observation.h"
 #include "hydra/policy_output.h"
 #include "hydra/status.h"
 
 namespace hydra {
-
-struct Op;
-struct Program;
-class WorkerPool;
 
 struct PolicyOptions {
   // Plain-loop reference kernels instead of the fast ones (for verification;
@@ -59,58 +57,88 @@ struct StageTimes {
   std::array<double, kMaxStages> seconds{};
 };
 
+// One input a policy reads, named as in its config.
+struct InputSpec {
+  enum class Kind { kImage, kLowDim };
+  Kind kind = Kind::kLowDim;
+  std::string name;
+  // Image: {height, width, 3} (uint8 frame at native size); low-dim: {dim}.
+  std::vector<int> shape;
+};
+
+// Inputs by config name, so a caller need not order them by hand. Build it
+// once and update the views every tick: setting a name already present
+// replaces its view without allocating.
+class InputMap {
+ public:
+  void SetImage(std::string_view name, const ImageView& image);
+  void SetLowDim(std::string_view name, const float* data, int size);
+  void Clear();
+
+  struct ImageEntry {
+    std::string name;
+    ImageView view;
+  };
+  struct LowDimEntry {
+    std::string name;
+    const float* data = nullptr;
+    int size = 0;
+  };
+  const std::vector<ImageEntry>& images() const { return images_; }
+  const std::vector<LowDimEntry>& low_dim() const { return low_dim_; }
+
+ private:
+  std::vector<ImageEntry> images_;
+  std::vector<LowDimEntry> low_dim_;
+};
+
 class Policy {
  public:
   static Status Load(const std::string& path, const PolicyOptions& options,
                      std::unique_ptr<Policy>* out);
+  // The same from a blob in memory (copied; the copy is 64-byte aligned).
+  static Status LoadFromMemory(const void* data, size_t bytes, const PolicyOptions& options,
+                               std::unique_ptr<Policy>* out);
   ~Policy();
+  Policy(const Policy&) = delete;
+  Policy& operator=(const Policy&) = delete;
 
   // Runs one tick. On error (wrong frame size, NaN/Inf input, non-finite
   // output) the message names the input, `out` is not written, and for input
   // errors the LSTM state and tick counter are left untouched.
   Status Step(const Observation& obs, PolicyOutput* out, StageTimes* times = nullptr);
+  // The same with inputs by name: every input in inputs() must be present;
+  // an unknown name is an error naming it.
+  Status Step(const InputMap& inputs, PolicyOutput* out, StageTimes* times = nullptr);
+  // Fills `obs` from named inputs (what Step(InputMap) does first).
+  Status Bind(const InputMap& inputs, Observation* obs) const;
 
   // Zeros the LSTM state and the tick counter (start of an episode).
   void Reset();
 
-  const ModelConfig& config() const { return config_; }
+  const ModelConfig& config() const;
+  // Cameras first (config order), then low-dim inputs (config order).
+  const std::vector<InputSpec>& inputs() const;
   int CameraIndex(std::string_view name) const;  // -1 when absent
   int LowDimIndex(std::string_view name) const;  // -1 when absent
-  int64_t tick() const { return tick_; }
-  size_t arena_bytes() const { return arena_bytes_; }
+  int64_t tick() const;
+  size_t arena_bytes() const;
   size_t weight_bytes() const;
   const std::vector<std::string>& stage_names() const;
 
   // GMM heads: the last step's K component means (K x action_dim, after tanh)
   // and logits; nullptr for deterministic heads. Valid until the next Step.
-  const float* gmm_means() const { return gmm_means_; }
-  const float* gmm_logits() const { return gmm_logits_; }
+  const float* gmm_means() const;
+  const float* gmm_logits() const;
 
   // Arena size a blob's policy needs (to pass a caller-owned arena).
   static Status RequiredArenaBytes(const std::string& path, size_t* bytes);
 
- private:
-  Policy();
-  Status Init(const PolicyOptions& options);
-  Status LockMemory() const;
-  Status CheckObservation(const Observation& obs) const;
-  void RunLinear(const Op& op, const float* x, float* y);
-  float* Resolve(int buffer, int offset) const;
+  class Impl;
 
-  std::unique_ptr<Blob> blob_;
-  ModelConfig config_;
-  std::unique_ptr<Program> program_;
-  std::unique_ptr<WorkerPool> pool_;
-  bool reference_ = false;
-  std::vector<size_t> offsets_;
-  uint8_t* arena_ = nullptr;
-  std::unique_ptr<uint8_t[]> owned_arena_;
-  size_t arena_bytes_ = 0;
-  std::vector<float> h_, c_;  // LSTM state, layers x hidden
-  int64_t tick_ = 0;
-  const Observation* obs_ = nullptr;  // during Step
-  const float* gmm_means_ = nullptr;
-  const float* gmm_logits_ = nullptr;
+ private:
+  explicit Policy(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace hydra

@@ -2,7 +2,7 @@
 #include <numeric>
 #include <string>
 
-#include "hydra/arena.h"
+#include "arena/arena.h"
 
 namespace hydra {
 namespace {

@@ -1,12 +1,14 @@
 // The step program: the HYDRA forward pass unrolled at load into a flat list
-// of ops over numbered buffers. Buffer lifetimes (for the arena planner) are
-// the op index ranges that touch them, so the plan and the execution come
-// from the same list.
+// of ops over numbered buffers. Each op kind has its own parameters; buffer
+// lifetimes (for the arena planner) are the op index ranges that touch them,
+// so the plan and the execution come from the same list.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "hydra/blob.h"
@@ -24,40 +26,100 @@ struct Slot {
   bool valid() const { return buffer != kNone; }
 };
 
-enum class OpKind {
-  kPreprocess,      // camera frame -> HWC float (OpenCV)
-  kConv,            // conv + bias [+ residual] [+ ReLU]
-  kMaxPool,         // 3x3 / 2, pad 1
-  kSpatialSoftmax,  // -> 2K keypoint coordinates
-  kLowDim,          // copy a low-dim input into x_t (finite check)
-  kLstm,            // one LSTM layer step
-  kLinear,          // y = W x + b, then activation
-  kGmmSelect,       // action = mean of the highest-logit component
-  kWaypoint,        // unnormalize, renormalize the quaternion
-};
-
 enum class Activation { kNone, kRelu, kTanh };
 
-struct Op {
-  OpKind kind = OpKind::kLinear;
-  int stage = 0;  // index into Program::stage_names
-  Slot in, residual, out, scratch, scratch2;
-  Slot quant_scratch;  // int8 ops: the quantized input (bytes)
-  ConvShape conv{};
-  Activation act = Activation::kNone;
-  // linear / LSTM: weight rows and columns; spatial softmax: rows = keypoints
+// A rows x cols weight matrix in exactly one stored precision, and its bias.
+struct Matrix {
   int rows = 0, cols = 0;
-  // Weights: exactly one of f32, int8 (per-row scales) or f16 (linear only).
+  const float* f32 = nullptr;
+  const uint16_t* f16 = nullptr;  // IEEE half bit patterns
+  const int8_t* i8 = nullptr;
+  const float* scale = nullptr;       // int8: per row
+  const int32_t* row_sums = nullptr;  // int8: sum of each row
+  bool unsigned_input = false;        // int8: the input follows a ReLU
+  Slot quant_scratch;                 // int8: the quantized input (bytes)
+  const float* bias = nullptr;
+};
+
+// Camera frame -> crop, HWC float (OpenCV).
+struct PreprocessOp {
+  int camera = 0;
+  Slot out, scratch;
+  auto Slots() const { return std::array{out, scratch}; }
+};
+
+// conv + bias [+ residual] [+ ReLU]. f32 weights blocked, int8 per row.
+struct ConvOp {
+  ConvShape shape{};
   const float* weight = nullptr;
   const int8_t* qweight = nullptr;
-  const uint16_t* hweight = nullptr;
-  const float* weight_scale = nullptr;
-  const int32_t* row_sums = nullptr;  // int8 linear: sum of each weight row
-  bool unsigned_input = false;        // int8 linear: the input follows a ReLU
+  const float* scale = nullptr;
   const float* bias = nullptr;
-  const float* aux = nullptr;  // waypoint std
-  int index = 0;               // camera, low-dim input, LSTM layer or (max pool) images
-  int height = 0, width = 0, channels = 0;  // maxpool / softmax input
+  bool relu = false;
+  Slot in, residual, out, scratch;  // scratch: int8 only
+  auto Slots() const { return std::array{in, residual, out, scratch}; }
+};
+
+// 3x3 / 2, pad 1, over `images` NHWC maps.
+struct MaxPoolOp {
+  int images = 0, height = 0, width = 0, channels = 0;
+  Slot in, out;
+  auto Slots() const { return std::array{in, out}; }
+};
+
+// One image's [H, W, C] map -> 2K keypoint coordinates.
+struct SpatialSoftmaxOp {
+  int height = 0, width = 0, channels = 0, keypoints = 0;
+  const float* weight = nullptr;  // [K, C]
+  const float* bias = nullptr;
+  Slot in, out, scratch;  // scratch: the fast kernel's logits
+  auto Slots() const { return std::array{in, out, scratch}; }
+};
+
+// Copies a low-dim input (already checked finite) into x_t.
+struct LowDimOp {
+  int input = 0, dim = 0;
+  Slot out;
+  auto Slots() const { return std::array{out}; }
+};
+
+// One LSTM layer step: gates = W [x; h] + b, then the cell update of h, c.
+struct LstmOp {
+  int layer = 0, hidden = 0;
+  Matrix w;
+  Slot in, h, xh, gates;
+  auto Slots() const { return std::array{in, h, xh, gates, w.quant_scratch}; }
+};
+
+// y = act(W x + b).
+struct LinearOp {
+  Matrix w;
+  Activation act = Activation::kNone;
+  Slot in, out;
+  auto Slots() const { return std::array{in, out, w.quant_scratch}; }
+};
+
+// action = mean of the highest-logit GMM component.
+struct GmmSelectOp {
+  int modes = 0, action_dim = 0;
+  Slot means, logits, out;
+  auto Slots() const { return std::array{means, logits, out}; }
+};
+
+// Unnormalizes the waypoint and renormalizes its quaternion.
+struct WaypointOp {
+  int dim = 0;
+  const float* mean = nullptr;
+  const float* std = nullptr;
+  Slot in, out;
+  auto Slots() const { return std::array{in, out}; }
+};
+
+struct Op {
+  int stage = 0;  // index into Program::stage_names
+  std::variant<PreprocessOp, ConvOp, MaxPoolOp, SpatialSoftmaxOp, LowDimOp, LstmOp, LinearOp,
+               GmmSelectOp, WaypointOp>
+      params;
 };
 
 struct Program {
@@ -67,14 +129,23 @@ struct Program {
   Slot x;  // the step input x_t
   Slot action, mode_logits, waypoint, gmm_means, gmm_logits;
   size_t weight_bytes = 0;
-  std::deque<std::vector<int32_t>> row_sums;  // storage for Op::row_sums
+  std::deque<std::vector<int32_t>> row_sums;  // storage for Matrix::row_sums
 };
 
-// Builds the program for `config`, taking weights from `blob`, with scratch
-// for `workers` threads. Every tensor the config needs must be present with
-// the exact shape and finite; weight matrices may be f32 or int8 (per-row
-// scales), everything else f32. A tensor the config does not use is an
-// error too (naming it).
+// Calls f(slot) for every slot an op touches (valid or not).
+template <class F>
+void ForEachSlot(const Op& op, F&& f) {
+  std::visit(
+      [&](const auto& p) {
+        for (const Slot& s : p.Slots()) f(s);
+      },
+      op.params);
+}
+
+// Builds the program for `config`, taking weights from `blob`. Every tensor
+// the config needs must be present with the exact shape and finite; weight
+// matrices may be f32, f16 (linear) or int8 (per-row scales), everything
+// else f32. A tensor the config does not use is an error too (naming it).
 Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program);
 
 }  // namespace hydra

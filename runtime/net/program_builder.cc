@@ -37,11 +37,9 @@ class Builder {
     p_->stage_names.push_back(name);
     return static_cast<int>(p_->stage_names.size()) - 1;
   }
-  Op& Emit(OpKind kind) {
-    p_->ops.emplace_back();
-    p_->ops.back().kind = kind;
-    p_->ops.back().stage = stage_;
-    return p_->ops.back();
+  template <class P>
+  void Emit(const P& params) {
+    p_->ops.push_back(Op{stage_, params});
   }
 
   // The tensor `name` with exactly `dims`; marks it used.
@@ -115,17 +113,17 @@ class Builder {
 
   // A weight matrix: f32 or (2-d only) f16, all finite, or int8 with one
   // bounded positive scale per row.
-  Status Matrix(const std::string& name, std::vector<int64_t> dims, Op* op) {
+  Status Weights(const std::string& name, std::vector<int64_t> dims, Matrix* m) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
     if (t->dtype == DType::kF32) {
       HYDRA_RETURN_IF_ERROR(CheckFinite(name, t->f32(), t->numel()));
-      op->weight = t->f32();
+      m->f32 = t->f32();
       return Status::Ok();
     }
     if (t->dtype == DType::kF16 && dims.size() == 2) {
-      op->hweight = static_cast<const uint16_t*>(t->data);
-      HYDRA_RETURN_IF_ERROR(CheckFiniteHalf(name, op->hweight, t->numel()));
+      m->f16 = static_cast<const uint16_t*>(t->data);
+      HYDRA_RETURN_IF_ERROR(CheckFiniteHalf(name, m->f16, t->numel()));
       return Status::Ok();
     }
     if (t->dtype != DType::kI8 || t->quant_axis != 0)
@@ -133,8 +131,23 @@ class Builder {
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
                         "; weight matrices must be f32, int8 per row or (linear) f16");
     HYDRA_RETURN_IF_ERROR(CheckScales(name, *t));
-    op->qweight = static_cast<const int8_t*>(t->data);
-    op->weight_scale = t->scales;
+    m->i8 = static_cast<const int8_t*>(t->data);
+    m->scale = t->scales;
+    return Status::Ok();
+  }
+
+  // A rows x cols linear map `name` (.weight, .bias); int8 gets its row sums
+  // and a scratch for the quantized input.
+  Status LinearWeights(const std::string& name, int rows, int cols, bool relu_input, Matrix* m) {
+    m->rows = rows;
+    m->cols = cols;
+    m->unsigned_input = relu_input;
+    HYDRA_RETURN_IF_ERROR(Weights(name + ".weight", {rows, cols}, m));
+    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &m->bias));
+    if (m->i8) {
+      m->row_sums = RowSums(m->i8, rows, cols);
+      m->quant_scratch = NewBuffer(FloatsFor(cols));
+    }
     return Status::Ok();
   }
 
@@ -150,8 +163,6 @@ class Builder {
   static size_t FloatsFor(size_t bytes) { return (bytes + 3) / 4; }
 
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
-    Op op;
-    op.kind = OpKind::kConv;
     // f32 weights are blocked, [Cout / 16, k, k, Cin * 16]; int8 ones [Cout, k, k, Cin padded
     // to 4] (kernels.h).
     const TensorView* t = blob_.Find(name + ".weight");
@@ -163,22 +174,26 @@ class Builder {
                         std::to_string(s.out_channels) + " channels, kernel " +
                         std::to_string(s.kernel) +
                         "; f32 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
+    Matrix m;
     HYDRA_RETURN_IF_ERROR(
-        Matrix(name + ".weight",
-               int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
-                    : std::vector<int64_t>{s.out_channels / kConvBlock, s.kernel, s.kernel,
-                                           s.in_channels * kConvBlock},
-               &op));
+        Weights(name + ".weight",
+                int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
+                     : std::vector<int64_t>{s.out_channels / kConvBlock, s.kernel, s.kernel,
+                                            s.in_channels * kConvBlock},
+                &m));
+    ConvOp op;
+    op.shape = s;
+    op.weight = m.f32;
+    op.qweight = m.i8;
+    op.scale = m.scale;
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
-    op.stage = stage_;
-    op.conv = s;
+    op.relu = relu;
     op.in = in;
     op.residual = residual;
-    op.act = relu ? Activation::kRelu : Activation::kNone;
     op.out = *out;
     if (op.qweight) op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
-    p_->ops.push_back(op);
+    Emit(op);
     return Status::Ok();
   }
 
@@ -196,10 +211,11 @@ class Builder {
       const CameraConfig& cc = c_.cameras[cams[b]];
       names += (b ? "+" : "") + cc.name;
       stage_ = Stage("preprocess:" + cc.name);
-      Op& op = Emit(OpKind::kPreprocess);
-      op.index = cams[b];
+      PreprocessOp op;
+      op.camera = cams[b];
       op.out = Slot{image.buffer, static_cast<int>(b * 3 * plane)};
       op.scratch = NewBuffer(3 * plane);
+      Emit(op);
     }
     stage_ = Stage("encoder:" + names);
     int h = c0.crop_height, w = c0.crop_width;
@@ -211,13 +227,14 @@ class Builder {
     {
       const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
       const Slot pooled = NewBuffer(size_t{64} * nb * ph * pw);
-      Op& op = Emit(OpKind::kMaxPool);
+      MaxPoolOp op;
       op.in = cur;
       op.out = pooled;
-      op.index = nb;
+      op.images = nb;
       op.channels = 64;
       op.height = h;
       op.width = w;
+      Emit(op);
       cur = pooled;
       h = ph;
       w = pw;
@@ -253,7 +270,7 @@ class Builder {
     for (int b = 0; b < nb; ++b) {
       const Slot x_slot{x_.buffer, x_offset[cams[b]]};
       const Slot kp = feature ? NewBuffer(2 * k) : x_slot;
-      Op& op = Emit(OpKind::kSpatialSoftmax);
+      SpatialSoftmaxOp op;
       op.weight = kw;
       op.bias = kb;
       op.in = Slot{cur.buffer, b * h * w * 512};
@@ -261,8 +278,9 @@ class Builder {
       op.channels = 512;
       op.height = h;
       op.width = w;
-      op.rows = k;
-      op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);  // the fast kernel's logits
+      op.keypoints = k;
+      op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);
+      Emit(op);
       if (feature)
         HYDRA_RETURN_IF_ERROR(
             Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp, x_slot, Activation::kRelu));
@@ -273,22 +291,12 @@ class Builder {
   // `relu_input`: the input is a ReLU output (int8 quantizes it as uint8).
   Status Linear(const std::string& name, int rows, int cols, Slot in, Slot out, Activation act,
                 bool relu_input = false) {
-    Op op;
-    op.kind = OpKind::kLinear;
-    op.unsigned_input = relu_input;
-    HYDRA_RETURN_IF_ERROR(Matrix(name + ".weight", {rows, cols}, &op));
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &op.bias));
-    if (op.qweight) {
-      op.row_sums = RowSums(op.qweight, rows, cols);
-      op.quant_scratch = NewBuffer(FloatsFor(cols));
-    }
-    op.stage = stage_;
-    op.rows = rows;
-    op.cols = cols;
+    LinearOp op;
+    HYDRA_RETURN_IF_ERROR(LinearWeights(name, rows, cols, relu_input, &op.w));
     op.in = in;
     op.out = out;
     op.act = act;
-    p_->ops.push_back(op);
+    Emit(op);
     return Status::Ok();
   }
 
@@ -334,10 +342,11 @@ class Builder {
     }
     for (size_t i = 0; i < c_.low_dim.size(); ++i) {
       stage_ = Stage("preprocess:low_dim");
-      Op& op = Emit(OpKind::kLowDim);
-      op.index = static_cast<int>(i);
+      LowDimOp op;
+      op.input = static_cast<int>(i);
       op.out = Slot{x_.buffer, low_offset[i]};
-      op.rows = c_.low_dim[i].dim;
+      op.dim = c_.low_dim[i].dim;
+      Emit(op);
     }
     return Status::Ok();
   }
@@ -348,23 +357,15 @@ class Builder {
     for (int l = 0; l < c_.lstm_layers; ++l) {
       const int in_dim = l == 0 ? c_.input_dim() : hdim;
       const std::string p = "lstm." + std::to_string(l);
-      Op op;
-      op.kind = OpKind::kLstm;
-      HYDRA_RETURN_IF_ERROR(Matrix(p + ".weight", {4 * hdim, in_dim + hdim}, &op));
-      HYDRA_RETURN_IF_ERROR(Weight(p + ".bias", {4 * hdim}, &op.bias));
-      if (op.qweight) {
-        op.row_sums = RowSums(op.qweight, 4 * hdim, in_dim + hdim);
-        op.quant_scratch = NewBuffer(FloatsFor(in_dim + hdim));
-      }
-      op.stage = stage_;
-      op.rows = 4 * hdim;
-      op.cols = in_dim + hdim;
-      op.index = l;
+      LstmOp op;
+      HYDRA_RETURN_IF_ERROR(LinearWeights(p, 4 * hdim, in_dim + hdim, false, &op.w));
+      op.layer = l;
+      op.hidden = hdim;
       op.in = l == 0 ? x_ : Slot{Slot::kLstmH, (l - 1) * hdim};
-      op.out = Slot{Slot::kLstmH, l * hdim};
-      op.scratch = NewBuffer(in_dim + hdim);
-      op.scratch2 = NewBuffer(4 * hdim);
-      p_->ops.push_back(op);
+      op.h = Slot{Slot::kLstmH, l * hdim};
+      op.xh = NewBuffer(in_dim + hdim);
+      op.gates = NewBuffer(4 * hdim);
+      Emit(op);
     }
     Slot e{Slot::kLstmH, (c_.lstm_layers - 1) * hdim};
     stage_ = Stage("heads");
@@ -393,12 +394,13 @@ class Builder {
           Linear("action.mean", k * a, zd, z, p_->gmm_means, Activation::kTanh, relu_z));
       HYDRA_RETURN_IF_ERROR(
           Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
-      Op& op = Emit(OpKind::kGmmSelect);
-      op.in = p_->gmm_means;
-      op.residual = p_->gmm_logits;
+      GmmSelectOp op;
+      op.means = p_->gmm_means;
+      op.logits = p_->gmm_logits;
       op.out = p_->action;
-      op.rows = k;
-      op.cols = a;
+      op.modes = k;
+      op.action_dim = a;
+      Emit(op);
     } else {
       HYDRA_RETURN_IF_ERROR(
           Mlp("action", ed, c_.action_hidden, a, e, p_->action, Activation::kTanh));
@@ -420,12 +422,13 @@ class Builder {
     HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, &mean));
     HYDRA_RETURN_IF_ERROR(Weight("waypoint.std", {wd}, &std));
     p_->waypoint = NewBuffer(wd);
-    Op& e = Emit(OpKind::kWaypoint);
-    e.bias = mean;
-    e.aux = std;
-    e.in = wn;
-    e.out = p_->waypoint;
-    e.rows = wd;
+    WaypointOp op;
+    op.mean = mean;
+    op.std = std;
+    op.in = wn;
+    op.out = p_->waypoint;
+    op.dim = wd;
+    Emit(op);
     return Status::Ok();
   }
 

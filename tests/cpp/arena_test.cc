@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "hydra/arena.h"
+#include "arena/arena.h"
 
 namespace hydra {
 namespace {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <vector>
 
@@ -263,6 +264,95 @@ TEST(PolicyInput, ResetRestartsTheEpisode) {
   ref->Fill(0, &obs);
   ASSERT_TRUE(policy->Step(obs, &later).ok());
   EXPECT_EQ(first.action, later.action);
+}
+
+// The named-input path gives the same outputs as the indexed one, and a
+// reused map steps without allocating.
+TEST(PolicyInput, NamedInputsMatchIndexedInputs) {
+  auto policy = Load("small_two_camera");
+  auto twin = Load("small_two_camera");
+  auto ref = Inputs("small_two_camera", *policy);
+  const std::vector<InputSpec>& specs = policy->inputs();
+  const ModelConfig& c = policy->config();
+  ASSERT_EQ(specs.size(), c.cameras.size() + c.low_dim.size());
+  EXPECT_EQ(specs[0].kind, InputSpec::Kind::kImage);
+  EXPECT_EQ(specs[0].name, c.cameras[0].name);
+  EXPECT_EQ(specs[0].shape, (std::vector<int>{c.cameras[0].height, c.cameras[0].width, 3}));
+  EXPECT_EQ(specs.back().kind, InputSpec::Kind::kLowDim);
+  EXPECT_EQ(specs.back().shape, std::vector<int>{c.low_dim.back().dim});
+  InputMap named;
+  Observation obs;
+  PolicyOutput by_index, by_name;
+  for (int t = 0; t < 3; ++t) {
+    ref->Fill(t, &obs);
+    // Given in reverse order: the map, not the caller, orders them.
+    for (int i = static_cast<int>(c.low_dim.size()) - 1; i >= 0; --i)
+      named.SetLowDim(c.low_dim[i].name, obs.low_dim[i], obs.low_dim_size[i]);
+    for (int i = static_cast<int>(c.cameras.size()) - 1; i >= 0; --i)
+      named.SetImage(c.cameras[i].name, obs.images[i]);
+    if (t == 2) hydra::testing::StartCountingAllocations();
+    const Status s = policy->Step(named, &by_name);
+    const size_t allocations = t == 2 ? hydra::testing::StopCountingAllocations() : 0;
+    EXPECT_EQ(allocations, 0u);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_TRUE(twin->Step(obs, &by_index).ok());
+    EXPECT_EQ(by_name.action, by_index.action);
+    EXPECT_EQ(by_name.mode_logits, by_index.mode_logits);
+  }
+  EXPECT_EQ(named.images().size(), c.cameras.size());
+}
+
+TEST(PolicyInput, NamedInputErrorsNameTheInput) {
+  auto policy = Load("low_dim");
+  auto ref = Inputs("low_dim", *policy);
+  Observation obs;
+  ref->Fill(0, &obs);
+  PolicyOutput out;
+  InputMap named;
+  named.SetLowDim("ee_position", obs.low_dim[0], 3);
+  Status s = policy->Step(named, &out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "input 'ee_orientation' (low-dim) is missing");
+  named.SetLowDim("ee_orientation", obs.low_dim[1], 4);
+  for (size_t i = 2; i < policy->config().low_dim.size(); ++i)
+    named.SetLowDim(policy->config().low_dim[i].name, obs.low_dim[i], obs.low_dim_size[i]);
+  named.SetLowDim("gripper_typo", obs.low_dim[0], 3);
+  s = policy->Step(named, &out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kNotFound);
+  EXPECT_EQ(s.message(),
+            "input 'gripper_typo' is not a low-dim input of this policy (see inputs())");
+  EXPECT_EQ(policy->tick(), 0);
+}
+
+TEST(PolicyLoad, FromMemoryMatchesFromFile) {
+  const std::string path = Fixture("low_dim.hblob");
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  ASSERT_NE(f, nullptr);
+  std::vector<char> bytes;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;)
+    bytes.insert(bytes.end(), buf, buf + n);
+  std::fclose(f);
+  std::unique_ptr<Policy> from_memory;
+  // One byte off the start: the copy realigns it.
+  std::vector<char> shifted(bytes.size() + 1);
+  std::copy(bytes.begin(), bytes.end(), shifted.begin() + 1);
+  Status s = Policy::LoadFromMemory(shifted.data() + 1, bytes.size(), {}, &from_memory);
+  ASSERT_TRUE(s.ok()) << s.message();
+  auto from_file = Load("low_dim");
+  auto ref = Inputs("low_dim", *from_file);
+  Observation obs;
+  PolicyOutput a, b;
+  ref->Fill(0, &obs);
+  ASSERT_TRUE(from_file->Step(obs, &a).ok());
+  ASSERT_TRUE(from_memory->Step(obs, &b).ok());
+  EXPECT_EQ(a.action, b.action);
+  std::unique_ptr<Policy> truncated;
+  s = Policy::LoadFromMemory(bytes.data(), bytes.size() / 2, {}, &truncated);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind("blob in memory: ", 0), 0u) << s.message();
+  EXPECT_EQ(truncated, nullptr);
 }
 
 }  // namespace

@@ -1,0 +1,199 @@
+#include "net/op_evaluators.h"
+
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+
+#include "kernels/kernels.h"
+#include "net/parallel_ops.h"
+#include "preprocess/frame_preprocess.h"
+
+namespace hydra {
+namespace {
+
+template <class P>
+const P& Params(const Op& op) {
+  return *std::get_if<P>(&op.params);
+}
+
+void Preprocess(const Op& op, const StepContext& ctx) {
+  const PreprocessOp& p = Params<PreprocessOp>(op);
+  PreprocessFrame(ctx.config->cameras[p.camera], ctx.config->image_scale, ctx.obs->images[p.camera],
+                  ctx.Floats(p.scratch), ctx.Floats(p.out));
+}
+
+ConvEpilogue Epilogue(const ConvOp& p, const StepContext& ctx) {
+  ConvEpilogue e;
+  e.bias = p.bias;
+  e.relu = p.relu;
+  e.residual = p.residual.valid() ? ctx.Floats(p.residual) : nullptr;
+  return e;
+}
+
+void ConvF32(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConv(ctx.pool, p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx), ctx.Floats(p.out));
+}
+
+void ConvF32Reference(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ref::Conv2d(p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx), ctx.Floats(p.out));
+}
+
+void ConvInt8(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvInt8(ctx.pool, p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
+                   ctx.Bytes(p.scratch), ctx.Floats(p.out));
+}
+
+void ConvInt8Reference(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ref::Conv2dInt8(p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
+                  ctx.Floats(p.out));
+}
+
+void MaxPool(const Op& op, const StepContext& ctx) {
+  const MaxPoolOp& p = Params<MaxPoolOp>(op);
+  ParallelMaxPool3x3s2(ctx.pool, p.images, p.height, p.width, p.channels, ctx.Floats(p.in),
+                       ctx.Floats(p.out));
+}
+
+void MaxPoolReference(const Op& op, const StepContext& ctx) {
+  const MaxPoolOp& p = Params<MaxPoolOp>(op);
+  ref::MaxPool2d(p.images, p.height, p.width, p.channels, 3, 2, 1, ctx.Floats(p.in),
+                 ctx.Floats(p.out));
+}
+
+void SpatialSoftmax(const Op& op, const StepContext& ctx) {
+  const SpatialSoftmaxOp& p = Params<SpatialSoftmaxOp>(op);
+  fast::SpatialSoftmax(p.channels, p.height, p.width, p.keypoints, ctx.config->keypoint_temperature,
+                       ctx.Floats(p.in), p.weight, p.bias, ctx.Floats(p.scratch),
+                       ctx.Floats(p.out));
+}
+
+void SpatialSoftmaxReference(const Op& op, const StepContext& ctx) {
+  const SpatialSoftmaxOp& p = Params<SpatialSoftmaxOp>(op);
+  ref::SpatialSoftmax(p.channels, p.height, p.width, p.keypoints, ctx.config->keypoint_temperature,
+                      ctx.Floats(p.in), p.weight, p.bias, ctx.Floats(p.out));
+}
+
+void LowDim(const Op& op, const StepContext& ctx) {
+  const LowDimOp& p = Params<LowDimOp>(op);
+  std::memcpy(ctx.Floats(p.out), ctx.obs->low_dim[p.input], sizeof(float) * p.dim);
+}
+
+// y = W x + b, one struct per weight precision and kernel family.
+struct MatVecF32 {
+  static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
+    ParallelLinear(ctx.pool, m.rows, m.cols, m.f32, m.bias, x, y);
+  }
+};
+struct MatVecF32Reference {
+  static void Run(const Matrix& m, const StepContext&, const float* x, float* y) {
+    ref::Linear(m.rows, m.cols, m.f32, m.bias, x, y);
+  }
+};
+struct MatVecF16 {
+  static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
+    ParallelLinearF16(ctx.pool, m.rows, m.cols, m.f16, m.bias, x, y);
+  }
+};
+struct MatVecF16Reference {
+  static void Run(const Matrix& m, const StepContext&, const float* x, float* y) {
+    ref::LinearF16(m.rows, m.cols, m.f16, m.bias, x, y);
+  }
+};
+struct MatVecInt8 {
+  static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
+    ParallelLinearInt8(ctx.pool, m.rows, m.cols, m.i8, m.scale, m.row_sums, m.bias, x,
+                       m.unsigned_input, ctx.Bytes(m.quant_scratch), y);
+  }
+};
+struct MatVecInt8Reference {
+  static void Run(const Matrix& m, const StepContext&, const float* x, float* y) {
+    ref::LinearInt8(m.rows, m.cols, m.i8, m.scale, m.bias, x, m.unsigned_input, y);
+  }
+};
+
+template <class MatVec>
+void Lstm(const Op& op, const StepContext& ctx) {
+  const LstmOp& p = Params<LstmOp>(op);
+  const int in_dim = p.w.cols - p.hidden;
+  float* xh = ctx.Floats(p.xh);
+  float* gates = ctx.Floats(p.gates);
+  float* h = ctx.Floats(p.h);
+  float* c = ctx.c + static_cast<size_t>(p.layer) * p.hidden;
+  std::memcpy(xh, ctx.Floats(p.in), sizeof(float) * in_dim);
+  std::memcpy(xh + in_dim, h, sizeof(float) * p.hidden);
+  MatVec::Run(p.w, ctx, xh, gates);
+  ref::LstmCell(p.hidden, gates, h, c);
+}
+
+template <class MatVec>
+void Linear(const Op& op, const StepContext& ctx) {
+  const LinearOp& p = Params<LinearOp>(op);
+  float* y = ctx.Floats(p.out);
+  MatVec::Run(p.w, ctx, ctx.Floats(p.in), y);
+  if (p.act == Activation::kRelu) ref::Relu(p.w.rows, y);
+  if (p.act == Activation::kTanh) ref::Tanh(p.w.rows, y);
+}
+
+// Eval<MatVec> for the matrix's precision and the kernel family.
+template <template <class> class Eval>
+Evaluator ForMatrix(const Matrix& m, bool reference) {
+  if (m.i8 != nullptr) return reference ? Eval<MatVecInt8Reference>::kFn : Eval<MatVecInt8>::kFn;
+  if (m.f16 != nullptr) return reference ? Eval<MatVecF16Reference>::kFn : Eval<MatVecF16>::kFn;
+  return reference ? Eval<MatVecF32Reference>::kFn : Eval<MatVecF32>::kFn;
+}
+template <class MatVec>
+struct LstmEval {
+  static constexpr Evaluator kFn = Lstm<MatVec>;
+};
+template <class MatVec>
+struct LinearEval {
+  static constexpr Evaluator kFn = Linear<MatVec>;
+};
+
+void GmmSelect(const Op& op, const StepContext& ctx) {
+  const GmmSelectOp& p = Params<GmmSelectOp>(op);
+  const float* logits = ctx.Floats(p.logits);
+  int best = 0;
+  for (int k = 1; k < p.modes; ++k)
+    if (logits[k] > logits[best]) best = k;
+  std::memcpy(ctx.Floats(p.out), ctx.Floats(p.means) + static_cast<size_t>(best) * p.action_dim,
+              sizeof(float) * p.action_dim);
+}
+
+void Waypoint(const Op& op, const StepContext& ctx) {
+  const WaypointOp& p = Params<WaypointOp>(op);
+  const float* x = ctx.Floats(p.in);
+  float* y = ctx.Floats(p.out);
+  for (int i = 0; i < p.dim; ++i) y[i] = x[i] * p.std[i] + p.mean[i];
+  const float n = std::sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]) + 1e-8f;
+  for (int i = 3; i < 7; ++i) y[i] /= n;
+}
+
+}  // namespace
+
+Evaluator ChooseEvaluator(const Op& op, bool reference) {
+  return std::visit(
+      [&](const auto& p) -> Evaluator {
+        using P = std::decay_t<decltype(p)>;
+        if constexpr (std::is_same_v<P, PreprocessOp>) return Preprocess;
+        if constexpr (std::is_same_v<P, ConvOp>) {
+          if (p.qweight != nullptr) return reference ? ConvInt8Reference : ConvInt8;
+          return reference ? ConvF32Reference : ConvF32;
+        }
+        if constexpr (std::is_same_v<P, MaxPoolOp>) return reference ? MaxPoolReference : MaxPool;
+        if constexpr (std::is_same_v<P, SpatialSoftmaxOp>)
+          return reference ? SpatialSoftmaxReference : SpatialSoftmax;
+        if constexpr (std::is_same_v<P, LowDimOp>) return LowDim;
+        if constexpr (std::is_same_v<P, LstmOp>) return ForMatrix<LstmEval>(p.w, reference);
+        if constexpr (std::is_same_v<P, LinearOp>) return ForMatrix<LinearEval>(p.w, reference);
+        if constexpr (std::is_same_v<P, GmmSelectOp>) return GmmSelect;
+        if constexpr (std::is_same_v<P, WaypointOp>) return Waypoint;
+      },
+      op.params);
+}
+
+}  // namespace hydra
