@@ -67,13 +67,65 @@ HYDRA_C_EXPORT const char* hydra_last_error(void);
 
 /* ---- Policy ------------------------------------------------------------ */
 
+typedef struct hydra_policy hydra_policy;
+
+typedef struct hydra_policy_options {
+  int threads;            /* threads per step (caller's + threads - 1 workers); default 1 */
+  bool reference_kernels; /* plain-loop reference kernels instead of the fast ones */
+  bool lock_memory;       /* mlock() weights, arena and state at load */
+  int pin_first_cpu;      /* >= 0: pin worker i to CPU (pin_first_cpu + i) % CPUs; default -1 */
+} hydra_policy_options;
+
+/* The defaults (what passing options = NULL to the loaders uses). */
+HYDRA_C_EXPORT void hydra_policy_options_init(hydra_policy_options* options);
+
+/* Loads a blob file (mapped), or a blob in memory (copied: `data` may be freed
+ * after the call). options may be NULL. */
+HYDRA_C_EXPORT hydra_status hydra_policy_load(const char* path, const hydra_policy_options* options,
+                                              hydra_policy** out);
+HYDRA_C_EXPORT hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
+                                                          const hydra_policy_options* options,
+                                                          hydra_policy** out);
+HYDRA_C_EXPORT void hydra_policy_free(hydra_policy* policy);
+
+typedef enum hydra_input_kind {
+  HYDRA_INPUT_IMAGE = 0,  /* uint8 frame, height x width x 3, at the camera's native size */
+  HYDRA_INPUT_LOW_DIM = 1 /* float vector of `shape[0]` values */
+} hydra_input_kind;
+
+typedef struct hydra_input_info {
+  const char* name; /* as in the model config; owned by the policy */
+  hydra_input_kind kind;
+  int rank;     /* 3 for images ({height, width, 3}), 1 for low-dim ({dim}) */
+  int shape[3]; /* shape[i] for i < rank */
+} hydra_input_info;
+
+/* Inputs: cameras first, then low-dim inputs, each in config order. */
+HYDRA_C_EXPORT int hydra_policy_input_count(const hydra_policy* policy);
+/* HYDRA_INVALID_ARGUMENT for an index outside [0, input_count). */
+HYDRA_C_EXPORT hydra_status hydra_policy_input(const hydra_policy* policy, int index,
+                                               hydra_input_info* out);
+
+/* Sets an input for the following steps. The data are not copied: they must
+ * stay valid, and may be rewritten in place, until the last step that reads
+ * them; setting a name again replaces its view. An unknown name, or a name of
+ * the other kind, is HYDRA_NOT_FOUND naming it and the policy's inputs.
+ * row_stride: bytes between rows (0 = width * 3). Sizes and values are
+ * checked by hydra_policy_step. */
+HYDRA_C_EXPORT hydra_status hydra_policy_set_image(hydra_policy* policy, const char* name,
+                                                   const uint8_t* data, int height, int width,
+                                                   size_t row_stride);
+HYDRA_C_EXPORT hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name,
+                                                     const float* data, int size);
+
 #define HYDRA_MAX_ACTION_DIM 16
 
 /* One step's prediction (the mode machine's input). */
 typedef struct hydra_policy_output {
   bool has_mode;        /* the policy has a mode head */
   float mode_logits[2]; /* [sparse, dense] */
-  int mode;             /* 0 sparse, 1 dense (argmax; 1 without a mode head) */
+  int mode;             /* argmax: 0 sparse, 1 dense (1 without a mode head); the mode
+                           machine ignores it and applies its own mode rule */
   int action_dim;       /* dense action, e.g. [dpos(3), drot rpy(3), gripper] */
   float action[HYDRA_MAX_ACTION_DIM];
   bool has_waypoint; /* the policy has a waypoint (sparse) head */
@@ -82,6 +134,36 @@ typedef struct hydra_policy_output {
   bool has_waypoint_gripper;
   float waypoint_gripper;
 } hydra_policy_output;
+
+/* Runs one control tick on the inputs set so far. Every input must be set; a
+ * wrong frame size, a NaN/Inf value or a non-finite output is an error naming
+ * the input, and for input errors the policy's state is left untouched. The
+ * LSTM state resets every reset_every ticks, as in training. */
+HYDRA_C_EXPORT hydra_status hydra_policy_step(hydra_policy* policy, hydra_policy_output* out);
+
+/* Zeros the LSTM state and the tick counter (start of an episode). */
+HYDRA_C_EXPORT void hydra_policy_reset(hydra_policy* policy);
+/* Steps taken since load or the last reset. */
+HYDRA_C_EXPORT int64_t hydra_policy_tick(const hydra_policy* policy);
+
+typedef struct hydra_policy_info {
+  int action_dim;
+  bool has_mode;
+  bool has_waypoint;
+  int waypoint_dim; /* 7, or 8 with a waypoint gripper; 0 without a waypoint head */
+  int gmm_modes;    /* components of a GMM action head; 0 for a deterministic head */
+  int reset_every;  /* ticks between LSTM state resets */
+  size_t arena_bytes;
+  size_t weight_bytes;
+} hydra_policy_info;
+
+HYDRA_C_EXPORT void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out);
+
+/* GMM heads: the last step's gmm_modes x action_dim component means (after
+ * tanh) and gmm_modes logits; NULL for deterministic heads, and unless the
+ * last step succeeded. Valid until the policy's next step, reset or free. */
+HYDRA_C_EXPORT const float* hydra_policy_gmm_means(const hydra_policy* policy);
+HYDRA_C_EXPORT const float* hydra_policy_gmm_logits(const hydra_policy* policy);
 
 /* ---- Scene and segment checker ------------------------------------------ */
 

@@ -14,6 +14,8 @@
 
 #include "hydra/control_clock.h"
 #include "hydra/mode_machine.h"
+#include "hydra/observation.h"
+#include "hydra/policy.h"
 #include "hydra/policy_output.h"
 #include "hydra/pose.h"
 #include "hydra/scene.h"
@@ -38,6 +40,12 @@ static_assert(HYDRA_SEGMENT_OUTSIDE_WORKSPACE ==
 static_assert(HYDRA_COMMAND_HOLD == static_cast<int>(hydra::CommandSource::kHold));
 static_assert(HYDRA_RELEASE_INVALID_INPUT == static_cast<int>(hydra::ReleaseReason::kInvalidInput));
 static_assert(HYDRA_REJECT_CHECK_FAILED == static_cast<int>(hydra::LatchRejection::kCheckFailed));
+
+struct hydra_policy {
+  std::unique_ptr<hydra::Policy> policy;
+  hydra::InputMap inputs;  // the views set so far
+  bool stepped = false;    // the last step succeeded: gmm_means/gmm_logits are its outputs
+};
 
 struct hydra_scene {
   hydra::Scene scene;
@@ -146,6 +154,46 @@ hydra::PolicyOutput ToPolicyOutput(const hydra_policy_output& o) {
   return out;
 }
 
+hydra::PolicyOptions ToOptions(const hydra_policy_options* options) {
+  hydra_policy_options o;
+  hydra_policy_options_init(&o);
+  if (options != nullptr) o = *options;
+  hydra::PolicyOptions p;
+  p.threads = o.threads;
+  p.reference_kernels = o.reference_kernels;
+  p.lock_memory = o.lock_memory;
+  p.pin_first_cpu = o.pin_first_cpu;
+  return p;
+}
+
+// Ok when `name` is an input of `kind`; else kNotFound listing the inputs.
+Status CheckInputName(const hydra::Policy& policy, const char* name, hydra::InputSpec::Kind kind) {
+  std::string names;
+  for (const hydra::InputSpec& spec : policy.inputs()) {
+    if (spec.kind == kind && spec.name == name) return Status::Ok();
+    names += (names.empty() ? "" : ", ") + spec.name;
+  }
+  return Status(StatusCode::kNotFound,
+                std::string("no ") +
+                    (kind == hydra::InputSpec::Kind::kImage ? "image" : "low-dim") + " input '" +
+                    name + "'; the policy reads: " + names);
+}
+
+hydra_policy_output FromPolicyOutput(const hydra::PolicyOutput& o) {
+  hydra_policy_output out;
+  out.has_mode = o.has_mode;
+  std::memcpy(out.mode_logits, o.mode_logits.data(), sizeof(out.mode_logits));
+  out.mode = o.Mode();
+  out.action_dim = o.action_dim;
+  std::memcpy(out.action, o.action.data(), sizeof(out.action));
+  out.has_waypoint = o.has_waypoint;
+  std::memcpy(out.waypoint_position, o.waypoint_position.data(), sizeof(out.waypoint_position));
+  std::memcpy(out.waypoint_quat_xyzw, o.waypoint_quat_xyzw.data(), sizeof(out.waypoint_quat_xyzw));
+  out.has_waypoint_gripper = o.has_waypoint_gripper;
+  out.waypoint_gripper = o.waypoint_gripper;
+  return out;
+}
+
 hydra::WaypointControllerParams ToControllerParams(const hydra_controller_params& p) {
   hydra::WaypointControllerParams params;
   params.max_pos_step = p.max_pos_step;
@@ -169,6 +217,137 @@ const char* hydra_status_name(hydra_status status) {
 }
 
 const char* hydra_last_error(void) { return last_error_text; }
+
+// ---- Policy ----
+
+void hydra_policy_options_init(hydra_policy_options* options) {
+  if (options == nullptr) return;
+  const hydra::PolicyOptions o;
+  options->threads = o.threads;
+  options->reference_kernels = o.reference_kernels;
+  options->lock_memory = o.lock_memory;
+  options->pin_first_cpu = o.pin_first_cpu;
+}
+
+hydra_status hydra_policy_load(const char* path, const hydra_policy_options* options,
+                               hydra_policy** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (path == nullptr) return NullArgument(fn, "path");
+    if (out == nullptr) return NullArgument(fn, "out");
+    auto p = std::make_unique<hydra_policy>();
+    Status s = hydra::Policy::Load(path, ToOptions(options), &p->policy);
+    if (s.ok()) *out = p.release();
+    return s;
+  });
+}
+
+hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
+                                           const hydra_policy_options* options,
+                                           hydra_policy** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (data == nullptr) return NullArgument(fn, "data");
+    if (out == nullptr) return NullArgument(fn, "out");
+    auto p = std::make_unique<hydra_policy>();
+    Status s = hydra::Policy::LoadFromMemory(data, bytes, ToOptions(options), &p->policy);
+    if (s.ok()) *out = p.release();
+    return s;
+  });
+}
+
+void hydra_policy_free(hydra_policy* policy) { delete policy; }
+
+int hydra_policy_input_count(const hydra_policy* policy) {
+  return policy == nullptr ? 0 : static_cast<int>(policy->policy->inputs().size());
+}
+
+hydra_status hydra_policy_input(const hydra_policy* policy, int index, hydra_input_info* out) {
+  return Run(__func__, [&](const char* fn) {
+    if (policy == nullptr) return NullArgument(fn, "policy");
+    if (out == nullptr) return NullArgument(fn, "out");
+    const std::vector<hydra::InputSpec>& inputs = policy->policy->inputs();
+    if (index < 0 || static_cast<size_t>(index) >= inputs.size()) {
+      return Status(StatusCode::kInvalidArgument, std::string(fn) + ": index " +
+                                                      std::to_string(index) + " outside [0, " +
+                                                      std::to_string(inputs.size()) + ")");
+    }
+    const hydra::InputSpec& spec = inputs[static_cast<size_t>(index)];
+    hydra_input_info info{};
+    info.name = spec.name.c_str();
+    info.kind =
+        spec.kind == hydra::InputSpec::Kind::kImage ? HYDRA_INPUT_IMAGE : HYDRA_INPUT_LOW_DIM;
+    info.rank = static_cast<int>(spec.shape.size());
+    std::copy(spec.shape.begin(), spec.shape.end(), info.shape);
+    *out = info;
+    return Status::Ok();
+  });
+}
+
+hydra_status hydra_policy_set_image(hydra_policy* policy, const char* name, const uint8_t* data,
+                                    int height, int width, size_t row_stride) {
+  return Run(__func__, [&](const char* fn) {
+    if (policy == nullptr) return NullArgument(fn, "policy");
+    if (name == nullptr) return NullArgument(fn, "name");
+    if (data == nullptr) return NullArgument(fn, "data");
+    Status s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kImage);
+    if (s.ok()) policy->inputs.SetImage(name, hydra::ImageView{data, height, width, 3, row_stride});
+    return s;
+  });
+}
+
+hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name, const float* data,
+                                      int size) {
+  return Run(__func__, [&](const char* fn) {
+    if (policy == nullptr) return NullArgument(fn, "policy");
+    if (name == nullptr) return NullArgument(fn, "name");
+    if (data == nullptr) return NullArgument(fn, "data");
+    Status s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kLowDim);
+    if (s.ok()) policy->inputs.SetLowDim(name, data, size);
+    return s;
+  });
+}
+
+hydra_status hydra_policy_step(hydra_policy* policy, hydra_policy_output* out) {
+  return Run(__func__, [&](const char* fn) {
+    if (policy == nullptr) return NullArgument(fn, "policy");
+    if (out == nullptr) return NullArgument(fn, "out");
+    hydra::PolicyOutput o;
+    Status s = policy->policy->Step(policy->inputs, &o);
+    policy->stepped = s.ok();
+    if (s.ok()) *out = FromPolicyOutput(o);
+    return s;
+  });
+}
+
+void hydra_policy_reset(hydra_policy* policy) {
+  if (policy == nullptr) return;
+  policy->policy->Reset();
+  policy->stepped = false;
+}
+
+int64_t hydra_policy_tick(const hydra_policy* policy) {
+  return policy == nullptr ? 0 : policy->policy->tick();
+}
+
+void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out) {
+  if (policy == nullptr || out == nullptr) return;
+  const hydra::ModelConfig& c = policy->policy->config();
+  out->action_dim = c.action_dim;
+  out->has_mode = c.has_mode_head;
+  out->has_waypoint = c.has_sparse_head;
+  out->waypoint_dim = c.has_sparse_head ? c.waypoint_dim() : 0;
+  out->gmm_modes = c.gmm ? c.gmm_modes : 0;
+  out->reset_every = c.reset_every;
+  out->arena_bytes = policy->policy->arena_bytes();
+  out->weight_bytes = policy->policy->weight_bytes();
+}
+
+const float* hydra_policy_gmm_means(const hydra_policy* policy) {
+  return policy != nullptr && policy->stepped ? policy->policy->gmm_means() : nullptr;
+}
+
+const float* hydra_policy_gmm_logits(const hydra_policy* policy) {
+  return policy != nullptr && policy->stepped ? policy->policy->gmm_logits() : nullptr;
+}
 
 // ---- Scene and segment checker ----
 
