@@ -1,0 +1,575 @@
+// hydra_rt: the Python binding of the public C++ API (include/hydra/*.h).
+//
+//   import hydra_rt
+//   policy = hydra_rt.Policy("model.hblob")
+//   out = policy.step({"image": frame, "ee_position": pos})   # numpy arrays by input name
+//   machine = hydra_rt.ModeMachine(checker=hydra_rt.SegmentChecker(hydra_rt.Scene.load("s.json")))
+//   result = machine.tick(out, current_pose, time_s)
+//
+// Errors raise ValueError for bad caller input (hydra's kInvalidArgument) and
+// hydra_rt.Error (a RuntimeError) otherwise, with the hydra Status message.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <array>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "hydra/control_clock.h"
+#include "hydra/mode_machine.h"
+#include "hydra/policy.h"
+#include "hydra/pose.h"
+#include "hydra/scene.h"
+#include "hydra/segment_checker.h"
+#include "hydra/status.h"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+
+namespace {
+
+// hydra_rt.Error: any failure that is not the caller's bad input.
+struct HydraError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void ThrowIfError(const hydra::Status& s) {
+  if (s.ok()) return;
+  if (s.code() == hydra::StatusCode::kInvalidArgument) throw py::value_error(s.message());
+  throw HydraError(s.message());
+}
+
+std::string ShapeOf(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+    s += (i ? ", " : "") + std::to_string(a.shape(i));
+  }
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// A pose from 7 numbers [x, y, z, qx, qy, qz, qw].
+hydra::Pose ToPose(const py::object& obj, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 1 || a.shape(0) != 7) {
+    throw py::value_error(std::string(what) + ": expected 7 numbers [x, y, z, qx, qy, qz, qw]" +
+                          (a ? ", got shape " + ShapeOf(a) : std::string()));
+  }
+  hydra::Pose p;
+  for (int i = 0; i < 3; ++i) p.position[i] = a.at(i);
+  for (int i = 0; i < 4; ++i) p.quat_xyzw[i] = a.at(3 + i);
+  return p;
+}
+
+py::array_t<double> FromPose(const hydra::Pose& p) {
+  py::array_t<double> a(7);
+  double* d = a.mutable_data();
+  for (int i = 0; i < 3; ++i) d[i] = p.position[i];
+  for (int i = 0; i < 4; ++i) d[3 + i] = p.quat_xyzw[i];
+  return a;
+}
+
+// ---- PolicyOutput ----
+
+// One step's outputs in the layout `hydra-rt run` writes per tick: action
+// [A], mode_logits [2], waypoint [7|8] (position, quat xyzw, gripper),
+// gmm_means [K, A], gmm_logits [K].
+struct Output {
+  int action_dim = 0;
+  std::array<float, hydra::kMaxActionDim> action{};
+  bool has_mode = false;
+  std::array<float, 2> mode_logits{};
+  int waypoint_dim = 0;  // 0: no waypoint head
+  std::array<float, 8> waypoint{};
+  int gmm_modes = 0;
+  std::vector<float> gmm_means, gmm_logits;
+
+  static Output From(const hydra::PolicyOutput& o, const hydra::Policy& policy) {
+    Output out;
+    out.action_dim = o.action_dim;
+    out.action = o.action;
+    out.has_mode = o.has_mode;
+    out.mode_logits = o.mode_logits;
+    if (o.has_waypoint) {
+      out.waypoint_dim = o.has_waypoint_gripper ? 8 : 7;
+      std::copy(o.waypoint_position.begin(), o.waypoint_position.end(), out.waypoint.begin());
+      std::copy(o.waypoint_quat_xyzw.begin(), o.waypoint_quat_xyzw.end(), out.waypoint.begin() + 3);
+      out.waypoint[7] = o.waypoint_gripper;
+    }
+    if (policy.gmm_means() != nullptr) {
+      const hydra::ModelConfig& c = policy.config();
+      out.gmm_modes = c.gmm_modes;
+      out.gmm_means.assign(policy.gmm_means(), policy.gmm_means() + c.gmm_modes * c.action_dim);
+      out.gmm_logits.assign(policy.gmm_logits(), policy.gmm_logits() + c.gmm_modes);
+    }
+    return out;
+  }
+
+  hydra::PolicyOutput ToPolicyOutput() const {
+    hydra::PolicyOutput o;
+    o.action_dim = action_dim;
+    o.action = action;
+    o.has_mode = has_mode;
+    o.mode_logits = mode_logits;
+    o.has_waypoint = waypoint_dim > 0;
+    std::copy(waypoint.begin(), waypoint.begin() + 3, o.waypoint_position.begin());
+    std::copy(waypoint.begin() + 3, waypoint.begin() + 7, o.waypoint_quat_xyzw.begin());
+    o.has_waypoint_gripper = waypoint_dim == 8;
+    o.waypoint_gripper = waypoint[7];
+    return o;
+  }
+};
+
+// A float32 view of `size` floats owned by the Output behind `self`.
+py::object View(const py::object& self, const float* data, std::vector<py::ssize_t> shape) {
+  return py::array_t<float>(std::move(shape), data, self);
+}
+
+// Copies a 1-D float array of at most `capacity` values into `dst`; returns its size.
+template <size_t N>
+int CopyFloats(const py::object& obj, const char* what, size_t capacity,
+               std::array<float, N>* dst) {
+  auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 1 || static_cast<size_t>(a.shape(0)) > capacity) {
+    throw py::value_error(std::string(what) + ": expected a 1-D array of at most " +
+                          std::to_string(capacity) + " numbers" +
+                          (a ? ", got shape " + ShapeOf(a) : std::string()));
+  }
+  std::copy(a.data(), a.data() + a.shape(0), dst->begin());
+  return static_cast<int>(a.shape(0));
+}
+
+Output MakeOutput(const py::object& action, const py::object& mode_logits,
+                  const py::object& waypoint) {
+  Output out;
+  out.action_dim = CopyFloats(action, "action", hydra::kMaxActionDim, &out.action);
+  if (!mode_logits.is_none()) {
+    out.has_mode = true;
+    if (CopyFloats(mode_logits, "mode_logits", 2, &out.mode_logits) != 2)
+      throw py::value_error("mode_logits: expected 2 numbers [sparse, dense]");
+  }
+  if (!waypoint.is_none()) {
+    out.waypoint_dim = CopyFloats(waypoint, "waypoint", 8, &out.waypoint);
+    if (out.waypoint_dim < 7)
+      throw py::value_error(
+          "waypoint: expected 7 or 8 numbers [x, y, z, qx, qy, qz, qw(, gripper)]");
+  }
+  return out;
+}
+
+py::dict OutputDict(const Output& o) {
+  py::dict d;
+  d["action"] = py::array_t<float>(o.action_dim, o.action.data());
+  if (o.has_mode) d["mode_logits"] = py::array_t<float>(2, o.mode_logits.data());
+  if (o.waypoint_dim > 0) d["waypoint"] = py::array_t<float>(o.waypoint_dim, o.waypoint.data());
+  if (o.gmm_modes > 0) {
+    d["gmm_means"] = py::array_t<float>({o.gmm_modes, o.action_dim}, o.gmm_means.data());
+    d["gmm_logits"] = py::array_t<float>(o.gmm_modes, o.gmm_logits.data());
+  }
+  return d;
+}
+
+// ---- Policy ----
+
+struct PyPolicy {
+  std::unique_ptr<hydra::Policy> policy;
+  std::mutex mutex;  // Step and Reset run without the GIL
+};
+
+hydra::PolicyOptions Options(int threads, bool reference_kernels) {
+  hydra::PolicyOptions options;
+  options.threads = threads;
+  options.reference_kernels = reference_kernels;
+  return options;
+}
+
+std::unique_ptr<PyPolicy> LoadPolicy(const std::string& path, int threads, bool reference_kernels) {
+  auto p = std::make_unique<PyPolicy>();
+  hydra::Status s;
+  {
+    py::gil_scoped_release nogil;
+    s = hydra::Policy::Load(path, Options(threads, reference_kernels), &p->policy);
+  }
+  ThrowIfError(s);
+  return p;
+}
+
+std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
+                                          bool reference_kernels) {
+  const py::buffer_info info = data.request();
+  if (info.ndim != 1 || info.itemsize != 1 || info.strides[0] != 1)
+    throw py::value_error("from_bytes: expected a contiguous bytes-like object");
+  auto p = std::make_unique<PyPolicy>();
+  hydra::Status s;
+  {
+    py::gil_scoped_release nogil;
+    s = hydra::Policy::LoadFromMemory(info.ptr, static_cast<size_t>(info.size),
+                                      Options(threads, reference_kernels), &p->policy);
+  }
+  ThrowIfError(s);
+  return p;
+}
+
+const hydra::InputSpec& FindInput(const hydra::Policy& policy, const std::string& name) {
+  std::string names;
+  for (const hydra::InputSpec& spec : policy.inputs()) {
+    if (spec.name == name) return spec;
+    names += (names.empty() ? "" : ", ") + spec.name;
+  }
+  throw py::value_error("unknown input '" + name + "'; the policy reads: " + names);
+}
+
+// Adds one numpy input to `map`. Views when the layout allows: a uint8
+// frame whose pixels are packed (3 bytes each, rows any positive stride
+// apart) and a C-contiguous float32 vector; anything else is converted once
+// into an array kept in `keep`.
+void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::InputMap* map,
+              std::vector<py::array>* keep) {
+  const std::string& name = spec.name;
+  if (spec.kind == hydra::InputSpec::Kind::kImage) {
+    py::array a = py::array::ensure(value);
+    if (!a || a.dtype().kind() != 'u' || a.itemsize() != 1) {
+      throw py::value_error(
+          "input '" + name + "': expected a uint8 frame" +
+          (a ? ", got dtype " + py::str(a.dtype()).cast<std::string>() : std::string()));
+    }
+    if (a.ndim() != 3 || a.shape(2) != 3) {
+      throw py::value_error("input '" + name + "': expected shape (height, width, 3), got " +
+                            ShapeOf(a));
+    }
+    if (a.strides(2) != 1 || a.strides(1) != 3 || a.strides(0) < 3 * a.shape(1)) {
+      a = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    }
+    keep->push_back(a);
+    hydra::ImageView view;
+    view.data = static_cast<const uint8_t*>(a.data());
+    view.height = static_cast<int>(a.shape(0));
+    view.width = static_cast<int>(a.shape(1));
+    view.channels = 3;
+    view.row_stride = static_cast<size_t>(a.strides(0));
+    map->SetImage(name, view);
+    return;
+  }
+  auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(value);
+  if (!a) throw py::value_error("input '" + name + "': expected an array of numbers");
+  if (a.ndim() != 1) {
+    throw py::value_error("input '" + name + "': expected shape (" + std::to_string(spec.shape[0]) +
+                          ",), got " + ShapeOf(a));
+  }
+  keep->push_back(a);
+  map->SetLowDim(name, a.data(), static_cast<int>(a.shape(0)));
+}
+
+Output Step(PyPolicy& p, const py::dict& inputs) {
+  hydra::InputMap map;
+  std::vector<py::array> keep;  // the arrays viewed, alive through the step
+  for (const auto& item : inputs) {
+    const std::string name = py::str(item.first);
+    AddInput(FindInput(*p.policy, name), item.second, &map, &keep);
+  }
+  hydra::PolicyOutput out;
+  hydra::Status s;
+  Output result;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(p.mutex);
+    s = p.policy->Step(map, &out);
+    if (s.ok()) result = Output::From(out, *p.policy);
+  }
+  ThrowIfError(s);
+  return result;
+}
+
+const char* KindName(hydra::InputSpec::Kind kind) {
+  return kind == hydra::InputSpec::Kind::kImage ? "image" : "low_dim";
+}
+
+py::dict ConfigSummary(const hydra::Policy& policy) {
+  const hydra::ModelConfig& c = policy.config();
+  py::list cameras, low_dim;
+  for (const hydra::CameraConfig& cam : c.cameras) {
+    cameras.append(py::dict("name"_a = cam.name, "height"_a = cam.height, "width"_a = cam.width,
+                            "crop_height"_a = cam.crop_height, "crop_width"_a = cam.crop_width));
+  }
+  for (const hydra::LowDimConfig& d : c.low_dim)
+    low_dim.append(py::dict("name"_a = d.name, "dim"_a = d.dim));
+  return py::dict(
+      "cameras"_a = cameras, "low_dim"_a = low_dim, "action_dim"_a = c.action_dim,
+      "action_head"_a = c.gmm ? "gmm" : "deterministic", "gmm_modes"_a = c.gmm ? c.gmm_modes : 0,
+      "has_mode_head"_a = c.has_mode_head, "has_sparse_head"_a = c.has_sparse_head,
+      "waypoint_dim"_a = c.has_sparse_head ? c.waypoint_dim() : 0, "lstm_layers"_a = c.lstm_layers,
+      "lstm_hidden"_a = c.lstm_hidden, "reset_every"_a = c.reset_every,
+      "arena_bytes"_a = policy.arena_bytes(), "weight_bytes"_a = policy.weight_bytes());
+}
+
+// ---- Scene, SegmentChecker ----
+
+struct PyChecker {
+  std::unique_ptr<hydra::SegmentChecker> checker;
+};
+
+py::dict CheckDict(const hydra::SegmentCheck& c) {
+  return py::dict("verdict"_a = hydra::SegmentVerdictName(c.verdict), "safe"_a = c.safe(),
+                  "piece"_a = c.piece, "time_of_contact"_a = c.time_of_contact,
+                  "obstacle"_a = c.obstacle.empty() ? py::object(py::none()) : py::str(c.obstacle));
+}
+
+std::vector<std::string> PartNames(const std::vector<hydra::ScenePart>& parts) {
+  std::vector<std::string> names;
+  for (const hydra::ScenePart& p : parts) names.push_back(p.name);
+  return names;
+}
+
+// ---- ModeMachine ----
+
+struct PyModeMachine {
+  hydra::ManualClock clock;  // set from each tick's time_s
+  py::object checker;        // keeps the SegmentChecker alive
+  std::unique_ptr<hydra::ModeMachine> machine;
+};
+
+std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::string& controller,
+                                               const py::object& checker,
+                                               const std::string& mode_rule, double enter_sparse,
+                                               double exit_sparse, const std::string& unsafe,
+                                               bool recheck_while_following) {
+  hydra::ModeMachineConfig c;
+  c.timeout_s = timeout_s;
+  if (controller == "real_robot") {
+    c.controller = hydra::WaypointControllerParams::RealRobot();
+  } else if (controller == "sim") {
+    c.controller = hydra::WaypointControllerParams::Sim();
+  } else {
+    throw py::value_error("controller: expected 'real_robot' or 'sim', got '" + controller + "'");
+  }
+  if (mode_rule == "hysteresis") {
+    c.mode_rule.kind = hydra::ModeRuleConfig::Kind::kHysteresis;
+  } else if (mode_rule != "argmax") {
+    throw py::value_error("mode_rule: expected 'argmax' or 'hysteresis', got '" + mode_rule + "'");
+  }
+  c.mode_rule.enter_sparse = enter_sparse;
+  c.mode_rule.exit_sparse = exit_sparse;
+  if (unsafe == "shorten") {
+    c.unsafe = hydra::UnsafePolicy::kShorten;
+  } else if (unsafe != "reject") {
+    throw py::value_error("unsafe: expected 'reject' or 'shorten', got '" + unsafe + "'");
+  }
+  c.recheck_while_following = recheck_while_following;
+  auto m = std::make_unique<PyModeMachine>();
+  m->checker = checker;
+  const hydra::SegmentChecker* raw =
+      checker.is_none() ? nullptr : checker.cast<const PyChecker&>().checker.get();
+  ThrowIfError(hydra::ModeMachine::Create(c, &m->clock, raw, &m->machine));
+  return m;
+}
+
+py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current, double time_s) {
+  const hydra::PolicyOutput policy = output.ToPolicyOutput();
+  const hydra::Pose pose = ToPose(current, "current");
+  hydra::TickResult r;
+  hydra::Status s;
+  {
+    py::gil_scoped_release nogil;
+    m.clock.Set(time_s);
+    s = m.machine->Tick(policy, pose, &r);
+  }
+  ThrowIfError(s);
+  const hydra::StepEvent& e = r.event;
+  const bool has_waypoint = e.latched || e.release != hydra::ReleaseReason::kNone;
+  return py::dict(
+      "source"_a = hydra::CommandSourceName(r.command.source),
+      "action"_a = py::array_t<double>(r.command.action_dim, r.command.action.data()),
+      "mode"_a = e.mode, "latched"_a = e.latched, "latched_now"_a = e.latched_now,
+      "shortened"_a = e.shortened,
+      "waypoint"_a = has_waypoint ? py::object(FromPose(e.waypoint)) : py::object(py::none()),
+      "release"_a = hydra::ReleaseReasonName(e.release),
+      "rejection"_a = hydra::LatchRejectionName(e.rejection), "check"_a = CheckDict(e.check),
+      "detail"_a = e.detail, "segment_ticks"_a = e.segment_ticks,
+      "segment_seconds"_a = e.segment_seconds);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(hydra_rt, module) {
+  module.doc() = "hydra-rt: HYDRA policies, the mode machine and the FCL segment checker.";
+  py::register_exception<HydraError>(module, "Error", PyExc_RuntimeError);
+
+  py::class_<hydra::InputSpec>(module, "InputSpec",
+                               "One input a policy reads, named as in its config.")
+      .def_readonly("name", &hydra::InputSpec::name)
+      .def_property_readonly(
+          "kind", [](const hydra::InputSpec& s) { return KindName(s.kind); },
+          "'image' (uint8 (H, W, 3)) or 'low_dim' (float (dim,))")
+      .def_property_readonly("shape",
+                             [](const hydra::InputSpec& s) { return py::tuple(py::cast(s.shape)); })
+      .def("__repr__", [](const hydra::InputSpec& s) {
+        return "InputSpec(" + py::repr(py::str(s.name)).cast<std::string>() + ", " +
+               KindName(s.kind) + ", " +
+               py::repr(py::tuple(py::cast(s.shape))).cast<std::string>() + ")";
+      });
+
+  py::class_<Output>(module, "PolicyOutput", R"doc(
+One policy step's prediction, the ModeMachine's input.
+
+Arrays are float32 views of this object's storage (no copy; writing to them
+changes the output): action (A,), mode_logits (2,) [sparse, dense] or None,
+waypoint (7,) or (8,) [x, y, z, qx, qy, qz, qw(, gripper)] or None,
+gmm_means (K, A) and gmm_logits (K,) for GMM heads or None.
+PolicyOutput(action, mode_logits=None, waypoint=None) builds one by hand
+(the numbers are copied).)doc")
+      .def(py::init(&MakeOutput), "action"_a, "mode_logits"_a = py::none(),
+           "waypoint"_a = py::none())
+      .def_property_readonly("action",
+                             [](py::object self) {
+                               const Output& o = self.cast<const Output&>();
+                               return View(self, o.action.data(), {o.action_dim});
+                             })
+      .def_property_readonly("mode_logits",
+                             [](py::object self) {
+                               const Output& o = self.cast<const Output&>();
+                               return o.has_mode ? View(self, o.mode_logits.data(), {2})
+                                                 : py::none();
+                             })
+      .def_property_readonly("waypoint",
+                             [](py::object self) {
+                               const Output& o = self.cast<const Output&>();
+                               return o.waypoint_dim > 0
+                                          ? View(self, o.waypoint.data(), {o.waypoint_dim})
+                                          : py::none();
+                             })
+      .def_property_readonly("gmm_means",
+                             [](py::object self) {
+                               const Output& o = self.cast<const Output&>();
+                               return o.gmm_modes > 0 ? View(self, o.gmm_means.data(),
+                                                             {o.gmm_modes, o.action_dim})
+                                                      : py::none();
+                             })
+      .def_property_readonly(
+          "gmm_logits",
+          [](py::object self) {
+            const Output& o = self.cast<const Output&>();
+            return o.gmm_modes > 0 ? View(self, o.gmm_logits.data(), {o.gmm_modes}) : py::none();
+          })
+      .def_property_readonly(
+          "mode", [](const Output& o) { return o.ToPolicyOutput().Mode(); },
+          "0 sparse, 1 dense: argmax of mode_logits (1 without a mode head)")
+      .def("as_dict", &OutputDict,
+           "The outputs as copies, keyed like `hydra-rt run`'s npz: action, mode_logits, "
+           "waypoint, gmm_means, gmm_logits (those the policy has).");
+
+  py::class_<PyPolicy>(module, "Policy", R"doc(
+A HYDRA policy loaded from a blob: Policy(path, threads=1, reference_kernels=False).
+
+step(inputs) takes a dict {input name: numpy array} with every input in
+`inputs`: uint8 frames (H, W, 3) at the camera's native size and float
+low-dim vectors (dim,). Frames with packed pixels (any positive row stride,
+e.g. a crop of a larger C-contiguous image) and C-contiguous float32 vectors
+are read in place, without a copy; other layouts and dtypes (float64
+low-dim, a non-contiguous frame) are converted once per call. Non-uint8
+frames are refused. The GIL is released while the network runs.)doc")
+      .def(py::init(&LoadPolicy), "path"_a, "threads"_a = 1, "reference_kernels"_a = false)
+      .def_static("from_bytes", &PolicyFromBytes, "data"_a, "threads"_a = 1,
+                  "reference_kernels"_a = false,
+                  "Loads a blob held in memory (bytes, bytearray, a uint8 array); it is copied.")
+      .def_property_readonly(
+          "inputs", [](const PyPolicy& p) { return p.policy->inputs(); },
+          "InputSpecs: cameras first, then low-dim inputs, each in config order.")
+      .def("step", &Step, "inputs"_a, "One control tick; returns a PolicyOutput.")
+      .def(
+          "reset",
+          [](PyPolicy& p) {
+            py::gil_scoped_release nogil;
+            std::lock_guard<std::mutex> lock(p.mutex);
+            p.policy->Reset();
+          },
+          "Zeros the LSTM state and the tick counter (start of an episode).")
+      .def_property_readonly(
+          "tick",
+          [](PyPolicy& p) {
+            py::gil_scoped_release nogil;
+            std::lock_guard<std::mutex> lock(p.mutex);
+            return p.policy->tick();
+          },
+          "Steps since load or the last reset; the LSTM state resets every reset_every ticks.")
+      .def_property_readonly(
+          "config", [](const PyPolicy& p) { return ConfigSummary(*p.policy); },
+          "A summary of the model config: cameras, low_dim, heads, LSTM, reset_every, sizes.");
+
+  py::class_<hydra::Scene>(module, "Scene",
+                           "Gripper, obstacles and workspace (schema: hydra/scene.h).")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+            hydra::Scene scene;
+            ThrowIfError(hydra::LoadSceneFile(path, &scene));
+            return scene;
+          },
+          "path"_a)
+      .def_static(
+          "parse",
+          [](const std::string& json) {
+            hydra::Scene scene;
+            ThrowIfError(hydra::ParseScene(json, &scene));
+            return scene;
+          },
+          "json"_a)
+      .def_property_readonly("gripper", [](const hydra::Scene& s) { return PartNames(s.gripper); })
+      .def_property_readonly("obstacles",
+                             [](const hydra::Scene& s) { return PartNames(s.obstacles); })
+      .def_property_readonly(
+          "workspace",
+          [](const hydra::Scene& s) {
+            return s.workspace ? py::object(py::make_tuple(s.workspace->min, s.workspace->max))
+                               : py::object(py::none());
+          },
+          "(min, max) corners of the box bounding the controlled point, or None.");
+
+  py::class_<PyChecker>(module, "SegmentChecker", R"doc(
+SegmentChecker(scene, margin=0.0): may the gripper sweep between two poses?
+
+check(from_pose, to_pose) takes poses as 7 numbers [x, y, z, qx, qy, qz, qw]
+and returns {"verdict", "safe", "piece", "time_of_contact", "obstacle"}.)doc")
+      .def(py::init([](const hydra::Scene& scene, double margin) {
+             auto c = std::make_unique<PyChecker>();
+             ThrowIfError(hydra::SegmentChecker::Create(scene, hydra::SegmentCheckerOptions{margin},
+                                                        &c->checker));
+             return c;
+           }),
+           "scene"_a, "margin"_a = 0.0)
+      .def(
+          "check",
+          [](const PyChecker& c, const py::object& from, const py::object& to) {
+            const hydra::Pose a = ToPose(from, "from"), b = ToPose(to, "to");
+            hydra::SegmentCheck check;
+            hydra::Status s;
+            {
+              py::gil_scoped_release nogil;
+              s = c.checker->CheckSegment(a, b, &check);
+            }
+            ThrowIfError(s);
+            return CheckDict(check);
+          },
+          "from_pose"_a, "to_pose"_a);
+
+  py::class_<PyModeMachine>(module, "ModeMachine", R"doc(
+HYDRA's test-time execution (hydra/mode_machine.h), one tick per control tick.
+
+ModeMachine(timeout_s=5.0, controller='real_robot' | 'sim', checker=None,
+            mode_rule='argmax' | 'hysteresis', enter_sparse=0.6, exit_sparse=0.4,
+            unsafe='reject' | 'shorten', recheck_while_following=True)
+tick(output, current_pose, time_s) -> dict: source ('dense', 'waypoint'),
+action (float64), mode, latched, latched_now, shortened, waypoint (7 numbers
+or None), release, rejection, check, detail, segment_ticks, segment_seconds.
+A bad pose, output or clock raises ValueError; the machine has then released
+any waypoint, and the robot should hold.)doc")
+      .def(py::init(&MakeModeMachine), "timeout_s"_a = 5.0, "controller"_a = "real_robot",
+           "checker"_a = py::none(), "mode_rule"_a = "argmax", "enter_sparse"_a = 0.6,
+           "exit_sparse"_a = 0.4, "unsafe"_a = "reject", "recheck_while_following"_a = true)
+      .def("tick", &Tick, "output"_a, "current_pose"_a, "time_s"_a)
+      .def("reset", [](PyModeMachine& m) { m.machine->Reset(); })
+      .def_property_readonly("latched",
+                             [](const PyModeMachine& m) { return m.machine->latched(); });
+}
