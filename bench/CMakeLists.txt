@@ -9,7 +9,7 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(conv_kernels_bench conv_kernels_bench.cc)
   target_include_directories(conv_kernels_bench PRIVATE ${PROJECT_SOURCE_DIR}/runtime)
-  target_link_libraries(conv_kernels_bench PRIVATE hydra_rt benchmark::benchmark)
+  target_link_libraries(conv_kernels_bench PRIVATE hydra_rt_internal benchmark::benchmark)
 else()
   message(STATUS "Google Benchmark not found: conv_kernels_bench is not built")
 endif()
@@ -26,7 +26,7 @@ if(DNNL_INCLUDE AND DNNL_LIB AND XNNPACK_INCLUDE AND XNNPACK_LIB AND PTHREADPOOL
   add_executable(conv_peers_bench conv_peers_bench.cc ${PROJECT_SOURCE_DIR}/tests/cpp/alloc_counter.cc)
   target_include_directories(conv_peers_bench PRIVATE ${PROJECT_SOURCE_DIR}/runtime
                              ${PROJECT_SOURCE_DIR}/tests/cpp ${DNNL_INCLUDE} ${XNNPACK_INCLUDE})
-  target_link_libraries(conv_peers_bench PRIVATE hydra_rt ${DNNL_LIB} ${XNNPACK_LIB}
+  target_link_libraries(conv_peers_bench PRIVATE hydra_rt_internal ${DNNL_LIB} ${XNNPACK_LIB}
                         ${PTHREADPOOL_LIB} OpenMP::OpenMP_CXX)
 else()
   message(STATUS "oneDNN / XNNPACK not found: conv_peers_bench is not built")

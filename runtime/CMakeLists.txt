@@ -1,11 +1,22 @@
-# hydra_util: status, JSON, CRC; shared by the policy runtime and control.
-add_library(hydra_util STATIC
+# Every library is built twice from one set of objects (compiled once, with
+# hidden visibility): the installed hydra_rt / hydra_control (static or
+# shared, BUILD_SHARED_LIBS; their interface is include/hydra only and a
+# shared build exports only HYDRA_API symbols), and the *_internal static
+# libraries the tool, tests and benchmarks link, with runtime/ on their path.
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+
+# hydra_util: status, JSON, CRC; inside both libraries.
+add_library(hydra_util_objects OBJECT
   util/status.cc
   util/json.cc
   util/json_fields.cc
   util/regular_file.cc
+  util/crc32.cc
 )
-target_include_directories(hydra_util PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(hydra_util_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(hydra_util STATIC)
+target_link_libraries(hydra_util PUBLIC hydra_util_objects)
 
 # hydra_rt: the policy runtime (blob, arena, kernels, network, preprocessing).
 set(HYDRA_FAST_KERNELS
@@ -36,8 +47,7 @@ set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O
 # calls (GCC's flag; the clang fuzz build does without).
 set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTIONS
              "$<$<CXX_COMPILER_ID:GNU>:-fno-tree-loop-distribute-patterns>")
-add_library(hydra_rt STATIC
-  util/crc32.cc
+add_library(hydra_rt_objects OBJECT
   blob/blob_reader.cc
   config/model_config.cc
   arena/arena_planner.cc
@@ -60,9 +70,11 @@ add_library(hydra_rt STATIC
   preprocess/frame_preprocess.cc
   policy.cc
 )
-target_include_directories(hydra_rt PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(hydra_rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(hydra_rt PUBLIC hydra_util PRIVATE opencv_core Threads::Threads)
+target_include_directories(hydra_rt_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(hydra_rt_objects SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hydra_rt_objects PUBLIC opencv_core Threads::Threads)
+add_library(hydra_rt_internal STATIC)
+target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 
 # hydra-rt: the command-line tool.
 add_library(hydra_tools STATIC
@@ -71,7 +83,7 @@ add_library(hydra_tools STATIC
   tools/npz.cc
   tools/accuracy_table.cc
 )
-target_link_libraries(hydra_tools PUBLIC hydra_rt)
+target_link_libraries(hydra_tools PUBLIC hydra_rt_internal)
 add_executable(hydra-rt
   tools/main.cc
   tools/check_command.cc
@@ -84,8 +96,23 @@ set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 add_subdirectory(control)
 # `hydra-rt segment` is a library of its own so its tests can call it directly.
 add_library(hydra_segment_command STATIC tools/segment_command.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_control)
+target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)
-target_link_libraries(hydra_control_bench PUBLIC hydra_control PRIVATE Eigen3::Eigen)
+target_link_libraries(hydra_control_bench PUBLIC hydra_control_internal PRIVATE Eigen3::Eigen)
 target_link_libraries(hydra-rt PRIVATE hydra_tools hydra_segment_command hydra_control_bench)
+
+# The installed libraries (cmake/hydra_install.cmake installs and exports them).
+add_library(hydra_rt $<TARGET_OBJECTS:hydra_rt_objects> $<TARGET_OBJECTS:hydra_util_objects>)
+add_library(hydra_control $<TARGET_OBJECTS:hydra_control_objects>
+                          $<TARGET_OBJECTS:hydra_util_objects>)
+foreach(lib hydra_rt hydra_control)
+  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  set_target_properties(${lib} PROPERTIES VERSION ${PROJECT_VERSION}
+                                          SOVERSION ${PROJECT_VERSION_MAJOR})
+endforeach()
+target_link_libraries(hydra_rt PRIVATE opencv_core opencv_imgproc Threads::Threads)
+target_link_libraries(hydra_control PRIVATE fcl)
+set_target_properties(hydra_rt PROPERTIES EXPORT_NAME rt)
+set_target_properties(hydra_control PROPERTIES EXPORT_NAME control)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The full test suite on a fresh Debian 12 machine: dependencies, build,
-# ctest (C++), pytest (Python, including parity through build/hydra-rt), then
+# ctest (C++), the install + out-of-tree consumer test, pytest (Python,
+# including parity through build/hydra-rt), then
 # ctest again under sanitizers (scripts/sanitize.sh), then the fuzzers (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,6 +11,8 @@ build_dir="${HYDRA_BUILD_DIR:-build}"
 case "$build_dir" in /*) ;; *) build_dir="$(pwd)/$build_dir" ;; esac
 export HYDRA_BUILD_DIR="$build_dir"
 (cd "$HYDRA_BUILD_DIR" && ctest --output-on-failure -j2)
+# Install (static, then shared) and build + run an out-of-tree consumer.
+bash scripts/install_test.sh
 /usr/bin/python3 -m pytest -q tests/python
 # The same ctest suite under ASan + UBSan, and the threaded tests under TSan.
 bash scripts/sanitize.sh

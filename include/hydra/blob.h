@@ -18,16 +18,17 @@
 #include <string_view>
 #include <vector>
 
+#include "hydra/export.h"
 #include "hydra/status.h"
 
 namespace hydra {
 
 enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4 };
 
-const char* DTypeName(DType dtype);
-size_t DTypeSize(DType dtype);
+HYDRA_API const char* DTypeName(DType dtype);
+HYDRA_API size_t DTypeSize(DType dtype);
 
-struct TensorView {
+struct HYDRA_API TensorView {
   std::string name;
   DType dtype = DType::kF32;
   int rank = 0;
@@ -44,7 +45,7 @@ struct TensorView {
   std::string ShapeString() const;  // e.g. "[64, 3, 7, 7]"
 };
 
-class Blob {
+class HYDRA_API Blob {
  public:
   // Maps and validates the file at `path`; anything but a regular file (a
   // FIFO, directory or device) is a kIoError naming what it is, never a hang.

@@ -2,9 +2,11 @@
 // so tests and replays are exact; the machine reads it once per tick.
 #pragma once
 
+#include "hydra/export.h"
+
 namespace hydra {
 
-class ControlClock {
+class HYDRA_API ControlClock {
  public:
   virtual ~ControlClock() = default;
   // Seconds since an arbitrary origin; must not decrease between calls.
@@ -12,14 +14,14 @@ class ControlClock {
 };
 
 // Monotonic wall time (std::chrono::steady_clock).
-class SteadyClock : public ControlClock {
+class HYDRA_API SteadyClock : public ControlClock {
  public:
   double Now() override;
 };
 
 // Time set by the caller: tests, replays, or a loop that counts control time
 // from robot timestamps or tick numbers.
-class ManualClock : public ControlClock {
+class HYDRA_API ManualClock : public ControlClock {
  public:
   explicit ManualClock(double start_s = 0.0) : now_(start_s) {}
   double Now() override { return now_; }

@@ -45,6 +45,7 @@
 #include <string>
 
 #include "hydra/control_clock.h"
+#include "hydra/export.h"
 #include "hydra/mode_rule.h"
 #include "hydra/policy_output.h"
 #include "hydra/pose.h"
@@ -88,9 +89,9 @@ enum class LatchRejection {
   kCheckFailed,       // the checker returned an error (detail)
 };
 
-const char* CommandSourceName(CommandSource source);
-const char* ReleaseReasonName(ReleaseReason reason);
-const char* LatchRejectionName(LatchRejection rejection);
+HYDRA_API const char* CommandSourceName(CommandSource source);
+HYDRA_API const char* ReleaseReasonName(ReleaseReason reason);
+HYDRA_API const char* LatchRejectionName(LatchRejection rejection);
 
 struct StepEvent {
   int mode = kModeDense;     // ModeRule's decision for this tick's policy output
@@ -112,7 +113,7 @@ struct TickResult {
   StepEvent event;
 };
 
-class ModeMachine {
+class HYDRA_API ModeMachine {
  public:
   // `clock` must outlive the machine; `checker` may be null (no collision or
   // workspace checks) and must outlive it otherwise. kInvalidArgument for bad

@@ -10,6 +10,7 @@
 // starts as if the last decision was dense.
 #pragma once
 
+#include "hydra/export.h"
 #include "hydra/policy_output.h"
 #include "hydra/status.h"
 
@@ -22,7 +23,7 @@ struct ModeRuleConfig {
   double exit_sparse = 0.4;
 };
 
-class ModeRule {
+class HYDRA_API ModeRule {
  public:
   ModeRule() = default;  // argmax
 

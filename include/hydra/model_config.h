@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hydra/export.h"
 #include "hydra/status.h"
 
 namespace hydra {
@@ -29,7 +30,7 @@ struct LowDimConfig {
   int dim = 0;
 };
 
-struct ModelConfig {
+struct HYDRA_API ModelConfig {
   std::vector<CameraConfig> cameras;
   std::vector<LowDimConfig> low_dim;
   std::vector<std::string> feature_order;  // concat order of x_t

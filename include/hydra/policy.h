@@ -24,6 +24,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hydra/export.h"
 #include "hydra/model_config.h"
 #include "hydra/observation.h"
 #include "hydra/policy_output.h"
@@ -69,7 +70,7 @@ struct InputSpec {
 // Inputs by config name, so a caller need not order them by hand. Build it
 // once and update the views every tick: setting a name already present
 // replaces its view without allocating.
-class InputMap {
+class HYDRA_API InputMap {
  public:
   void SetImage(std::string_view name, const ImageView& image);
   void SetLowDim(std::string_view name, const float* data, int size);
@@ -92,7 +93,7 @@ class InputMap {
   std::vector<LowDimEntry> low_dim_;
 };
 
-class Policy {
+class HYDRA_API Policy {
  public:
   static Status Load(const std::string& path, const PolicyOptions& options,
                      std::unique_ptr<Policy>* out);

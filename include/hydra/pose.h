@@ -4,6 +4,7 @@
 
 #include <array>
 
+#include "hydra/export.h"
 #include "hydra/status.h"
 
 namespace hydra {
@@ -19,10 +20,10 @@ constexpr double kUnitQuatTolerance = 1e-3;
 
 // Ok when every component is finite and the quaternion is unit (above);
 // otherwise kInvalidArgument naming `what` and the offending value.
-Status ValidatePose(const Pose& pose, const char* what);
+HYDRA_API Status ValidatePose(const Pose& pose, const char* what);
 
 // The pose with its quaternion renormalized. Call on validated poses only.
-Pose Normalized(const Pose& pose);
+HYDRA_API Pose Normalized(const Pose& pose);
 
 // Consecutive poses joined by pieces that move the position on a straight line
 // and the orientation on the shortest SO(3) geodesic, both at constant rate

@@ -42,6 +42,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hydra/export.h"
 #include "hydra/pose.h"
 #include "hydra/status.h"
 
@@ -50,7 +51,7 @@ namespace hydra {
 enum class ShapeType { kBox, kSphere, kCapsule, kCylinder, kConvex };
 
 // "box", "sphere", "capsule", "cylinder", "convex".
-const char* ShapeTypeName(ShapeType type);
+HYDRA_API const char* ShapeTypeName(ShapeType type);
 
 constexpr int kMaxConvexPoints = 64;
 constexpr size_t kMaxGripperParts = 64;
@@ -82,10 +83,10 @@ struct Scene {
   std::optional<Workspace> workspace;
 };
 
-Status ParseScene(std::string_view json_text, Scene* out);
-Status LoadSceneFile(const std::string& path, Scene* out);
+HYDRA_API Status ParseScene(std::string_view json_text, Scene* out);
+HYDRA_API Status LoadSceneFile(const std::string& path, Scene* out);
 
 // The semantic checks Parse applies, for scenes built in code.
-Status ValidateScene(const Scene& scene);
+HYDRA_API Status ValidateScene(const Scene& scene);
 
 }  // namespace hydra

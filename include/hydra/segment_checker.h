@@ -46,6 +46,7 @@
 #include <memory>
 #include <string>
 
+#include "hydra/export.h"
 #include "hydra/pose.h"
 #include "hydra/scene.h"
 #include "hydra/status.h"
@@ -55,7 +56,7 @@ namespace hydra {
 enum class SegmentVerdict { kFree, kCollision, kStartsInContact, kOutsideWorkspace };
 
 // "free", "collision", "starts_in_contact", "outside_workspace".
-const char* SegmentVerdictName(SegmentVerdict verdict);
+HYDRA_API const char* SegmentVerdictName(SegmentVerdict verdict);
 
 struct SegmentCheck {
   SegmentVerdict verdict = SegmentVerdict::kFree;
@@ -70,7 +71,7 @@ struct SegmentCheckerOptions {
   double margin = 0.0;  // m
 };
 
-class SegmentChecker {
+class HYDRA_API SegmentChecker {
  public:
   static Status Create(const Scene& scene, const SegmentCheckerOptions& options,
                        std::unique_ptr<SegmentChecker>* out);

@@ -6,6 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "hydra/export.h"
+
 namespace hydra {
 
 enum class StatusCode {
@@ -18,7 +20,7 @@ enum class StatusCode {
   kFailedPrecondition  // the call is not valid in the object's current state
 };
 
-class Status {
+class HYDRA_API Status {
  public:
   Status() = default;  // ok
   Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}
@@ -35,6 +37,6 @@ class Status {
 };
 
 // Name of a status code, e.g. "corrupt".
-const char* StatusCodeName(StatusCode code);
+HYDRA_API const char* StatusCodeName(StatusCode code);
 
 }  // namespace hydra

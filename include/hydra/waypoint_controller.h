@@ -23,12 +23,13 @@
 
 #include <array>
 
+#include "hydra/export.h"
 #include "hydra/pose.h"
 #include "hydra/status.h"
 
 namespace hydra {
 
-struct WaypointControllerParams {
+struct HYDRA_API WaypointControllerParams {
   double max_pos_step = 0.025;    // m per tick
   double max_rot_step = 0.25;     // rad per tick
   double pos_tolerance = 0.0075;  // m
@@ -50,7 +51,7 @@ struct ControllerStep {
   double angle_error = 0.0;     // rad
 };
 
-class WaypointController {
+class HYDRA_API WaypointController {
  public:
   WaypointController() = default;  // RealRobot() parameters
 

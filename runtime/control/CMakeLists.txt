@@ -2,7 +2,7 @@
 # FCL segment checker, scene loading).
 find_package(fcl REQUIRED)  # CMake package, not fcl.pc (which forces -std=c++11)
 
-add_library(hydra_control STATIC
+add_library(hydra_control_objects OBJECT
   control_clock.cc
   convex_hull.cc
   fcl_geometry.cc
@@ -15,4 +15,8 @@ add_library(hydra_control STATIC
   segment_checker.cc
   waypoint_controller.cc
 )
-target_link_libraries(hydra_control PUBLIC hydra_util PRIVATE Eigen3::Eigen fcl)
+target_include_directories(hydra_control_objects PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                                 ${PROJECT_SOURCE_DIR}/runtime)
+target_link_libraries(hydra_control_objects PRIVATE Eigen3::Eigen fcl)
+add_library(hydra_control_internal STATIC)
+target_link_libraries(hydra_control_internal PUBLIC hydra_control_objects hydra_util PRIVATE fcl)

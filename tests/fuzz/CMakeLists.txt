@@ -8,9 +8,9 @@ function(hydra_fuzzer name)
 endfunction()
 
 hydra_fuzzer(json_fuzzer hydra_util)
-hydra_fuzzer(blob_fuzzer hydra_rt)
+hydra_fuzzer(blob_fuzzer hydra_rt_internal)
 hydra_fuzzer(npz_fuzzer hydra_tools)
-hydra_fuzzer(scene_fuzzer hydra_control)
+hydra_fuzzer(scene_fuzzer hydra_control_internal)
 hydra_fuzzer(reference_fuzzer hydra_tools)
 
 # The reference fuzzer checks references against tests/fixtures/tiny.json.

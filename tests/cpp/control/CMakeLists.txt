@@ -1,12 +1,12 @@
-# Tests of hydra_control (test-time execution).
+# Tests of the control library (test-time execution).
 function(hydra_control_test name)
   hydra_test(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE hydra_control Eigen3::Eigen)
+  target_link_libraries(${name} PRIVATE hydra_control_internal Eigen3::Eigen)
 endfunction()
 
 # Reads controller cases on stdin for the Python twin's parity test.
 add_executable(waypoint_controller_cases waypoint_controller_cases.cc)
-target_link_libraries(waypoint_controller_cases PRIVATE hydra_control)
+target_link_libraries(waypoint_controller_cases PRIVATE hydra_control_internal)
 add_test(NAME waypoint_controller_parity
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
           ${PROJECT_SOURCE_DIR}/tests/python/test_waypoint_controller_parity.py)
