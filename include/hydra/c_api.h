@@ -34,11 +34,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#if defined(_WIN32)
-#define HYDRA_C_EXPORT __declspec(dllexport)
-#else
-#define HYDRA_C_EXPORT __attribute__((visibility("default")))
-#endif
+#include "hydra/export.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -59,11 +55,11 @@ typedef enum hydra_status {
 } hydra_status;
 
 /* hydra::StatusCodeName's names ("ok", "invalid argument", "corrupt", ...), "internal". */
-HYDRA_C_EXPORT const char* hydra_status_name(hydra_status status);
+HYDRA_API const char* hydra_status_name(hydra_status status);
 
 /* The message of this thread's last failed call; "" after a success. Valid
  * until this thread's next call that returns a hydra_status. */
-HYDRA_C_EXPORT const char* hydra_last_error(void);
+HYDRA_API const char* hydra_last_error(void);
 
 /* ---- Policy ------------------------------------------------------------ */
 
@@ -77,16 +73,16 @@ typedef struct hydra_policy_options {
 } hydra_policy_options;
 
 /* The defaults (what passing options = NULL to the loaders uses). */
-HYDRA_C_EXPORT void hydra_policy_options_init(hydra_policy_options* options);
+HYDRA_API void hydra_policy_options_init(hydra_policy_options* options);
 
 /* Loads a blob file (mapped), or a blob in memory (copied: `data` may be freed
  * after the call). options may be NULL. */
-HYDRA_C_EXPORT hydra_status hydra_policy_load(const char* path, const hydra_policy_options* options,
-                                              hydra_policy** out);
-HYDRA_C_EXPORT hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
-                                                          const hydra_policy_options* options,
-                                                          hydra_policy** out);
-HYDRA_C_EXPORT void hydra_policy_free(hydra_policy* policy);
+HYDRA_API hydra_status hydra_policy_load(const char* path, const hydra_policy_options* options,
+                                         hydra_policy** out);
+HYDRA_API hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
+                                                     const hydra_policy_options* options,
+                                                     hydra_policy** out);
+HYDRA_API void hydra_policy_free(hydra_policy* policy);
 
 typedef enum hydra_input_kind {
   HYDRA_INPUT_IMAGE = 0,  /* uint8 frame, height x width x 3, at the camera's native size */
@@ -101,10 +97,10 @@ typedef struct hydra_input_info {
 } hydra_input_info;
 
 /* Inputs: cameras first, then low-dim inputs, each in config order. */
-HYDRA_C_EXPORT int hydra_policy_input_count(const hydra_policy* policy);
+HYDRA_API int hydra_policy_input_count(const hydra_policy* policy);
 /* HYDRA_INVALID_ARGUMENT for an index outside [0, input_count). */
-HYDRA_C_EXPORT hydra_status hydra_policy_input(const hydra_policy* policy, int index,
-                                               hydra_input_info* out);
+HYDRA_API hydra_status hydra_policy_input(const hydra_policy* policy, int index,
+                                          hydra_input_info* out);
 
 /* Sets an input for the following steps. The data are not copied: they must
  * stay valid, and may be rewritten in place, until the last step that reads
@@ -112,11 +108,11 @@ HYDRA_C_EXPORT hydra_status hydra_policy_input(const hydra_policy* policy, int i
  * the other kind, is HYDRA_NOT_FOUND naming it and the policy's inputs.
  * row_stride: bytes between rows (0 = width * 3). Sizes and values are
  * checked by hydra_policy_step. */
-HYDRA_C_EXPORT hydra_status hydra_policy_set_image(hydra_policy* policy, const char* name,
-                                                   const uint8_t* data, int height, int width,
-                                                   size_t row_stride);
-HYDRA_C_EXPORT hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name,
-                                                     const float* data, int size);
+HYDRA_API hydra_status hydra_policy_set_image(hydra_policy* policy, const char* name,
+                                              const uint8_t* data, int height, int width,
+                                              size_t row_stride);
+HYDRA_API hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name,
+                                                const float* data, int size);
 
 #define HYDRA_MAX_ACTION_DIM 16
 
@@ -139,12 +135,12 @@ typedef struct hydra_policy_output {
  * wrong frame size, a NaN/Inf value or a non-finite output is an error naming
  * the input, and for input errors the policy's state is left untouched. The
  * LSTM state resets every reset_every ticks, as in training. */
-HYDRA_C_EXPORT hydra_status hydra_policy_step(hydra_policy* policy, hydra_policy_output* out);
+HYDRA_API hydra_status hydra_policy_step(hydra_policy* policy, hydra_policy_output* out);
 
 /* Zeros the LSTM state and the tick counter (start of an episode). */
-HYDRA_C_EXPORT void hydra_policy_reset(hydra_policy* policy);
+HYDRA_API void hydra_policy_reset(hydra_policy* policy);
 /* Steps taken since load or the last reset. */
-HYDRA_C_EXPORT int64_t hydra_policy_tick(const hydra_policy* policy);
+HYDRA_API int64_t hydra_policy_tick(const hydra_policy* policy);
 
 typedef struct hydra_policy_info {
   int action_dim;
@@ -157,13 +153,13 @@ typedef struct hydra_policy_info {
   size_t weight_bytes;
 } hydra_policy_info;
 
-HYDRA_C_EXPORT void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out);
+HYDRA_API void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out);
 
 /* GMM heads: the last step's gmm_modes x action_dim component means (after
  * tanh) and gmm_modes logits; NULL for deterministic heads, and unless the
  * last step succeeded. Valid until the policy's next step, reset or free. */
-HYDRA_C_EXPORT const float* hydra_policy_gmm_means(const hydra_policy* policy);
-HYDRA_C_EXPORT const float* hydra_policy_gmm_logits(const hydra_policy* policy);
+HYDRA_API const float* hydra_policy_gmm_means(const hydra_policy* policy);
+HYDRA_API const float* hydra_policy_gmm_logits(const hydra_policy* policy);
 
 /* ---- Scene and segment checker ------------------------------------------ */
 
@@ -176,17 +172,17 @@ typedef struct hydra_scene hydra_scene;
 
 /* A scene from a JSON file or text (schema in hydra/scene.h); errors name the
  * JSON path of the first problem. */
-HYDRA_C_EXPORT hydra_status hydra_scene_load(const char* path, hydra_scene** out);
-HYDRA_C_EXPORT hydra_status hydra_scene_parse(const char* json, size_t length, hydra_scene** out);
-HYDRA_C_EXPORT void hydra_scene_free(hydra_scene* scene);
+HYDRA_API hydra_status hydra_scene_load(const char* path, hydra_scene** out);
+HYDRA_API hydra_status hydra_scene_parse(const char* json, size_t length, hydra_scene** out);
+HYDRA_API void hydra_scene_free(hydra_scene* scene);
 
 typedef struct hydra_segment_checker hydra_segment_checker;
 
 /* A checker for `scene` (which may be freed afterwards) with the gripper
  * inflated by `margin` metres. */
-HYDRA_C_EXPORT hydra_status hydra_segment_checker_create(const hydra_scene* scene, double margin,
-                                                         hydra_segment_checker** out);
-HYDRA_C_EXPORT void hydra_segment_checker_free(hydra_segment_checker* checker);
+HYDRA_API hydra_status hydra_segment_checker_create(const hydra_scene* scene, double margin,
+                                                    hydra_segment_checker** out);
+HYDRA_API void hydra_segment_checker_free(hydra_segment_checker* checker);
 
 typedef enum hydra_segment_verdict {
   HYDRA_SEGMENT_FREE = 0,
@@ -204,15 +200,14 @@ typedef struct hydra_segment_check {
 } hydra_segment_check;
 
 /* "free", "collision", "starts_in_contact", "outside_workspace". */
-HYDRA_C_EXPORT const char* hydra_segment_verdict_name(hydra_segment_verdict verdict);
+HYDRA_API const char* hydra_segment_verdict_name(hydra_segment_verdict verdict);
 
 /* Whether the gripper may sweep from `from` to `to` (straight line, shortest
  * rotation). HYDRA_INVALID_ARGUMENT for a non-finite pose or non-unit
  * quaternion; HYDRA_UNSUPPORTED when FCL fails (treat the path as unsafe). */
-HYDRA_C_EXPORT hydra_status hydra_segment_checker_check(const hydra_segment_checker* checker,
-                                                        const hydra_pose* from,
-                                                        const hydra_pose* to,
-                                                        hydra_segment_check* out);
+HYDRA_API hydra_status hydra_segment_checker_check(const hydra_segment_checker* checker,
+                                                   const hydra_pose* from, const hydra_pose* to,
+                                                   hydra_segment_check* out);
 
 /* ---- Mode machine ------------------------------------------------------ */
 
@@ -231,8 +226,8 @@ typedef enum hydra_controller_preset {
   HYDRA_CONTROLLER_SIM = 1         /* robosuite at 20 Hz: 0.05 m, 0.5 rad, normalized */
 } hydra_controller_preset;
 
-HYDRA_C_EXPORT void hydra_controller_params_init(hydra_controller_params* params,
-                                                 hydra_controller_preset preset);
+HYDRA_API void hydra_controller_params_init(hydra_controller_params* params,
+                                            hydra_controller_preset preset);
 
 typedef enum hydra_mode_rule_kind {
   HYDRA_MODE_RULE_ARGMAX = 0,    /* sparse unless logit[dense] > logit[sparse] */
@@ -254,16 +249,16 @@ typedef struct hydra_mode_machine_config {
   bool recheck_while_following; /* re-check the path from the current pose each tick */
 } hydra_mode_machine_config;
 
-HYDRA_C_EXPORT void hydra_mode_machine_config_init(hydra_mode_machine_config* config);
+HYDRA_API void hydra_mode_machine_config_init(hydra_mode_machine_config* config);
 
 typedef struct hydra_mode_machine hydra_mode_machine;
 
 /* `checker` may be NULL (no collision or workspace checks); otherwise it must
  * outlive the machine. HYDRA_INVALID_ARGUMENT for bad parameters. */
-HYDRA_C_EXPORT hydra_status hydra_mode_machine_create(const hydra_mode_machine_config* config,
-                                                      const hydra_segment_checker* checker,
-                                                      hydra_mode_machine** out);
-HYDRA_C_EXPORT void hydra_mode_machine_free(hydra_mode_machine* machine);
+HYDRA_API hydra_status hydra_mode_machine_create(const hydra_mode_machine_config* config,
+                                                 const hydra_segment_checker* checker,
+                                                 hydra_mode_machine** out);
+HYDRA_API void hydra_mode_machine_free(hydra_mode_machine* machine);
 
 typedef enum hydra_command_source {
   HYDRA_COMMAND_DENSE = 0,    /* the policy's dense action */
@@ -291,9 +286,9 @@ typedef enum hydra_latch_rejection {
 
 /* "dense", "waypoint", "hold"; the release and rejection names as in
  * hydra/mode_machine.h (e.g. "reached", "collision"). */
-HYDRA_C_EXPORT const char* hydra_command_source_name(hydra_command_source source);
-HYDRA_C_EXPORT const char* hydra_release_reason_name(hydra_release_reason reason);
-HYDRA_C_EXPORT const char* hydra_latch_rejection_name(hydra_latch_rejection rejection);
+HYDRA_API const char* hydra_command_source_name(hydra_command_source source);
+HYDRA_API const char* hydra_release_reason_name(hydra_release_reason reason);
+HYDRA_API const char* hydra_latch_rejection_name(hydra_latch_rejection rejection);
 
 typedef struct hydra_command {
   hydra_command_source source;
@@ -327,13 +322,13 @@ typedef struct hydra_tick_result {
  * or clock returns HYDRA_INVALID_ARGUMENT, releases any waypoint and commands
  * HYDRA_COMMAND_HOLD. (The one exception to "out-parameters only on
  * success".) */
-HYDRA_C_EXPORT hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine,
-                                                    const hydra_policy_output* policy,
-                                                    const hydra_pose* current, double time_s,
-                                                    hydra_tick_result* out);
+HYDRA_API hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine,
+                                               const hydra_policy_output* policy,
+                                               const hydra_pose* current, double time_s,
+                                               hydra_tick_result* out);
 /* Forgets any latched waypoint and the mode rule's history (new episode). */
-HYDRA_C_EXPORT void hydra_mode_machine_reset(hydra_mode_machine* machine);
-HYDRA_C_EXPORT bool hydra_mode_machine_latched(const hydra_mode_machine* machine);
+HYDRA_API void hydra_mode_machine_reset(hydra_mode_machine* machine);
+HYDRA_API bool hydra_mode_machine_latched(const hydra_mode_machine* machine);
 
 #ifdef __cplusplus
 }  // extern "C"
