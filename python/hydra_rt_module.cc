@@ -12,9 +12,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <array>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -123,19 +125,18 @@ struct Output {
   }
 };
 
-// A float32 view of `size` floats owned by the Output behind `self`.
+// A float32 array viewing data owned by the Output behind `self` (kept alive by the view).
 py::object View(const py::object& self, const float* data, std::vector<py::ssize_t> shape) {
   return py::array_t<float>(std::move(shape), data, self);
 }
 
-// Copies a 1-D float array of at most `capacity` values into `dst`; returns its size.
+// Copies a 1-D array of at most N numbers into `dst`; returns how many.
 template <size_t N>
-int CopyFloats(const py::object& obj, const char* what, size_t capacity,
-               std::array<float, N>* dst) {
+int CopyFloats(const py::object& obj, const char* what, std::array<float, N>* dst) {
   auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a || a.ndim() != 1 || static_cast<size_t>(a.shape(0)) > capacity) {
+  if (!a || a.ndim() != 1 || static_cast<size_t>(a.shape(0)) > N) {
     throw py::value_error(std::string(what) + ": expected a 1-D array of at most " +
-                          std::to_string(capacity) + " numbers" +
+                          std::to_string(N) + " numbers" +
                           (a ? ", got shape " + ShapeOf(a) : std::string()));
   }
   std::copy(a.data(), a.data() + a.shape(0), dst->begin());
@@ -145,14 +146,14 @@ int CopyFloats(const py::object& obj, const char* what, size_t capacity,
 Output MakeOutput(const py::object& action, const py::object& mode_logits,
                   const py::object& waypoint) {
   Output out;
-  out.action_dim = CopyFloats(action, "action", hydra::kMaxActionDim, &out.action);
+  out.action_dim = CopyFloats(action, "action", &out.action);
   if (!mode_logits.is_none()) {
     out.has_mode = true;
-    if (CopyFloats(mode_logits, "mode_logits", 2, &out.mode_logits) != 2)
+    if (CopyFloats(mode_logits, "mode_logits", &out.mode_logits) != 2)
       throw py::value_error("mode_logits: expected 2 numbers [sparse, dense]");
   }
   if (!waypoint.is_none()) {
-    out.waypoint_dim = CopyFloats(waypoint, "waypoint", 8, &out.waypoint);
+    out.waypoint_dim = CopyFloats(waypoint, "waypoint", &out.waypoint);
     if (out.waypoint_dim < 7)
       throw py::value_error(
           "waypoint: expected 7 or 8 numbers [x, y, z, qx, qy, qz, qw(, gripper)]");
