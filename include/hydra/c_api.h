@@ -318,10 +318,10 @@ typedef struct hydra_tick_result {
 
 /* One control tick (see hydra/mode_machine.h): `policy` is this tick's policy
  * output, `current` the end-effector pose, `time_s` the control clock (must
- * not decrease). Always fills *out, also on error: a bad policy output, pose
- * or clock returns HYDRA_INVALID_ARGUMENT, releases any waypoint and commands
- * HYDRA_COMMAND_HOLD. (The one exception to "out-parameters only on
- * success".) */
+ * not decrease). Fills *out also on error (unless an argument is NULL): a
+ * bad policy output, pose or clock returns HYDRA_INVALID_ARGUMENT, releases
+ * any waypoint and commands HYDRA_COMMAND_HOLD. (The one exception to
+ * "out-parameters only on success".) */
 HYDRA_API hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine,
                                                const hydra_policy_output* policy,
                                                const hydra_pose* current, double time_s,

@@ -266,6 +266,34 @@ static void test_policy_parity(const char* dir) {
   }
   hydra_policy_free(from_memory);
 
+  /* Options reach the runtime: 2 threads give the same bits, the reference
+   * kernels the same outputs within the parity bound, 0 threads an error. */
+  hydra_policy* other = NULL;
+  options.threads = 2;
+  CHECK_OK(hydra_policy_load(blob, &options, &other));
+  if (other != NULL) {
+    set_inputs(other, &ref, 0);
+    CHECK_OK(hydra_policy_step(other, &out));
+    CHECK(same_output(&out, &first));
+  }
+  hydra_policy_free(other);
+  other = NULL;
+  options.threads = 1;
+  options.reference_kernels = true;
+  CHECK_OK(hydra_policy_load(blob, &options, &other));
+  if (other != NULL) {
+    set_inputs(other, &ref, 0);
+    CHECK_OK(hydra_policy_step(other, &out));
+    CHECK(max_error(out.action, first.action, 7) <= PARITY_TOLERANCE);
+    CHECK(max_error(out.mode_logits, first.mode_logits, 2) <= PARITY_TOLERANCE);
+  }
+  hydra_policy_free(other);
+  other = NULL;
+  options.threads = 0;
+  CHECK_FAILS(hydra_policy_load(blob, &options, &other), HYDRA_INVALID_ARGUMENT,
+              "threads must be in [1, 64], got 0");
+  CHECK(other == NULL);
+
   /* The mode machine on the policy's real outputs: dense ticks pass the
    * action through, sparse ones command the controller, every tick ok. */
   hydra_mode_machine_config config;
