@@ -77,9 +77,11 @@ thread_local std::string last_error;
 // Points into last_error, or at a literal when even copying the message failed.
 thread_local const char* last_error_text = "";
 
-void SetLastError(const char* message) noexcept {
+// Records "function: detail" (just `detail` without a function) as this
+// thread's last error.
+void SetLastError(const char* function, const char* detail) noexcept {
   try {
-    last_error = message;
+    last_error = function == nullptr ? std::string(detail) : std::string(function) + ": " + detail;
     last_error_text = last_error.c_str();
   } catch (...) {
     last_error_text = "out of memory while recording an error";
@@ -92,7 +94,7 @@ hydra_status Finish(const Status& s) noexcept {
     last_error_text = "";
     return HYDRA_OK;
   }
-  SetLastError(s.message().c_str());
+  SetLastError(nullptr, s.message().c_str());
   return static_cast<hydra_status>(s.code());
 }
 
@@ -102,11 +104,11 @@ hydra_status Run(const char* function, Body&& body) noexcept {
   try {
     return Finish(body(function));
   } catch (const std::bad_alloc&) {
-    SetLastError((std::string(function) + ": out of memory").c_str());
+    SetLastError(function, "out of memory");
   } catch (const std::exception& e) {
-    SetLastError((std::string(function) + ": " + e.what()).c_str());
+    SetLastError(function, e.what());
   } catch (...) {
-    SetLastError(function);
+    SetLastError(function, "unknown exception");
   }
   return HYDRA_INTERNAL;
 }

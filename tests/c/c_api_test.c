@@ -367,6 +367,13 @@ static void test_policy_errors(const char* dir) {
               "/nonexistent/m.hblob");
   CHECK(policy == NULL);
   CHECK_FAILS(hydra_policy_load(NULL, NULL, &policy), HYDRA_INVALID_ARGUMENT, "path is NULL");
+#ifndef __SANITIZE_ADDRESS__ /* ASan's operator new aborts instead of throwing */
+  /* A C++ exception (here std::bad_alloc for a 2^62-byte copy) becomes a status. */
+  const unsigned char tiny[16] = {0};
+  CHECK_FAILS(hydra_policy_load_from_memory(tiny, (size_t)1 << 62, NULL, &policy), HYDRA_INTERNAL,
+              "hydra_policy_load_from_memory: out of memory");
+  CHECK(policy == NULL);
+#endif
 
   /* Corrupt bytes from memory: a flipped byte mid-blob, and a blob cut short. */
   char* blob = join(dir, "small_two_camera.hblob");
