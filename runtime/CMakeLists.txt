@@ -42,7 +42,7 @@ set(HYDRA_FAST_KERNELS
   kernels/quantize.cc
 )
 # -Wno-maybe-uninitialized: GCC 12 flags its own AVX-512 intrinsic headers.
-set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi;-Wno-maybe-uninitialized")
+set_source_files_properties(${HYDRA_FAST_KERNELS} PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-Wno-psabi;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 # The direct conv copies border rows of a few floats: inline, not as memmove
 # calls (GCC's flag; the clang fuzz build does without).
 set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTIONS
