@@ -107,7 +107,10 @@ INSTANTIATE_TEST_SUITE_P(
                       ConvCase{{3, 11, 13, 16, 7, 2, 3, 3}, false, true},  // batch of 3
                       ConvCase{{3, 20, 37, 64, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
                       ConvCase{{64, 3, 3, 80, 3, 1, 1, 2}, true, true},    // 18 pixels, 5 blocks
-                      ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false}));    // 1x1 / 2, rows of 20
+                      ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false},      // 1x1 / 2, rows of 20
+                      // Weights over kPassBytes per channel group: kernel rows in passes.
+                      ConvCase{{300, 5, 6, 32, 3, 1, 1, 2}, true, true},
+                      ConvCase{{512, 3, 3, 48, 3, 1, 1}, true, true}));  // layer4-like
 
 TEST(Linear, FastMatchesReference) {
   for (int n : {1, 3, 4, 5, 13}) {

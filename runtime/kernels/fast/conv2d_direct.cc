@@ -7,8 +7,12 @@
 // contiguous weights: one loop per row; a row in the padding reads zeros,
 // and one that crosses the left or right border is copied with its padding
 // taps zeroed first. Either way every output is the same products in the
-// same order. Pixels are taken
-// in chunks so a chunk's inputs stay in cache across the channel blocks.
+// same order. Pixels are taken in chunks so a chunk's inputs stay in cache
+// across the channel blocks, and a channel group's kernel rows in passes of
+// at most kPassBytes of weights, so the weights the chunk's tiles share stay
+// in L2 (a layer4 group's 3 x 3 x 512 taps are 590 KB); between passes the
+// tile's sums wait in the output, as floats, so the order of every sum is
+// the same whatever the passes.
 // Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q, x86 baseline
 // 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
 #include <algorithm>
@@ -20,6 +24,7 @@ namespace hydra::fast {
 namespace {
 
 constexpr int kChunkPixels = 96;
+constexpr size_t kPassBytes = 128 * 1024;
 alignas(64) const float kZeros[kDirectConvMaxRow] = {};
 
 // Kernel row iy of the window starting at column x0 of `image`: k * Cin
@@ -54,9 +59,15 @@ __attribute__((always_inline)) inline void Accumulate(int n, const float* const 
   }
 }
 
+// Kernel rows [ky0, ky1) of a tile: sums start at zero (ky0 == 0) or from
+// the output, and get the epilogue after the last row (ky1 == k).
+struct RowPass {
+  int ky0, ky1;
+};
+
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float* in,
-                                                const float* weight, int p0, int oc0,
+                                                const float* weight, int p0, int oc0, RowPass pass,
                                                 const ConvEpilogue& e, float* out) {
   constexpr int kL = kLanes<V>;
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
@@ -75,8 +86,10 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
     w[v] = weight + static_cast<size_t>(o / kConvBlock) * block_floats + o % kConvBlock;
   }
   V acc[R][NV];
-  for (int r = 0; r < R; ++r)
-    for (int v = 0; v < NV; ++v) acc[r][v] = V{};
+  for (int r = 0; r < R; ++r) {
+    const float* partial = out + static_cast<size_t>(p0 + r) * s.out_channels + oc0;
+    for (int v = 0; v < NV; ++v) acc[r][v] = pass.ky0 == 0 ? V{} : LoadVec<V>(partial + v * kL);
+  }
   const int row = k * cin;  // one kernel row of taps x channels: contiguous in NHWC
   const float* wrow[NV];
   // The tile's pixels in one output row, every window inside the image's
@@ -84,7 +97,7 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
   const bool one_row = p0 / ow == (p0 + R - 1) / ow && x0[0] >= 0 && x0[R - 1] + k <= s.in_width;
   if (one_row) {
     const size_t step = static_cast<size_t>(s.stride) * cin;
-    for (int ky = 0; ky < k; ++ky) {
+    for (int ky = pass.ky0; ky < pass.ky1; ++ky) {
       for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
       const int iy = y0[0] + ky;
       const float* x[R];
@@ -98,17 +111,22 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
     }
   } else {
     alignas(64) float buffer[R][kDirectConvMaxRow];
-    for (int ky = 0; ky < k; ++ky) {
+    for (int ky = pass.ky0; ky < pass.ky1; ++ky) {
       for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
       const float* x[R];
       for (int r = 0; r < R; ++r) x[r] = KernelRow(s, image[r], y0[r] + ky, x0[r], buffer[r]);
       Accumulate<V, R, NV>(row, wrow, x, acc);
     }
   }
+  const bool last = pass.ky1 == k;
   for (int r = 0; r < R; ++r) {
     const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
     for (int v = 0; v < NV; ++v) {
       V y = acc[r][v];
+      if (!last) {
+        StoreVec(out + o + v * kL, y);
+        continue;
+      }
       if (e.bias) y += LoadVec<V>(e.bias + oc0 + v * kL);
       if (e.residual) y += LoadVec<V>(e.residual + o + v * kL);
       if (e.relu) y = y < 0.f ? V{} : y;
@@ -122,12 +140,24 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void Pixels(const ConvShape& s, const float* in,
                                                   const float* weight, int p0, int p1, int oc0,
-                                                  const ConvEpilogue& e, float* out) {
+                                                  RowPass pass, const ConvEpilogue& e, float* out) {
   int p = p0;
-  for (; p + R <= p1; p += R) Tile<V, R, NV>(s, in, weight, p, oc0, e, out);
+  for (; p + R <= p1; p += R) Tile<V, R, NV>(s, in, weight, p, oc0, pass, e, out);
   if constexpr (R > 1) {
-    if (p < p1) Pixels<V, R - 1, NV>(s, in, weight, p, p1, oc0, e, out);
+    if (p < p1) Pixels<V, R - 1, NV>(s, in, weight, p, p1, oc0, pass, e, out);
   }
+}
+
+// Each pass over the kernel rows of one channel group, in order.
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void Passes(const ConvShape& s, const float* in,
+                                                  const float* weight, int p0, int p1, int oc0,
+                                                  const ConvEpilogue& e, float* out) {
+  const size_t row_bytes = sizeof(float) * s.kernel * s.in_channels * NV * kLanes<V>;
+  const int rows = static_cast<int>(std::max<size_t>(1, kPassBytes / row_bytes));
+  for (int ky0 = 0; ky0 < s.kernel; ky0 += rows)
+    Pixels<V, R, NV>(s, in, weight, p0, p1, oc0, RowPass{ky0, std::min(s.kernel, ky0 + rows)}, e,
+                     out);
 }
 
 template <typename V, int R, int NV>
@@ -140,9 +170,9 @@ __attribute__((always_inline)) inline void Body(const ConvShape& s, const float*
   for (int c0 = p0; c0 < p1; c0 += kChunkPixels) {
     const int c1 = std::min(p1, c0 + kChunkPixels);
     int oc = block0 * kConvBlock;
-    for (; oc + kGroup <= oc_end; oc += kGroup) Pixels<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
+    for (; oc + kGroup <= oc_end; oc += kGroup) Passes<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
     if constexpr (kGroup > kConvBlock) {  // one block left of a two-block group
-      if (oc < oc_end) Pixels<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
+      if (oc < oc_end) Passes<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
     }
   }
 }
