@@ -3,7 +3,8 @@
 # (tests/consumer) against each, with find_package(hydra_rt) and with
 # pkg-config, then runs it on a fixture blob:
 #   1. the static libraries of ${HYDRA_BUILD_DIR:-build} (already built; ctest made the fixtures);
-#   2. a BUILD_SHARED_LIBS build, whose libraries must export the public API only.
+#   2. a BUILD_SHARED_LIBS build, whose libraries must export the public API only,
+#      and a C program (tests/consumer/consumer_c.c) on its C API.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
@@ -52,5 +53,10 @@ if [ -n "$leaked" ]; then
 fi
 echo "install_test: libhydra_rt.so exports $(grep -c 'hydra::' <<<"$exported") hydra:: symbols, no internals"
 consume "$work/shared" shared
+# A C program on the C API: with shared libraries the C compiler links it.
+cc -std=c11 tests/consumer/consumer_c.c -o "$work/consumer-c" \
+  $(PKG_CONFIG_PATH="$(dirname "$(find "$work/shared" -name hydra_rt.pc)")" pkg-config --cflags --libs hydra_rt) \
+  -lm -Wl,-rpath,"$(dirname "$lib")"
+"$work/consumer-c" "$blob"
 "$work/shared/bin/hydra-rt" inspect "$blob" >/dev/null
 echo "install_test: ok"

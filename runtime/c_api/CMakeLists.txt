@@ -7,7 +7,8 @@ target_include_directories(hydra_c PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR
 target_link_libraries(hydra_c PRIVATE hydra_rt hydra_control)
 set_target_properties(hydra_c PROPERTIES EXPORT_NAME c CXX_VISIBILITY_PRESET hidden
                                          VISIBILITY_INLINES_HIDDEN ON VERSION ${PROJECT_VERSION}
-                                         SOVERSION ${PROJECT_VERSION_MAJOR})
+                                         SOVERSION ${PROJECT_VERSION_MAJOR}
+                                         INSTALL_RPATH "$ORIGIN")  # finds libhydra_rt beside it
 install(TARGETS hydra_c EXPORT hydra_rtTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
