@@ -79,11 +79,14 @@ add_executable(hydra-rt
   tools/inspect_command.cc
 )
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(hydra-rt PRIVATE HYDRA_RT_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(control)
-# `hydra-rt segment` is a library of its own so its tests can call it directly.
-add_library(hydra_segment_command STATIC tools/segment_command.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_control)
+# `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
+# their own so tests can call them directly.
+find_package(CLI11 CONFIG REQUIRED)
+add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc tools/event_json.cc)
+target_link_libraries(hydra_segment_command PUBLIC hydra_control CLI11::CLI11)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)
 target_link_libraries(hydra_control_bench PUBLIC hydra_control PRIVATE Eigen3::Eigen)

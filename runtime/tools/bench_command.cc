@@ -3,12 +3,12 @@
 // hydra-rt bench --peak [--json]   fp32 FMA / direct conv / int8 GEMM throughput
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
-// costs (bench/control_bench.h).
+// costs (tools/control_bench.h). --json prints one JSON document: the model's
+// figures with its per-tick samples and, with --control, a "control" member.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +16,7 @@
 #include "kernels/fast/cpu_features.h"
 #include "kernels/fast/fma_peak.h"
 #include "kernels/kernels.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
 #include "tools/control_bench.h"
 #include "tools/proc_status.h"
@@ -39,29 +40,21 @@ Summary Summarize(std::vector<double> s) {
 // would also count the parent that forked us before exec.
 long PeakRssKiB() { return ProcStatusKiB("VmHWM"); }
 
-bool ParseInt(const char* s, int lo, int* out) {
-  char* end = nullptr;
-  const long v = std::strtol(s, &end, 10);
-  if (*end != '\0' || v < lo || v > 1000000) return false;
-  *out = static_cast<int>(v);
-  return true;
-}
-
-int ControlBench(bool json) {
+// The control benchmark's figures as a JSON object, or printed as text.
+Status RunControl(bool json, std::string* json_object) {
   bench::ControlBenchResult r;
   const Status s = bench::RunControlBench(bench::ControlBenchOptions{}, &r);
-  if (!s.ok()) {
-    std::fprintf(stderr, "bench: control: %s\n", s.message().c_str());
-    return 2;
-  }
+  if (!s.ok()) return s;
   if (json) {
-    std::printf(
-        "{\"control\": {\"boxes\": %d, \"check_us\": {\"mean\": %.2f, \"median\": %.2f, "
-        "\"p99\": %.2f}, \"tick_us\": {\"mean\": %.2f, \"p99\": %.2f, "
-        "\"mean_no_checker\": %.3f}}}\n",
-        r.boxes, r.check_us_mean, r.check_us_median, r.check_us_p99, r.tick_us_mean, r.tick_us_p99,
-        r.tick_us_mean_no_checker);
-    return 0;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "{\"boxes\": %d, \"check_us\": {\"mean\": %.2f, \"median\": %.2f, "
+                  "\"p99\": %.2f}, \"tick_us\": {\"mean\": %.2f, \"p99\": %.2f, "
+                  "\"mean_no_checker\": %.3f}}",
+                  r.boxes, r.check_us_mean, r.check_us_median, r.check_us_p99, r.tick_us_mean,
+                  r.tick_us_p99, r.tick_us_mean_no_checker);
+    *json_object = buf;
+    return s;
   }
   std::printf(
       "control: segment check in a %d-box scene (%d gripper parts, margin %.3f m): "
@@ -72,7 +65,7 @@ int ControlBench(bool json) {
       "control: mode machine tick: mean %.2f us, p99 %.2f us with the checker "
       "(%.0f%% following); %.3f us without\n",
       r.tick_us_mean, r.tick_us_p99, 100 * r.tick_following_fraction, r.tick_us_mean_no_checker);
-  return 0;
+  return s;
 }
 
 // Best-of-N throughput on one thread: fp32 multiply-add chains (the
@@ -119,52 +112,37 @@ int KernelPeaks(bool json) {
   return 0;
 }
 
-}  // namespace
-
-int BenchCommand(int argc, char** argv) {
+struct BenchArgs {
   std::string model, reference;
   int ticks = 200, warmup = 20;
   PolicyOptions options;
   bool json = false, control = false, peak = false;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) {
-      reference = argv[++i];
-    } else if (!std::strcmp(argv[i], "--ticks") && i + 1 < argc) {
-      if (!ParseInt(argv[++i], 1, &ticks)) {
-        std::fprintf(stderr, "bench: --ticks needs an integer >= 1\n");
-        return 2;
-      }
-    } else if (!std::strcmp(argv[i], "--warmup") && i + 1 < argc) {
-      if (!ParseInt(argv[++i], 0, &warmup)) {
-        std::fprintf(stderr, "bench: --warmup needs an integer >= 0\n");
-        return 2;
-      }
-    } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
-      if (!ParseInt(argv[++i], 1, &options.threads)) {
-        std::fprintf(stderr, "bench: --threads needs an integer >= 1\n");
-        return 2;
-      }
-    } else if (!std::strcmp(argv[i], "--json")) {
-      json = true;
-    } else if (!std::strcmp(argv[i], "--control")) {
-      control = true;
-    } else if (!std::strcmp(argv[i], "--peak")) {
-      peak = true;
-    } else if (argv[i][0] != '-' && model.empty()) {
-      model = argv[i];
-    } else {
-      std::fprintf(stderr, "bench: unexpected argument %s\n", argv[i]);
-      return 2;
-    }
-  }
-  if (peak) return KernelPeaks(json);
-  if (model.empty() && !control) {
-    std::fprintf(
-        stderr,
-        "usage: hydra-rt bench [MODEL] [--reference REF] [--ticks N] [--control] [--json]\n");
+};
+
+int ControlFailed(const Status& s) {
+  std::fprintf(stderr, "bench: control: %s\n", s.message().c_str());
+  return 2;
+}
+
+int BenchControlOnly(bool json) {
+  std::string control_json;
+  const Status s = RunControl(json, &control_json);
+  if (!s.ok()) return ControlFailed(s);
+  if (json) std::printf("{\"control\": %s}\n", control_json.c_str());
+  return 0;
+}
+
+int Bench(const BenchArgs& args) {
+  if (args.peak) return KernelPeaks(args.json);
+  if (args.model.empty() && !args.control) {
+    std::fprintf(stderr, "bench: give a MODEL, --control or --peak (see hydra-rt bench --help)\n");
     return 2;
   }
-  if (model.empty()) return ControlBench(json);
+  if (args.model.empty()) return BenchControlOnly(args.json);
+  const std::string& model = args.model;
+  const PolicyOptions& options = args.options;
+  const int ticks = args.ticks, warmup = args.warmup;
+  const bool json = args.json;
   std::unique_ptr<Policy> policy;
   Status s = Policy::Load(model, options, &policy);
   if (!s.ok()) {
@@ -172,8 +150,8 @@ int BenchCommand(int argc, char** argv) {
     return 2;
   }
   std::unique_ptr<ReferenceInputs> inputs;
-  if (!reference.empty()) {
-    s = ReferenceInputs::Open(reference, policy->config(), &inputs);
+  if (!args.reference.empty()) {
+    s = ReferenceInputs::Open(args.reference, policy->config(), &inputs);
     if (!s.ok()) {
       std::fprintf(stderr, "bench: %s\n", s.message().c_str());
       return 2;
@@ -203,6 +181,11 @@ int BenchCommand(int argc, char** argv) {
   const Summary tick = Summarize(tick_s);
   const long rss = PeakRssKiB();
   if (json) {
+    std::string control_json;
+    if (args.control) {
+      s = RunControl(json, &control_json);
+      if (!s.ok()) return ControlFailed(s);
+    }
     std::printf(
         "{\"model\": \"%s\", \"cpu\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": "
         "%zu, "
@@ -216,8 +199,12 @@ int BenchCommand(int argc, char** argv) {
       std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
                   stages[k].c_str(), st.median_ms, st.p99_ms, st.max_ms);
     }
-    std::printf("}}\n");
-    return control ? ControlBench(json) : 0;
+    std::printf("}, \"tick_ms_samples\": [");
+    for (int t = 0; t < ticks; ++t) std::printf("%s%.4f", t ? ", " : "", 1e3 * tick_s[t]);
+    std::printf("]");
+    if (args.control) std::printf(", \"control\": %s", control_json.c_str());
+    std::printf("}\n");
+    return 0;
   }
   std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels (%s)\n",
               model.c_str(), ticks, warmup, options.threads, fast::Cpu().name);
@@ -230,7 +217,37 @@ int BenchCommand(int argc, char** argv) {
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
   std::printf("weight bytes %zu, arena bytes %zu, peak RSS %.1f MiB\n", policy->weight_bytes(),
               policy->arena_bytes(), rss / 1024.0);
-  return control ? ControlBench(json) : 0;
+  return args.control ? BenchControlOnly(json) : 0;
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App* app, int* exit_code) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app->add_subcommand(
+      "bench", "per-stage and per-tick latency, bytes and peak RSS; control and kernel costs");
+  cmd->add_option("MODEL", args->model, "policy blob (.hblob); optional with --control or --peak");
+  cmd->add_option("--reference", args->reference,
+                  "replay this reference's inputs (default: 16 seeded random ticks)");
+  cmd->add_option("--ticks", args->ticks, "timed ticks")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--warmup", args->warmup, "untimed ticks first")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
+  cmd->add_option("--threads", args->options.threads, "worker threads of the policy")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_flag("--control", args->control,
+                "also time segment checks in a 50-box scene and mode-machine ticks");
+  cmd->add_flag("--peak", args->peak,
+                "only the 1-thread kernel peaks: fp32 FMA, direct conv, int8 GEMM");
+  cmd->add_flag("--json", args->json,
+                "print one JSON document (with the per-tick samples, tick_ms_samples)");
+  cmd->footer(
+      "HYDRA_CPU=baseline|avx2|avx512|avx512vnni|dotprod caps the kernels' instruction set.\n"
+      "Exit codes: 0 success, 2 bad input or usage.");
+  cmd->callback([args, exit_code] { *exit_code = Bench(*args); });
 }
 
 }  // namespace hydra::tools

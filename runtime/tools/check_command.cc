@@ -5,48 +5,29 @@
 // accuracy table when it has one. The tolerance defaults to the documented
 // bound of the blob's loosest weight precision (DefaultTolerance).
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
+#include <memory>
 #include <string>
 
 #include "hydra/policy.h"
 #include "tools/accuracy_table.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
 #include "tools/parity.h"
 
 namespace hydra::tools {
 
-int CheckCommand(int argc, char** argv) {
+namespace {
+
+struct CheckArgs {
   std::string model, reference;
   double atol = -1;  // unset: from the blob
   PolicyOptions options;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--atol") && i + 1 < argc) {
-      char* end = nullptr;
-      atol = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(atol >= 0)) {
-        std::fprintf(stderr, "check: --atol needs a non-negative number\n");
-        return 2;
-      }
-    } else if (!std::strcmp(argv[i], "--reference-kernels")) {
-      options.reference_kernels = true;
-    } else if (argv[i][0] == '-') {
-      std::fprintf(stderr, "check: unknown option %s\n", argv[i]);
-      return 2;
-    } else if (model.empty()) {
-      model = argv[i];
-    } else if (reference.empty()) {
-      reference = argv[i];
-    } else {
-      std::fprintf(stderr, "check: too many arguments\n");
-      return 2;
-    }
-  }
-  if (reference.empty()) {
-    std::fprintf(stderr,
-                 "usage: hydra-rt check MODEL REFERENCE [--atol X] [--reference-kernels]\n");
-    return 2;
-  }
+};
+
+int Check(const CheckArgs& args) {
+  const std::string& model = args.model;
+  const PolicyOptions& options = args.options;
+  double atol = args.atol;
   std::unique_ptr<Policy> policy;
   Status s = Policy::Load(model, options, &policy);
   if (!s.ok()) {
@@ -70,7 +51,7 @@ int CheckCommand(int argc, char** argv) {
         "the documented bound of the blob's loosest precision, " + precision + "; --atol overrides";
   }
   std::unique_ptr<ReferenceInputs> ref;
-  s = ReferenceInputs::Open(reference, policy->config(), &ref);
+  s = ReferenceInputs::Open(args.reference, policy->config(), &ref);
   if (!s.ok()) {
     std::fprintf(stderr, "check: %s\n", s.message().c_str());
     return 2;
@@ -86,6 +67,27 @@ int CheckCommand(int argc, char** argv) {
               tolerance_source.c_str(), FormatParityTable(report).c_str());
   if (has_table) std::printf("%s", table.Format().c_str());
   return report.passed() ? 0 : 1;
+}
+
+}  // namespace
+
+void AddCheckCommand(CLI::App* app, int* exit_code) {
+  auto args = std::make_shared<CheckArgs>();
+  CLI::App* cmd = app->add_subcommand("check", "replay a reference, report parity");
+  cmd->add_option("MODEL", args->model, "policy blob (.hblob)")->required();
+  cmd->add_option("REFERENCE", args->reference, "reference (.href) exported with the blob")
+      ->required();
+  cmd->add_option("--atol", args->atol,
+                  "max abs error per output (default: the documented bound of the blob's "
+                  "loosest weight precision: int8 5e-2, f16 1e-3, f32 1e-4)")
+      ->check(FiniteNumber(0.0));
+  cmd->add_flag("--reference-kernels", args->options.reference_kernels,
+                "run the plain-loop reference kernels instead of the fast ones");
+  cmd->footer(
+      "Exit codes: 0 every output within the tolerance and every mode decision agrees, 1 a "
+      "mismatch, 2 bad input or usage (a reference that disagrees with its metadata or the "
+      "policy is bad input).");
+  cmd->callback([args, exit_code] { *exit_code = Check(*args); });
 }
 
 }  // namespace hydra::tools

@@ -1,13 +1,19 @@
-// Subcommands of the hydra-rt tool. Each returns the process exit code:
-// 0 success, 1 a check failed (e.g. parity mismatch), 2 bad input or usage.
+// Subcommands of the hydra-rt tool. Each Add*Command registers one on `app`
+// (CLI11); when it is the subcommand given, its callback runs it and stores
+// the process exit code in *exit_code: 0 success, 1 a check failed (e.g.
+// parity mismatch), 2 bad input or usage. Each one's --help says which it uses.
 #pragma once
+
+namespace CLI {
+class App;
+}
 
 namespace hydra::tools {
 
-int CheckCommand(int argc, char** argv);
-int RunCommand(int argc, char** argv);
-int InspectCommand(int argc, char** argv);
-int BenchCommand(int argc, char** argv);
-int SegmentCommand(int argc, char** argv);
+void AddCheckCommand(CLI::App* app, int* exit_code);
+void AddRunCommand(CLI::App* app, int* exit_code);
+void AddInspectCommand(CLI::App* app, int* exit_code);
+void AddBenchCommand(CLI::App* app, int* exit_code);
+void AddSegmentCommand(CLI::App* app, int* exit_code);
 
 }  // namespace hydra::tools

@@ -4,11 +4,13 @@
 // and bytes, the bytes per dtype, and the accuracy table when it has one.
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "hydra/blob.h"
 #include "hydra/model_config.h"
 #include "tools/accuracy_table.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
 
 namespace hydra::tools {
@@ -45,14 +47,7 @@ std::string ConfigSummary(const ModelConfig& c) {
   return s + "\n";
 }
 
-}  // namespace
-
-int InspectCommand(int argc, char** argv) {
-  if (argc != 2 || argv[1][0] == '-') {
-    std::fprintf(stderr, "usage: hydra-rt inspect MODEL\n");
-    return 2;
-  }
-  const std::string model = argv[1];
+int Inspect(const std::string& model) {
   std::unique_ptr<Blob> blob;
   Status s = Blob::Open(model, &blob);
   ModelConfig config;
@@ -83,6 +78,17 @@ int InspectCommand(int argc, char** argv) {
   std::printf("\n%s", has_table ? table.Format().c_str()
                                 : "no accuracy table (export with --dtype auto to measure one)\n");
   return 0;
+}
+
+}  // namespace
+
+void AddInspectCommand(CLI::App* app, int* exit_code) {
+  auto model = std::make_shared<std::string>();
+  CLI::App* cmd = app->add_subcommand(
+      "inspect", "config, tensors (dtype, shape, bytes) and the accuracy table of a blob");
+  cmd->add_option("MODEL", *model, "policy blob (.hblob)")->required();
+  cmd->footer("Exit codes: 0 success, 2 bad input or usage (a blob that does not load).");
+  cmd->callback([model, exit_code] { *exit_code = Inspect(*model); });
 }
 
 }  // namespace hydra::tools

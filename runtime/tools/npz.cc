@@ -146,14 +146,15 @@ std::string NpyArray::Describe() const {
   return s + "]";
 }
 
-Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out) {
+Status ReadNpz(const std::string& path, const std::string& prefix,
+               std::map<std::string, NpyArray>* out) {
   std::vector<uint8_t> file;
   const Status s = ReadRegularFile(path, std::numeric_limits<uint64_t>::max(), &file);
-  return s.ok() ? ParseNpz(path, file, out) : s;
+  return s.ok() ? ParseNpz(path, file, prefix, out) : s;
 }
 
 Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
-                std::map<std::string, NpyArray>* out) {
+                const std::string& prefix, std::map<std::string, NpyArray>* out) {
   Status s;
   const Bytes z{file};
   if (file.size() < 22) return Corrupt(path, "too short");
@@ -179,6 +180,13 @@ Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
     const uint64_t comment_len = z.Le(at + 32, 2);
     if (!z.Has(at + 46, name_len + extra_len)) return Corrupt(path, "central directory");
     const std::string name(reinterpret_cast<const char*>(&file[at + 46]), name_len);
+    const uint64_t next = at + 46 + name_len + extra_len + comment_len;
+    std::string key = name;
+    if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
+    if (key.compare(0, prefix.size(), prefix) != 0) {
+      at = next;
+      continue;
+    }
     // zip64 extra field: 8-byte sizes/offset for the fields saturated above.
     const uint64_t extra_end = at + 46 + name_len + extra_len;
     for (uint64_t x = at + 46 + name_len; x + 4 <= extra_end;) {
@@ -205,11 +213,9 @@ Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
     if (!z.Has(local, 30) || z.Le(local, 4) != kLocalSig) return Corrupt(path, "local header");
     const uint64_t data = local + 30 + z.Le(local + 26, 2) + z.Le(local + 28, 2);
     if (csize != usize || !z.Has(data, csize)) return Corrupt(path, "entry '" + name + "' size");
-    std::string key = name;
-    if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
     s = ParseNpy(path + ": '" + key + "'", &file[data], csize, &(*out)[key]);
     if (!s.ok()) return s;
-    at += 46 + name_len + extra_len + comment_len;
+    at = next;
   }
   return Status::Ok();
 }

@@ -22,11 +22,13 @@ struct NpyArray {
   std::string Describe() const;  // e.g. "u1 [13, 84, 84, 3]"
 };
 
-// Every array of an .npz, by key (the entry name without ".npy").
-Status ReadNpz(const std::string& path, std::map<std::string, NpyArray>* out);
+// Every array of an .npz whose key (the entry name without ".npy") starts
+// with `prefix`, by key; other entries are skipped unread.
+Status ReadNpz(const std::string& path, const std::string& prefix,
+               std::map<std::string, NpyArray>* out);
 // The same for the bytes of an .npz; `path` only names it in errors.
 Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
-                std::map<std::string, NpyArray>* out);
+                const std::string& prefix, std::map<std::string, NpyArray>* out);
 
 struct NpzEntry {
   std::string key;

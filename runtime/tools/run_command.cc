@@ -1,19 +1,35 @@
-// hydra-rt run MODEL --observations OBS.npz --out OUT.npz [--reference-kernels]
+// hydra-rt run MODEL --observations OBS.npz [--out OUT.npz] [--events EVENTS.jsonl
+//              [--scene SCENE.json] [--margin M] [--tick-seconds S] [--timeout S]]
+//              [--reference-kernels]
 //
 // Steps the policy over every tick of a recorded episode (obs/<input> arrays:
 // uint8 [T, H, W, 3] frames at native size, float [T, dim] low-dim) and writes
 // per-tick outputs: action [T, A], mode_logits [T, 2] and waypoint [T, 7|8]
 // (unnormalized) when the policy has those heads, gmm_means [T, K, A] and
 // gmm_logits [T, K] for GMM heads. The LSTM state resets every reset_every
-// ticks, as in training.
+// ticks, as in training. Keys outside obs/ are ignored.
+//
+// --events replays the episode open loop: each tick's output goes through a
+// ModeMachine (with a SegmentChecker on --scene) whose current pose is that
+// tick's recorded end-effector pose (the policy's ee_position/ee_orientation
+// or robot0_eef_pos/robot0_eef_quat inputs), and one JSON line per tick
+// (tools/event_json.h) is written.
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "hydra/control_clock.h"
+#include "hydra/mode_machine.h"
 #include "hydra/policy.h"
+#include "hydra/scene.h"
+#include "hydra/segment_checker.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
+#include "tools/event_json.h"
 #include "tools/npz.h"
 
 namespace hydra::tools {
@@ -81,44 +97,113 @@ std::string GatherInputs(const ModelConfig& c, const std::map<std::string, NpyAr
   return problems;
 }
 
-}  // namespace
+// The end-effector pose inputs a policy may name (position [3], quaternion
+// xyzw [4]): the HYDRA authors' and robomimic's.
+constexpr std::pair<const char*, const char*> kPoseInputs[] = {
+    {"ee_position", "ee_orientation"}, {"robot0_eef_pos", "robot0_eef_quat"}};
 
-int RunCommand(int argc, char** argv) {
-  std::string model, observations, out_path;
-  PolicyOptions options;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--observations") && i + 1 < argc) {
-      observations = argv[++i];
-    } else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) {
-      out_path = argv[++i];
-    } else if (!std::strcmp(argv[i], "--reference-kernels")) {
-      options.reference_kernels = true;
-    } else if (argv[i][0] != '-' && model.empty()) {
-      model = argv[i];
-    } else {
-      std::fprintf(stderr, "run: unexpected argument %s\n", argv[i]);
-      return 2;
+// Indices into config.low_dim of the pose inputs, or an error naming what is missing.
+Status FindPoseInputs(const ModelConfig& c, int* position, int* orientation) {
+  for (const auto& [pos, quat] : kPoseInputs) {
+    *position = *orientation = -1;
+    for (size_t i = 0; i < c.low_dim.size(); ++i) {
+      if (c.low_dim[i].name == pos && c.low_dim[i].dim == 3) *position = static_cast<int>(i);
+      if (c.low_dim[i].name == quat && c.low_dim[i].dim == 4) *orientation = static_cast<int>(i);
     }
+    if (*position >= 0 && *orientation >= 0) return Status::Ok();
   }
-  if (model.empty() || observations.empty() || out_path.empty()) {
-    std::fprintf(stderr,
-                 "usage: hydra-rt run MODEL --observations OBS.npz --out OUT.npz "
-                 "[--reference-kernels]\n");
-    return 2;
+  std::string names;
+  for (const auto& [pos, quat] : kPoseInputs)
+    names += std::string(names.empty() ? "" : " or ") + pos + "[3] + " + quat + "[4]";
+  return Status(
+      StatusCode::kInvalidArgument,
+      "--events needs the end-effector pose, but the policy has no pose inputs (" + names + ")");
+}
+
+struct RunArgs {
+  std::string model, observations, out, scene, events;
+  double margin = 0.0, tick_seconds = 0.1, timeout_seconds = 5.0;
+  PolicyOptions options;
+};
+
+// Drives the mode machine (with the scene's checker when there is one) and
+// writes one event line per tick to a file.
+class EventLog {
+ public:
+  Status Open(const RunArgs& args, const ModelConfig& c) {
+    Status s = FindPoseInputs(c, &position_, &orientation_);
+    if (!s.ok()) return s;
+    if (!args.scene.empty()) {
+      Scene scene;
+      s = LoadSceneFile(args.scene, &scene);
+      if (s.ok()) s = SegmentChecker::Create(scene, SegmentCheckerOptions{args.margin}, &checker_);
+      if (!s.ok()) return s;
+    }
+    ModeMachineConfig config;
+    config.timeout_s = args.timeout_seconds;
+    s = ModeMachine::Create(config, &clock_, checker_.get(), &machine_);
+    if (!s.ok()) return s;
+    file_.reset(std::fopen(args.events.c_str(), "w"));
+    if (!file_) return Status(StatusCode::kIoError, "cannot write " + args.events);
+    path_ = args.events;
+    tick_seconds_ = args.tick_seconds;
+    return s;
   }
+
+  bool enabled() const { return file_ != nullptr; }
+
+  Status Tick(int tick, const Observation& obs, const PolicyOutput& out) {
+    Pose eef;
+    for (int i = 0; i < 3; ++i) eef.position[i] = obs.low_dim[position_][i];
+    for (int i = 0; i < 4; ++i) eef.quat_xyzw[i] = obs.low_dim[orientation_][i];
+    TickResult r;
+    const Status s = machine_->Tick(out, eef, &r);
+    if (!s.ok()) return s;
+    clock_.Advance(tick_seconds_);
+    if (std::fprintf(file_.get(), "%s\n", TickEventJson(tick, eef, r).c_str()) < 0)
+      return Status(StatusCode::kIoError, "cannot write " + path_);
+    return s;
+  }
+
+  Status Close() {
+    return std::fclose(file_.release()) == 0
+               ? Status::Ok()
+               : Status(StatusCode::kIoError, "cannot write " + path_);
+  }
+
+ private:
+  struct FileCloser {
+    void operator()(FILE* f) const { std::fclose(f); }
+  };
+  int position_ = -1, orientation_ = -1;
+  std::unique_ptr<SegmentChecker> checker_;
+  ManualClock clock_;
+  std::unique_ptr<ModeMachine> machine_;
+  std::unique_ptr<FILE, FileCloser> file_;
+  std::string path_;
+  double tick_seconds_ = 0.1;
+};
+
+int Fail(const char* what, const Status& s) {
+  std::fprintf(stderr, "run: %s%s\n", what, s.message().c_str());
+  return 2;
+}
+
+int Run(const RunArgs& args) {
+  const std::string& model = args.model;
+  const std::string& observations = args.observations;
   std::unique_ptr<Policy> policy;
-  Status s = Policy::Load(model, options, &policy);
-  if (!s.ok()) {
-    std::fprintf(stderr, "run: %s\n", s.message().c_str());
-    return 2;
+  Status s = Policy::Load(model, args.options, &policy);
+  if (!s.ok()) return Fail("", s);
+  const ModelConfig& c = policy->config();
+  EventLog events;
+  if (!args.events.empty()) {
+    s = events.Open(args, c);
+    if (!s.ok()) return Fail("", s);
   }
   std::map<std::string, NpyArray> npz;
-  s = ReadNpz(observations, &npz);
-  if (!s.ok()) {
-    std::fprintf(stderr, "run: %s\n", s.message().c_str());
-    return 2;
-  }
-  const ModelConfig& c = policy->config();
+  s = ReadNpz(observations, "obs/", &npz);
+  if (!s.ok()) return Fail("", s);
   Inputs in;
   const std::string problems = GatherInputs(c, npz, &in);
   if (!problems.empty()) {
@@ -143,10 +228,8 @@ int RunCommand(int argc, char** argv) {
       obs.low_dim_size[i] = c.low_dim[i].dim;
     }
     s = policy->Step(obs, &out);
-    if (!s.ok()) {
-      std::fprintf(stderr, "run: tick %zu: %s\n", t, s.message().c_str());
-      return 2;
-    }
+    if (s.ok() && events.enabled()) s = events.Tick(static_cast<int>(t), obs, out);
+    if (!s.ok()) return Fail(("tick " + std::to_string(t) + ": ").c_str(), s);
     action.insert(action.end(), out.action.begin(), out.action.begin() + A);
     if (c.has_mode_head)
       mode_logits.insert(mode_logits.end(), out.mode_logits.begin(), out.mode_logits.end());
@@ -160,6 +243,13 @@ int RunCommand(int argc, char** argv) {
       gmm_logits.insert(gmm_logits.end(), policy->gmm_logits(), policy->gmm_logits() + K);
     }
   }
+  if (events.enabled()) {
+    s = events.Close();
+    if (!s.ok()) return Fail("", s);
+    std::printf("wrote %s: %d tick events%s\n", args.events.c_str(), in.ticks,
+                args.scene.empty() ? " (no scene: no segment checks)" : "");
+  }
+  if (args.out.empty()) return 0;
   const int64_t t64 = in.ticks;
   std::vector<NpzEntry> entries = {{"action", {t64, c.action_dim}, &action}};
   if (c.has_mode_head) entries.push_back({"mode_logits", {t64, 2}, &mode_logits});
@@ -168,16 +258,57 @@ int RunCommand(int argc, char** argv) {
     entries.push_back({"gmm_means", {t64, c.gmm_modes, c.action_dim}, &gmm_means});
     entries.push_back({"gmm_logits", {t64, c.gmm_modes}, &gmm_logits});
   }
-  s = WriteNpz(out_path, entries);
-  if (!s.ok()) {
-    std::fprintf(stderr, "run: %s\n", s.message().c_str());
-    return 2;
-  }
+  s = WriteNpz(args.out, entries);
+  if (!s.ok()) return Fail("", s);
   std::string names;
   for (const NpzEntry& e : entries) names += (names.empty() ? "" : ", ") + e.key;
-  std::printf("wrote %s: %d ticks (%s), hidden state reset every %d ticks\n", out_path.c_str(),
+  std::printf("wrote %s: %d ticks (%s), hidden state reset every %d ticks\n", args.out.c_str(),
               in.ticks, names.c_str(), c.reset_every);
   return 0;
+}
+
+}  // namespace
+
+void AddRunCommand(CLI::App* app, int* exit_code) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app->add_subcommand(
+      "run", "per-tick outputs of a recorded episode; with --events, its mode-machine replay");
+  cmd->add_option("MODEL", args->model, "policy blob (.hblob)")->required();
+  cmd->add_option("--observations", args->observations,
+                  "episode .npz (np.savez) of obs/<input> arrays [T, ...]; other keys are ignored")
+      ->required();
+  CLI::Option* out = cmd->add_option("--out", args->out,
+                                     "write action, mode_logits, waypoint (and GMM) [T, ...] here");
+  CLI::Option* events = cmd->add_option(
+      "--events", args->events,
+      "replay the outputs through the mode machine, current pose from the episode's "
+      "end-effector inputs; write one JSON event per tick (JSON lines) here");
+  cmd->add_option("--scene", args->scene, "scene JSON: check waypoint segments against it")
+      ->needs(events);
+  cmd->add_option("--margin", args->margin, "segment checker safety margin (m)")
+      ->capture_default_str()
+      ->check(FiniteNumber(0.0))
+      ->needs(events);
+  cmd->add_option("--tick-seconds", args->tick_seconds, "control clock seconds per tick")
+      ->capture_default_str()
+      ->check(FiniteNumber(1e-6))
+      ->needs(events);
+  cmd->add_option("--timeout", args->timeout_seconds,
+                  "release a latched waypoint after this many control seconds")
+      ->capture_default_str()
+      ->check(FiniteNumber(1e-6))
+      ->needs(events);
+  cmd->add_flag("--reference-kernels", args->options.reference_kernels,
+                "run the plain-loop reference kernels instead of the fast ones");
+  cmd->callback([args, exit_code, out, events] {
+    if (out->count() + events->count() == 0) throw CLI::RequiredError("--out or --events");
+    *exit_code = Run(*args);
+  });
+  cmd->footer(
+      "Event lines: tick, policy_mode, executed, latched, latched_now, shortened, waypoint, "
+      "release, rejection {reason, verdict, obstacle, time_of_contact}, detail, segment_ticks, "
+      "segment_seconds, command, eef (see tools/event_json.h).\n"
+      "Exit codes: 0 success, 2 bad input or usage (every missing or mis-shaped array is named).");
 }
 
 }  // namespace hydra::tools

@@ -6,119 +6,48 @@
 // outside_workspace); time_of_contact is the first violation's fraction of
 // the segment, 1 and a null obstacle when free. Exit 0 when the check ran,
 // 2 on bad input (message on stderr), 1 when FCL could not check.
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <memory>
-#include <optional>
 #include <string>
-#include <string_view>
+#include <vector>
 
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
+#include "tools/event_json.h"
 
 namespace hydra::tools {
 namespace {
 
-constexpr char kUsage[] =
-    "usage: hydra-rt segment SCENE.json --from x y z qx qy qz qw --to x y z qx qy qz qw "
-    "[--margin M]\n";
+struct SegmentArgs {
+  std::string scene;
+  std::vector<double> from, to;
+  double margin = 0.0;
+};
 
 int BadInput(const std::string& message) {
-  std::fprintf(stderr, "hydra-rt segment: %s\n%s", message.c_str(), kUsage);
+  std::fprintf(stderr, "hydra-rt segment: %s\n", message.c_str());
   return 2;
 }
 
-bool ParseNumber(const char* text, double* out) {
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || errno == ERANGE || !std::isfinite(v)) return false;
-  *out = v;
-  return true;
-}
-
-// The 7 numbers after argv[*i] (the flag) as a pose; *i ends on the last one.
-bool ParsePose(int argc, char** argv, int* i, Pose* pose, std::string* error) {
-  const char* flag = argv[*i];
-  double v[7];
-  for (int k = 0; k < 7; ++k) {
-    if (*i + 1 >= argc) {
-      *error = std::string(flag) + " needs 7 numbers: x y z qx qy qz qw";
-      return false;
-    }
-    const char* text = argv[++*i];
-    if (!ParseNumber(text, &v[k])) {
-      *error = std::string(flag) + ": '" + text + "' is not a finite number";
-      return false;
-    }
-  }
-  *pose = Pose{{v[0], v[1], v[2]}, {v[3], v[4], v[5], v[6]}};
-  const Status s = ValidatePose(*pose, flag);
-  if (!s.ok()) *error = s.message();
-  return s.ok();
-}
-
-std::string JsonString(std::string_view s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\u%04x", static_cast<unsigned>(c));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-}  // namespace
-
-int SegmentCommand(int argc, char** argv) {
-  std::string scene_path;
-  std::optional<Pose> from, to;
-  double margin = 0.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    std::string error;
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (arg == "--from" || arg == "--to") {
-      Pose pose;
-      if (!ParsePose(argc, argv, &i, &pose, &error)) return BadInput(error);
-      (arg == "--from" ? from : to) = pose;
-    } else if (arg == "--margin") {
-      if (i + 1 >= argc || !ParseNumber(argv[i + 1], &margin) || margin < 0.0) {
-        return BadInput("--margin needs a finite number >= 0 (metres)");
-      }
-      ++i;
-    } else if (!arg.empty() && arg[0] == '-') {
-      return BadInput("unknown option " + arg);
-    } else if (scene_path.empty()) {
-      scene_path = arg;
-    } else {
-      return BadInput("unexpected argument " + arg);
-    }
-  }
-  if (scene_path.empty()) return BadInput("missing SCENE.json");
-  if (!from || !to) return BadInput(!from ? "missing --from" : "missing --to");
-
+int Segment(const SegmentArgs& args) {
+  if (args.scene.empty()) return BadInput("missing SCENE.json");
+  Pose from{{args.from[0], args.from[1], args.from[2]},
+            {args.from[3], args.from[4], args.from[5], args.from[6]}};
+  Pose to{{args.to[0], args.to[1], args.to[2]}, {args.to[3], args.to[4], args.to[5], args.to[6]}};
+  Status s = ValidatePose(from, "--from");
+  if (s.ok()) s = ValidatePose(to, "--to");
+  if (!s.ok()) return BadInput(s.message());
   Scene scene;
-  Status s = LoadSceneFile(scene_path, &scene);
+  s = LoadSceneFile(args.scene, &scene);
   if (!s.ok()) return BadInput(s.message());
   std::unique_ptr<SegmentChecker> checker;
-  s = SegmentChecker::Create(scene, SegmentCheckerOptions{margin}, &checker);
+  s = SegmentChecker::Create(scene, SegmentCheckerOptions{args.margin}, &checker);
   if (!s.ok()) return BadInput(s.message());
   SegmentCheck check;
-  s = checker->CheckSegment(*from, *to, &check);
+  s = checker->CheckSegment(from, to, &check);
   if (!s.ok()) {
     std::fprintf(stderr, "hydra-rt segment: %s\n", s.message().c_str());
     return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
@@ -129,6 +58,31 @@ int SegmentCommand(int argc, char** argv) {
       check.safe() ? "false" : "true", check.time_of_contact, obstacle.c_str(),
       SegmentVerdictName(check.verdict));
   return 0;
+}
+
+}  // namespace
+
+void AddSegmentCommand(CLI::App* app, int* exit_code) {
+  auto args = std::make_shared<SegmentArgs>();
+  CLI::App* cmd = app->add_subcommand(
+      "segment", "check one gripper segment against a scene; prints one JSON object");
+  // Not ->required(): CLI11 would then leave a pose's last number to SCENE.
+  cmd->add_option("SCENE", args->scene, "scene JSON, required (see the README's scene schema)");
+  for (auto [flag, pose] : {std::pair{"--from", &args->from}, std::pair{"--to", &args->to}})
+    cmd->add_option(flag, *pose, std::string(flag + 2) + " pose: x y z (m) qx qy qz qw")
+        ->required()
+        ->expected(7)
+        ->allow_extra_args(false)
+        ->check(FiniteNumber(-HUGE_VAL));
+  cmd->add_option("--margin", args->margin, "safety margin inflating the gripper (m)")
+      ->capture_default_str()
+      ->check(FiniteNumber(0.0));
+  cmd->footer(
+      "Prints {\"collides\": bool, \"time_of_contact\": t, \"obstacle\": name or null, "
+      "\"verdict\": free|collision|starts_in_contact|outside_workspace}.\n"
+      "Exit codes: 0 the check ran (whatever the verdict), 1 FCL could not check, 2 bad input "
+      "or usage.");
+  cmd->callback([args, exit_code] { *exit_code = Segment(*args); });
 }
 
 }  // namespace hydra::tools

@@ -26,7 +26,7 @@ Bytes OneArrayNpz() {
 Status ReadBack(const Bytes& b, std::map<std::string, NpyArray>* out) {
   const std::string path = TempPath(".npz");
   testing::WriteBytes(path, b);
-  return ReadNpz(path, out);
+  return ReadNpz(path, "", out);
 }
 
 void PutLe(Bytes* b, size_t off, uint64_t v, int n) {
@@ -52,7 +52,7 @@ TEST(Npz, WrittenArrayReadsBack) {
 TEST(Npz, NamedPipeIsAnErrorNotAHang) {
   const Status s = testing::ReadFromFifo(TempPath(".fifo.npz"), [](const std::string& path) {
     std::map<std::string, NpyArray> arrays;
-    return ReadNpz(path, &arrays);
+    return ReadNpz(path, "", &arrays);
   });
   EXPECT_EQ(s.code(), StatusCode::kIoError);
   EXPECT_NE(s.message().find("is a named pipe (FIFO), not a regular file"), std::string::npos)

@@ -1,4 +1,7 @@
-"""hydra-rt run: per-tick outputs of a recorded episode, as an npz."""
+"""hydra-rt run: per-tick outputs of a recorded episode, as an npz, and its
+mode-machine replay as JSON lines (--events)."""
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -78,3 +81,78 @@ def test_truncated_npz_is_refused(tmp_path):
     r = hydra_rt("run", tmp_path / "m.hblob", "--observations", tmp_path / "cut.npz",
                  "--out", tmp_path / "out.npz")
     assert r.returncode == 2 and "not a valid .npz" in r.stderr, r.stderr
+
+
+def replay(tmp_path, *extra):
+    """`run --events` over the replay fixture: (result, events, blob, episode, scene)."""
+    import replay_fixture
+    blob, ep, scene = replay_fixture.write(tmp_path)
+    r = hydra_rt("run", blob, "--observations", ep, "--scene", scene,
+                 "--events", tmp_path / "ev.jsonl", "--timeout", 0.5, *extra)
+    events = [json.loads(line) for line in open(tmp_path / "ev.jsonl")] if r.returncode == 0 else []
+    return r, events, blob, ep, scene
+
+
+def test_dataset_keys_outside_obs_are_ignored(tmp_path):
+    r, _, blob, ep, _ = replay(tmp_path)
+    with np.load(ep) as f:
+        assert f["done"].dtype == np.bool_  # |b1, which the npz reader does not read
+    r = hydra_rt("run", blob, "--observations", ep, "--out", tmp_path / "out.npz")
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "out.npz") as got:
+        assert got["action"].shape == (40, 7)
+
+
+def test_events_replay_the_mode_machine_consistently(tmp_path):
+    r, events, *_ = replay(tmp_path, "--out", tmp_path / "out.npz")
+    assert r.returncode == 0, r.stderr
+    assert "wrote" in r.stdout and "40 tick events" in r.stdout
+    assert (tmp_path / "out.npz").exists()
+    assert [e["tick"] for e in events] == list(range(40))
+    latched = False
+    for e in events:
+        assert set(e) == {"tick", "policy_mode", "executed", "latched", "latched_now", "shortened",
+                          "waypoint", "release", "rejection", "detail", "segment_ticks",
+                          "segment_seconds", "command", "eef"}
+        if e["release"]:
+            assert latched and not e["latched"] and e["waypoint"] is not None, e
+        if e["latched_now"]:
+            assert not latched and e["segment_ticks"] == 1 and e["segment_seconds"] == 0
+        if e["latched"] and not e["latched_now"]:
+            assert e["segment_ticks"] == prev["segment_ticks"] + 1
+            assert e["segment_seconds"] == pytest.approx(prev["segment_seconds"] + 0.1)
+            assert e["waypoint"] == prev["waypoint"]
+        if e["rejection"]:
+            assert not e["latched"] and e["rejection"]["obstacle"] == "wall", e
+        assert e["executed"] == ("waypoint" if e["latched"] else "dense")
+        assert len(e["command"]) == 7
+        latched, prev = e["latched"], e
+    rejected = [e["tick"] for e in events if e["rejection"]]
+    releases = [(e["tick"], e["release"]) for e in events if e["release"]]
+    # The path to W crosses the wall until the end effector passes y = -0.2 - clearance.
+    assert rejected == list(range(13))
+    assert releases == [(18, "timeout"), (24, "timeout"), (30, "timeout"), (36, "timeout"),
+                        (39, "reached")]
+    with np.load(tmp_path / "episode.npz") as ep:
+        np.testing.assert_allclose([e["eef"]["position"] for e in events], ep["obs/ee_position"])
+    np.testing.assert_allclose(events[13]["waypoint"]["position"], [0.5, 0, 0.3], atol=1e-3)
+
+
+def test_events_without_a_scene_never_reject(tmp_path):
+    import replay_fixture
+    blob, ep, _ = replay_fixture.write(tmp_path)
+    r = hydra_rt("run", blob, "--observations", ep, "--events", tmp_path / "ev.jsonl")
+    assert r.returncode == 0 and "no scene" in r.stdout, r.stderr
+    events = [json.loads(line) for line in open(tmp_path / "ev.jsonl")]
+    assert events[0]["latched_now"] and not any(e["rejection"] for e in events)
+
+
+def test_events_need_the_end_effector_pose(tmp_path):
+    _, inputs = exported(tmp_path, "small_gmm", ticks=2)
+    np.savez(tmp_path / "ep.npz", **{"obs/" + k: v for k, v in inputs.items()})
+    r = hydra_rt("run", tmp_path / "m.hblob", "--observations", tmp_path / "ep.npz",
+                 "--events", tmp_path / "ev.jsonl")
+    assert r.returncode == 2
+    assert r.stderr == ("run: --events needs the end-effector pose, but the policy has no pose "
+                        "inputs (ee_position[3] + ee_orientation[4] or robot0_eef_pos[3] + "
+                        "robot0_eef_quat[4])\n")

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "tools/cli.h"
 #include "tools/commands.h"
 #include "util/json.h"
 
@@ -36,14 +37,17 @@ class SegmentCommandTest : public ::testing::Test {
   }
   void TearDown() override { std::remove(scene_.c_str()); }
 
-  // Runs `segment` with the given arguments after the subcommand name.
+  // Runs `hydra-rt segment` with the given arguments after the subcommand name.
   CommandRun Segment(std::vector<std::string> args) {
-    args.insert(args.begin(), "segment");
+    args.insert(args.begin(), {"hydra-rt", "segment"});
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
+    CLI::App app("test", "hydra-rt");
+    int exit_code = -1;
+    AddSegmentCommand(&app, &exit_code);
     ::testing::internal::CaptureStdout();
     ::testing::internal::CaptureStderr();
-    const int code = SegmentCommand(static_cast<int>(argv.size()), argv.data());
+    const int code = RunCli(&app, static_cast<int>(argv.size()), argv.data(), &exit_code);
     std::fflush(stdout);
     std::fflush(stderr);
     CommandRun r{code, ::testing::internal::GetCapturedStdout(),
@@ -142,10 +146,10 @@ TEST_F(SegmentCommandTest, FarEndLeavesTheWorkspaceRatherThanStartingInContact) 
 }
 
 TEST_F(SegmentCommandTest, BadInputExitsTwoWithAMessage) {
-  ExpectBadInput(Args({{scene_}, kFrom}), "missing --to");
+  ExpectBadInput(Args({{scene_}, kFrom}), "--to is required");
   ExpectBadInput(Args({kFrom, kTo}), "missing SCENE.json");
   ExpectBadInput(Args({{scene_}, kTo, {"--from", "0", "0", "0", "0", "0", "1"}}),
-                 "--from needs 7 numbers");
+                 "--from: At least 7 required but received 6");
   ExpectBadInput(Args({{scene_}, kFrom, {"--to", "1", "x", "0", "0", "0", "0", "1"}}),
                  "'x' is not a finite number");
   ExpectBadInput(Args({{scene_}, kFrom, {"--to", "1", "nan", "0", "0", "0", "0", "1"}}),
@@ -154,10 +158,10 @@ TEST_F(SegmentCommandTest, BadInputExitsTwoWithAMessage) {
                  "'inf' is not a finite number");
   ExpectBadInput(Args({{scene_}, kFrom, {"--to", "1", "0", "0", "0", "0", "0", "2"}}),
                  "--to: quaternion xyzw is not unit");
-  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--margin", "-0.1"}}), "--margin needs");
-  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--margin"}}), "--margin needs");
-  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--speed", "2"}}), "unknown option --speed");
-  ExpectBadInput(Args({{scene_}, {"other.json"}, kFrom, kTo}), "unexpected argument other.json");
+  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--margin", "-0.1"}}), "--margin: '-0.1' is below 0");
+  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--margin"}}), "--margin: 1 required");
+  ExpectBadInput(Args({{scene_}, kFrom, kTo, {"--speed", "2"}}), "not expected: 2 --speed");
+  ExpectBadInput(Args({{scene_}, {"other.json"}, kFrom, kTo}), "not expected: other.json");
   ExpectBadInput(Args({{scene_ + ".missing"}, kFrom, kTo}), "cannot open");
 }
 
@@ -184,7 +188,8 @@ TEST_F(SegmentCommandTest, BadScenesExitTwo) {
 TEST_F(SegmentCommandTest, HelpGoesToStdout) {
   const CommandRun r = Segment({"--help"});
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.out.find("usage: hydra-rt segment"), std::string::npos);
+  EXPECT_NE(r.out.find("Exit codes: 0 the check ran"), std::string::npos);
+  EXPECT_NE(r.out.find("Usage: hydra-rt segment [OPTIONS] [SCENE]"), std::string::npos);
 }
 
 }  // namespace
