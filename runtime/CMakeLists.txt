@@ -77,7 +77,12 @@ add_executable(hydra-rt
   tools/bench_command.cc
   tools/run_command.cc
   tools/inspect_command.cc
+  tools/plot_command.cc
 )
+# `hydra-rt plot` draws with imgproc and writes the image with imgcodecs.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+target_include_directories(hydra-rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hydra-rt PRIVATE opencv_imgproc opencv_imgcodecs)
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(hydra-rt PRIVATE HYDRA_RT_VERSION="${PROJECT_VERSION}")
 

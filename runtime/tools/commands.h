@@ -15,5 +15,6 @@ void AddRunCommand(CLI::App* app, int* exit_code);
 void AddInspectCommand(CLI::App* app, int* exit_code);
 void AddBenchCommand(CLI::App* app, int* exit_code);
 void AddSegmentCommand(CLI::App* app, int* exit_code);
+void AddPlotCommand(CLI::App* app, int* exit_code);
 
 }  // namespace hydra::tools

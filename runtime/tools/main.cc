@@ -25,5 +25,6 @@ int main(int argc, char** argv) {
   hydra::tools::AddInspectCommand(&app, &exit_code);
   hydra::tools::AddBenchCommand(&app, &exit_code);
   hydra::tools::AddSegmentCommand(&app, &exit_code);
+  hydra::tools::AddPlotCommand(&app, &exit_code);
   return hydra::tools::RunCli(&app, argc, argv, &exit_code);
 }

@@ -7,7 +7,7 @@ import pytest
 from hydra_cli import hydra_rt, needs_hydra_rt
 
 pytestmark = needs_hydra_rt
-COMMANDS = ("check", "run", "inspect", "bench", "segment")
+COMMANDS = ("check", "run", "inspect", "bench", "segment", "plot")
 
 
 @pytest.mark.parametrize("command", COMMANDS)
