@@ -11,6 +11,7 @@ conv kernels' rate against the FMA peak, every runtime's tick, and ratios
 ONNX Runtime fp32 and int8 on 1 and 2 threads (bench/ort/peer.py; set up by
 bench/ort/setup.sh). Runs go one after another; progress goes to stderr."""
 import argparse
+import errno
 import json
 import os
 import re
@@ -24,6 +25,7 @@ sys.path.insert(0, REPO)
 from bench.conv_flops import conv_flops  # noqa: E402
 from exporter.blob_format import read_blob  # noqa: E402
 from exporter.quantize import quantize_blob  # noqa: E402
+from models.errors import one_line  # noqa: E402
 ORT_RUNS = ("fp32_1t", "fp32_2t", "int8_1t", "int8_2t")  # keys of bench/ort/peer.py's JSON
 
 
@@ -86,12 +88,24 @@ def main(argv=None):
     ap.add_argument("--ort", action="store_true", help="add the ONNX Runtime peer")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    if args.preset:
-        args.model, args.reference = preset_model(args.preset, 16)
-    elif not (args.model and args.reference):
+    if not args.preset and not (args.model and args.reference):
         ap.error("give MODEL and REFERENCE, or --preset NAME")
-    with tempfile.TemporaryDirectory(prefix="hydra-compare-") as tmp:
-        return compare(args, tmp)
+    try:
+        if args.preset:
+            args.model, args.reference = preset_model(args.preset, 16)
+        for what, path in (("MODEL", args.model), ("REFERENCE", args.reference),
+                           ("--hydra-rt", args.hydra_rt)):
+            if not os.path.isfile(path):
+                raise FileNotFoundError(errno.ENOENT, f"{what} not found", path)
+        with tempfile.TemporaryDirectory(prefix="hydra-compare-") as tmp:
+            return compare(args, tmp)
+    except subprocess.CalledProcessError as e:
+        said = (e.stderr or "").strip().splitlines()
+        print(f"compare: {os.path.basename(e.cmd[0])} {' '.join(map(str, e.cmd[1:3]))} ... exited "
+              f"{e.returncode}" + (f": {said[-1]}" if said else ""), file=sys.stderr)
+    except (OSError, ValueError) as e:
+        print(f"compare: {one_line(e)}", file=sys.stderr)
+    return 2
 
 
 def compare(args, tmp):

@@ -129,6 +129,8 @@ class ModelConfig:
 
     @staticmethod
     def preset(name):
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r} (one of {', '.join(PRESETS)})")
         return PRESETS[name]().validate()
 
 

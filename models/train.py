@@ -1,11 +1,14 @@
 """Train a HYDRA (or BC-RNN) policy from click-labelled demonstrations; end with a blob.
 
-    python3 -m models.train --data demos.hdf5 --config model.json --out runs/x [--steps N]
-    torchrun --standalone --nproc_per_node 2 -m models.train ...   (data-parallel)
+    /usr/bin/python3 -m models.train --data demos.hdf5 --config model.json --out runs/x [--steps N]
+        [--filter-key train --valid-key valid]   (train on mask/train, report the loss on mask/valid)
+    /usr/bin/python3 -m models.torchrun --standalone --nproc_per_node 2 -m models.train ...
+        (data-parallel; models.torchrun is torchrun with the fix Debian's torch needs)
 
 Pipeline: read demos -> relabel (modes, waypoints, sparse actions via the
 waypoint controller) -> B x H sequence batches -> Adam on L = L_a + beta L_m
--> checkpoints -> exporter (out/policy.hblob + out/policy.href).
+-> checkpoints, losses.csv and loss.png (with the validation loss on the held-out
+demos, evaluated at each checkpoint) -> exporter (out/policy.hblob + out/policy.href).
 
 Determinism: the batch and the crop randomness of step s on rank r are drawn
 from streams seeded by (seed, r, s), so a run and its resume from any
@@ -25,10 +28,11 @@ import numpy as np
 import torch
 
 from models.augment import parse_noise
-from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint, save_policy_checkpoint
+from models.checkpoint import TRUST_FLAG, read_policy_checkpoint, save_policy_checkpoint
 from models.config import ModelConfig
 from models.datasets.convert import read_dataset
 from models.datasets.episode import DatasetError
+from models.errors import one_line
 from models.datasets.sequences import SequenceSampler, waypoint_stats
 from models.loss import hydra_loss
 from models.policy import HydraPolicy
@@ -156,16 +160,67 @@ def reference_observations(episodes, ticks):
 
 
 def write_losses(path, history):
+    """One row per step; valid_<part> columns hold the validation loss where it was evaluated."""
+    valid = next((h["valid"] for h in history if "valid" in h), {})
+    fields = ["step"] + list(history[0]["losses"]) + [f"valid_{k}" for k in valid]
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["step"] + list(history[0]["losses"]))
+        w = csv.DictWriter(f, fieldnames=fields, restval="")
         w.writeheader()
         for h in history:
-            w.writerow({"step": h["step"], **h["losses"]})
+            w.writerow({"step": h["step"], **h["losses"],
+                        **{f"valid_{k}": v for k, v in h.get("valid", {}).items()}})
 
 
-def train(cfg: ModelConfig, episodes, opts: TrainOptions):
-    """Returns (policy on CPU in eval mode, history [{'step', 'losses'}] of this rank)."""
+def plot_losses(path, history):
+    """The training loss terms per step and the validation total, as a PNG."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    steps = [h["step"] for h in history]
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    for part in history[0]["losses"]:
+        ax.plot(steps, [h["losses"][part] for h in history], label=f"train {part}",
+                linewidth=2 if part == "total" else 1)
+    valid = [(h["step"], h["valid"]["total"]) for h in history if "valid" in h]
+    if valid:
+        ax.plot(*zip(*valid), "o-", color="black", label="validation total")
+    if all(v > 0 for h in history for v in h["losses"].values()):
+        ax.set_yscale("log")
+    ax.set_xlabel("step")
+    ax.set_ylabel("loss")
+    ax.set_title("HYDRA training loss")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def validation_loss(policy, sampler, device, opts):
+    """The loss terms over every step of the held-out demos (eval mode, no noise)."""
+    was_training = policy.training
+    policy.eval()
+    sums, weight = {}, 0.0
+    with torch.no_grad():
+        for batch in sampler.sweep():
+            batch = to_device(batch, device)
+            out, _ = policy(batch["obs"])
+            _, parts = hydra_loss(out, batch, opts.gamma, opts.beta)
+            n = float(batch["mask"].sum())
+            for k, v in parts.items():
+                sums[k] = sums.get(k, 0.0) + n * float(v)
+            weight += n
+    policy.train(was_training)
+    return {k: v / weight for k, v in sums.items()}
+
+
+def train(cfg: ModelConfig, episodes, opts: TrainOptions, valid_episodes=None):
+    """Returns (policy on CPU in eval mode, history [{'step', 'losses'}] of this rank).
+    With valid_episodes (held out), rank 0's entries at each checkpoint step and the last
+    step also hold 'valid': the loss terms over every step of them."""
     check_inputs(episodes, cfg)
+    if valid_episodes:
+        check_inputs(valid_episodes, cfg)
     dist = Distributed(opts.device)
     if dist.device.type == "cuda":
         torch.backends.cudnn.deterministic = True
@@ -174,6 +229,8 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions):
     mean, std = waypoint_stats(labeled)
     sampler = SequenceSampler(labeled, opts.horizon, opts.batch_size, mean, std, opts.seed,
                               dist.rank, opts.sparse_noise)
+    valid = SequenceSampler(label_episodes(valid_episodes, cfg, opts), opts.horizon,
+                            opts.batch_size, mean, std) if valid_episodes and dist.main else None
     torch.manual_seed(opts.seed)
     policy = HydraPolicy(cfg)
     if policy.sparse_net is not None:
@@ -209,8 +266,10 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions):
         if bar:
             bar.update(losses)
         done = step + 1 == opts.steps
-        if opts.out_dir and dist.main and (done or (opts.checkpoint_every and
-                                                    (step + 1) % opts.checkpoint_every == 0)):
+        at_checkpoint = done or (opts.checkpoint_every and (step + 1) % opts.checkpoint_every == 0)
+        if valid and at_checkpoint:
+            history[-1]["valid"] = validation_loss(policy, valid, dist.device, opts)
+        if opts.out_dir and dist.main and at_checkpoint:
             save_policy_checkpoint(os.path.join(opts.out_dir, f"checkpoint_{step + 1}.pt"),
                                    policy, optimizer=optimizer.state_dict(), step=step + 1,
                                    options=dataclasses.asdict(opts))
@@ -219,6 +278,7 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions):
     policy = policy.cpu().eval()
     if opts.out_dir and dist.main and history:
         write_losses(os.path.join(opts.out_dir, "losses.csv"), history)
+        plot_losses(os.path.join(opts.out_dir, "loss.png"), history)
     if opts.out_dir and dist.main and opts.export:
         from exporter.export import export_policy
         export_policy(policy, os.path.join(opts.out_dir, "policy.hblob"),
@@ -232,6 +292,8 @@ def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", required=True, help="robomimic .hdf5 or a directory of per-episode .npz")
     p.add_argument("--filter-key", help="HDF5: train on the demos in mask/<key> (e.g. train)")
+    p.add_argument("--valid-key", help="HDF5: report the loss on the held-out demos in mask/<key> "
+                   "(e.g. valid; models.datasets.convert --valid-fraction writes it)")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--config", help="model config JSON")
     src.add_argument("--preset", help="a models.config preset (authors_84, low_dim, ...)")
@@ -264,6 +326,14 @@ def parse_args(argv=None):
 
 def main(argv=None):
     a = parse_args(argv)
+    try:
+        return run(a)
+    except (OSError, ValueError) as e:  # DatasetError and CheckpointError are ValueErrors
+        print(f"train: {one_line(e)}", file=sys.stderr)
+        return 2
+
+
+def run(a):
     cfg = ModelConfig.preset(a.preset) if a.preset else ModelConfig.from_json(open(a.config).read())
     if a.bc_rnn:
         cfg = as_bc_rnn(cfg)
@@ -271,8 +341,10 @@ def main(argv=None):
     needed = set(input_names(cfg)) | {proprio.position, proprio.orientation}
     if cfg.waypoint_gripper:
         needed.add(proprio.gripper)
-    episodes = read_dataset(a.data, filter_key=a.filter_key, obs_keys=sorted(needed),
-                            image_shapes={c.name: (c.height, c.width) for c in cfg.cameras})
+    read = lambda key: read_dataset(a.data, filter_key=key, obs_keys=sorted(needed),
+                                    image_shapes={c.name: (c.height, c.width) for c in cfg.cameras})
+    episodes = read(a.filter_key)
+    valid_episodes = read(a.valid_key) if a.valid_key else None
     opts = TrainOptions(
         steps=a.steps, batch_size=a.batch_size, horizon=a.horizon, lr=a.lr, gamma=a.gamma,
         beta=a.beta, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
@@ -281,15 +353,14 @@ def main(argv=None):
         out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume, trust_checkpoint=a.trust_checkpoint,
         export=not a.no_export, log_every=a.log_every)
     t0 = time.monotonic()
-    try:
-        _, history = train(cfg, episodes, opts)
-    except CheckpointError as e:
-        print(f"train: {e}", file=sys.stderr)
-        return 2
+    _, history = train(cfg, episodes, opts, valid_episodes)
     if int(os.environ.get("RANK", "0")) == 0 and history:
         first, last = history[0]["losses"]["total"], history[-1]["losses"]["total"]
-        print(f"{len(history)} steps in {time.monotonic() - t0:.1f} s: loss {first:.4g} -> {last:.4g}; "
-              f"wrote {a.out}")
+        valid = history[-1].get("valid")
+        print(f"{len(history)} steps in {time.monotonic() - t0:.1f} s: loss {first:.4g} -> {last:.4g}"
+              + (f"; validation loss {valid['total']:.4g} on {len(valid_episodes)} held-out demos "
+                 f"(mask/{a.valid_key})" if valid else "")
+              + f"; wrote {a.out} (loss plot {os.path.join(a.out, 'loss.png')})")
     if torch.distributed.is_initialized():
         torch.distributed.destroy_process_group()
     return 0

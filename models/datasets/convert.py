@@ -7,6 +7,8 @@ directory of the authors' per-episode npz files.
     python3 -m models.datasets.convert demos_npz/ demos.hdf5 [--valid-fraction 0.1]
 """
 import argparse
+import errno
+import os
 
 from models.datasets.episode_npz import read_episode_npz, write_episode_npz
 from models.datasets.robomimic_hdf5 import read_robomimic_hdf5, write_robomimic_hdf5
@@ -17,6 +19,8 @@ def is_hdf5(path):
 
 
 def read_dataset(path, filter_key=None, obs_keys=None, image_shapes=None):
+    if not os.path.exists(path):
+        raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), str(path))
     if is_hdf5(path):
         return read_robomimic_hdf5(path, filter_key, obs_keys, image_shapes)
     if filter_key is not None:

@@ -43,13 +43,23 @@ class SequenceSampler:
         'waypoints_normalized', 'mask'."""
         rng = np.random.default_rng([self.seed, self.rank, step])
         picks = rng.integers(0, len(self.windows), size=self.batch_size)
+        return self._batch([self.windows[p] for p in picks], rng)
+
+    def sweep(self):
+        """Every step once: the episodes cut into consecutive windows of the horizon (the
+        last one masked), in batches of up to batch_size, without noise. For a validation loss."""
         h = self.horizon
-        rows = [self.windows[p] for p in picks]
+        rows = [(i, s) for i, ep in enumerate(self.episodes) for s in range(0, len(ep), h)]
+        for k in range(0, len(rows), self.batch_size):
+            yield self._batch(rows[k:k + self.batch_size], None)
+
+    def _batch(self, rows, rng):
+        h = self.horizon
         eps = [self.episodes[i] for i, _ in rows]
         stack = lambda get: np.stack([window(get(ep), s, h) for ep, (_, s) in zip(eps, rows)])
         modes = stack(lambda ep: ep.modes).astype(np.float32)
         obs = {k: stack(lambda ep: ep.obs[k]) for k in eps[0].obs}
-        if self.sparse_noise:
+        if self.sparse_noise and rng is not None:
             obs = add_sparse_noise(obs, modes, self.sparse_noise, rng)
         mask = np.stack([np.arange(h) < len(ep) - s for ep, (_, s) in zip(eps, rows)])
         return {"obs": obs,

@@ -1,4 +1,5 @@
 """Training: the loss falls on synthetic demos, runs are seeded, checkpoints resume, the blob checks."""
+import csv
 import os
 import subprocess
 import sys
@@ -159,13 +160,42 @@ def test_command_line_generates_trains_and_exports(tmp_path):
     run = lambda *args: subprocess.run([sys.executable, "-m", *args], cwd=REPO, env=env,
                                        capture_output=True, text=True, timeout=300)
     r = run("models.synthetic_demos", "--out", str(tmp_path / "d.hdf5"), "--demos", "3",
-            "--config-out", str(tmp_path / "m.json"), "--hidden", "16")
+            "--config-out", str(tmp_path / "m.json"), "--hidden", "16", "--valid-fraction", "0.34")
     assert r.returncode == 0, r.stderr
     r = run("models.train", "--data", str(tmp_path / "d.hdf5"), "--config", str(tmp_path / "m.json"),
-            "--out", str(tmp_path / "run"), "--steps", "5", "--log-every", "1")
+            "--out", str(tmp_path / "run"), "--steps", "5", "--log-every", "1",
+            "--filter-key", "train", "--valid-key", "valid", "--checkpoint-every", "2")
     assert r.returncode == 0, r.stderr
     assert "5 steps in" in r.stdout and "step 5/5" in r.stderr
+    assert "validation loss" in r.stdout and "on 1 held-out demos (mask/valid)" in r.stdout
     assert (tmp_path / "run" / "policy.hblob").exists() and (tmp_path / "run" / "checkpoint_5.pt").exists()
+    with open(tmp_path / "run" / "losses.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["step"] for r in rows if r["valid_total"]] == ["2", "4", "5"]  # each checkpoint
+    assert float(rows[-1]["valid_total"]) > 0
+    import matplotlib.image
+    assert matplotlib.image.imread(tmp_path / "run" / "loss.png").shape[:2] == (450, 800)
+
+
+def test_validation_loss_is_the_loss_over_every_held_out_step(tiny_run, demos):
+    from models.datasets.sequences import SequenceSampler, waypoint_stats
+    from models.train import validation_loss
+    _, policy, _ = tiny_run
+    opts = quiet(horizon=10)
+    labeled = label_episodes(demos[:2], policy.cfg, opts)
+    mean, std = policy.waypoint_mean.numpy(), policy.waypoint_std.numpy()
+    sampler = SequenceSampler(labeled, opts.horizon, 4, mean, std)
+    steps = sum(len(ep) for ep in labeled)
+    batches = list(sampler.sweep())
+    assert sum(float(b["mask"].sum()) for b in batches) == steps  # every step once
+    got = validation_loss(policy, sampler, torch.device("cpu"), opts)
+    # Batches of 4 windows weigh like one batch of them all (the loss terms are masked means).
+    one = SequenceSampler(labeled, opts.horizon, len(batches) * 4, mean, std)
+    want = validation_loss(policy, one, torch.device("cpu"), opts)
+    assert got.keys() == want.keys() and got["total"] > 0
+    for k in got:
+        assert got[k] == pytest.approx(want[k], rel=1e-5), k
+    assert not policy.training  # left in the mode it came in
 
 
 def test_gmm_action_head_trains_on_its_likelihood(demos):
