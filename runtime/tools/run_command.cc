@@ -196,11 +196,6 @@ int Run(const RunArgs& args) {
   Status s = Policy::Load(model, args.options, &policy);
   if (!s.ok()) return Fail("", s);
   const ModelConfig& c = policy->config();
-  EventLog events;
-  if (!args.events.empty()) {
-    s = events.Open(args, c);
-    if (!s.ok()) return Fail("", s);
-  }
   std::map<std::string, NpyArray> npz;
   s = ReadNpz(observations, "obs/", &npz);
   if (!s.ok()) return Fail("", s);
@@ -210,6 +205,11 @@ int Run(const RunArgs& args) {
     std::fprintf(stderr, "run: %s does not fit %s:\n%s", observations.c_str(), model.c_str(),
                  problems.c_str());
     return 2;
+  }
+  EventLog events;
+  if (!args.events.empty()) {
+    s = events.Open(args, c);
+    if (!s.ok()) return Fail("", s);
   }
   const size_t T = static_cast<size_t>(in.ticks);
   const size_t A = static_cast<size_t>(c.action_dim), K = static_cast<size_t>(c.gmm_modes);

@@ -6,9 +6,9 @@ made to always pick sparse mode and to predict one waypoint W = (0.5, 0, 0.3)
 with the identity orientation (its waypoint normalization has a tiny std).
 The recorded end effector slides along y at x = 0 from y = -0.4 to 0, then
 along x to W. A wall at x = 0.25 covers y < -0.1: while the end effector is
-at y < -0.2 the straight path to W crosses it and the latch is rejected
-(collision with "wall"); after that W is latched and, with a 0.5 s timeout,
-released on timeout and latched again until the end effector reaches W.
+below y ≈ -0.14 the gripper box's straight path to W crosses it and the latch
+is rejected (collision with "wall"); after that W is latched and, with a 0.5 s
+timeout, released on timeout and latched again until the end effector reaches W.
 
 usage: /usr/bin/python3 tests/python/replay_fixture.py OUT_DIR
 writes OUT_DIR/m.hblob, OUT_DIR/episode.npz and OUT_DIR/scene.json."""

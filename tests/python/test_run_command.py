@@ -129,7 +129,7 @@ def test_events_replay_the_mode_machine_consistently(tmp_path):
         latched, prev = e["latched"], e
     rejected = [e["tick"] for e in events if e["rejection"]]
     releases = [(e["tick"], e["release"]) for e in events if e["release"]]
-    # The path to W crosses the wall until the end effector passes y = -0.2 - clearance.
+    # The path to W crosses the wall until the end effector passes y ≈ -0.14 (tick 13).
     assert rejected == list(range(13))
     assert releases == [(18, "timeout"), (24, "timeout"), (30, "timeout"), (36, "timeout"),
                         (39, "reached")]
