@@ -28,7 +28,7 @@ apt-cache show libc6:arm64 >/dev/null 2>&1 || $sudo_cmd apt-get update
 # The set: the dependency closure of the -dev packages we link (resolved
 # against an empty package status), plus every OpenCV module package without
 # its dependencies, since OpenCV's CMake package checks each module's library
-# exists (we link only core and imgproc). The libc development packages are
+# exists (we link core and imgproc, and hydra-rt imgcodecs for `plot`). The libc development packages are
 # left out: the cross toolchain has its own, and mixing the two breaks the build.
 apt_arm64=(-o APT::Architecture=arm64 -o APT::Architectures::=arm64)
 closure() {
@@ -36,7 +36,8 @@ closure() {
     install --no-install-recommends "$@" | awk '/^Inst/ {print $2}'
 }
 packages="$({
-  closure libopencv-core-dev libopencv-imgproc-dev libfcl-dev libgtest-dev libeigen3-dev
+  closure libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libfcl-dev \
+    libgtest-dev libeigen3-dev libcli11-dev
   closure libopencv-dev | grep '^libopencv'
 } | grep -vxE 'libc6-dev|libc-dev-bin|linux-libc-dev|libcrypt-dev|libtirpc-dev|libnsl-dev|rpcsvc-proto' |
   sort -u)"
