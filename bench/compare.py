@@ -25,7 +25,7 @@ sys.path.insert(0, REPO)
 from bench.conv_flops import conv_flops  # noqa: E402
 from exporter.blob_format import read_blob  # noqa: E402
 from exporter.quantize import quantize_blob  # noqa: E402
-from models.errors import one_line  # noqa: E402
+from models.errors import error_message  # noqa: E402
 ORT_RUNS = ("fp32_1t", "fp32_2t", "int8_1t", "int8_2t")  # keys of bench/ort/peer.py's JSON
 
 
@@ -104,7 +104,7 @@ def main(argv=None):
         print(f"compare: {os.path.basename(e.cmd[0])} {' '.join(map(str, e.cmd[1:3]))} ... exited "
               f"{e.returncode}" + (f": {said[-1]}" if said else ""), file=sys.stderr)
     except (OSError, ValueError) as e:
-        print(f"compare: {one_line(e)}", file=sys.stderr)
+        print(f"compare: {error_message(e)}", file=sys.stderr)
     return 2
 
 

@@ -31,7 +31,7 @@ from exporter.reference import random_inputs, write_reference
 from exporter.runtime_cli import HydraRtError, hydra_rt_path
 from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
 from models.config import ModelConfig
-from models.errors import one_line
+from models.errors import error_message
 from models.policy import HydraPolicy, random_policy
 
 
@@ -110,7 +110,7 @@ def main(argv=None):
             observations = load_observations(args.observations, policy.cfg)
         bounds = parse_bounds(args.bound) if auto else None
     except (OSError, ValueError) as e:
-        print(f"export: {one_line(e)}", file=sys.stderr)
+        print(f"export: {error_message(e)}", file=sys.stderr)
         return 2
     if args.ticks < 1:
         ap.error("--ticks must be >= 1")
@@ -125,7 +125,7 @@ def main(argv=None):
                                   source=args.observations and f"observations {args.observations}",
                                   dtype=dtype, precision=precision, metadata=metadata)
     except (OSError, ValueError, HydraRtError) as e:
-        print(f"export: {one_line(e)}", file=sys.stderr)
+        print(f"export: {error_message(e)}", file=sys.stderr)
         return 2
     print(f"wrote {args.out}: {size} bytes")
     if ref:

@@ -39,7 +39,7 @@ from exporter.quantize import GROUPS, KIND_OPTIONS, blob_tensors, model_groups, 
 from exporter.reference import OUTPUTS, record
 from exporter.runtime_cli import HydraRtError, bench_tick_ms, hydra_rt_path, run_episode
 from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint
-from models.errors import one_line
+from models.errors import error_message
 
 FORMAT = "hydra-accuracy"
 BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
@@ -271,7 +271,7 @@ def main(argv=None):
         doc = document(table, blob_precision(tensors), args.observations,
                        gate.tick_ms(None, args.blob), candidates=1)
     except (OSError, ValueError, HydraRtError, CheckpointError) as e:
-        print(f"gate: {one_line(e)}", file=sys.stderr)
+        print(f"gate: {error_message(e)}", file=sys.stderr)
         return 2
     why = failures(table)
     print_document(doc)

@@ -1,9 +1,9 @@
-"""Errors the command-line tools report as one line instead of a traceback."""
+"""Errors the command-line tools report instead of a traceback."""
 
 
-def one_line(e):
-    """`e` as one line: 'PATH: No such file or directory' for a failed open."""
+def error_message(e):
+    """The message for `e`: 'PATH: No such file or directory' for a failed open,
+    else its own text (which may list several problems, one per line)."""
     if isinstance(e, OSError) and e.filename is not None and e.strerror:
         return f"{e.filename}: {e.strerror}"
-    text = str(e).strip()
-    return text.splitlines()[0] if text else type(e).__name__
+    return str(e).strip() or type(e).__name__

@@ -32,7 +32,7 @@ from models.checkpoint import TRUST_FLAG, read_policy_checkpoint, save_policy_ch
 from models.config import ModelConfig
 from models.datasets.convert import read_dataset
 from models.datasets.episode import DatasetError
-from models.errors import one_line
+from models.errors import error_message
 from models.datasets.sequences import SequenceSampler, waypoint_stats
 from models.loss import hydra_loss
 from models.policy import HydraPolicy
@@ -329,7 +329,7 @@ def main(argv=None):
     try:
         return run(a)
     except (OSError, ValueError) as e:  # DatasetError and CheckpointError are ValueErrors
-        print(f"train: {one_line(e)}", file=sys.stderr)
+        print(f"train: {error_message(e)}", file=sys.stderr)
         return 2
 
 
