@@ -90,13 +90,21 @@ add_executable(hydra-rt
   tools/bench_command.cc
   tools/run_command.cc
   tools/inspect_command.cc
+  tools/plot_command.cc
 )
+# `hydra-rt plot` draws with imgproc and writes the image with imgcodecs.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+target_include_directories(hydra-rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hydra-rt PRIVATE opencv_imgproc opencv_imgcodecs)
 set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(hydra-rt PRIVATE HYDRA_RT_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(control)
-# `hydra-rt segment` is a library of its own so its tests can call it directly.
-add_library(hydra_segment_command STATIC tools/segment_command.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal)
+# `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
+# their own so tests can call them directly.
+find_package(CLI11 CONFIG REQUIRED)
+add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc tools/event_json.cc)
+target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal CLI11::CLI11)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)
 target_link_libraries(hydra_control_bench PUBLIC hydra_control_internal PRIVATE Eigen3::Eigen)
