@@ -63,6 +63,8 @@ class HYDRA_API Blob {
   const TensorView* Find(std::string_view name) const;  // nullptr when absent
   size_t size() const { return size_; }
   uint32_t version() const { return version_; }
+  // CRC-32 of every byte after the header (verified at open).
+  uint32_t checksum() const { return crc32_; }
 
  private:
   Blob() = default;
@@ -71,6 +73,7 @@ class HYDRA_API Blob {
   void* mapping_ = nullptr;  // owned mmap, or nullptr for FromMemory
   size_t size_ = 0;
   uint32_t version_ = 0;
+  uint32_t crc32_ = 0;
   std::string_view config_;
   std::string_view metadata_;
   std::vector<TensorView> tensors_;

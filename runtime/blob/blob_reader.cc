@@ -210,6 +210,7 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (crc != Load<uint32_t>(p + kOffChecksum))
     return Corrupt("checksum mismatch (stored " + U64(Load<uint32_t>(p + kOffChecksum)) +
                    ", computed " + U64(crc) + "): the file is damaged");
+  crc32_ = crc;
 
   // Padding is zero (the writer zero-fills): every byte of the file is either
   // checked or covered by a field, so no change to it goes unnoticed.

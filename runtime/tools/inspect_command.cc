@@ -1,7 +1,9 @@
 // hydra-rt inspect MODEL
 //
-// What a blob holds: its config in brief, every tensor with its dtype, shape
-// and bytes, the bytes per dtype, and the accuracy table when it has one.
+// What a blob holds: its config in brief, the inputs a step needs (names,
+// shapes) and the outputs it gives, every tensor with its dtype, shape and
+// bytes, the bytes per dtype, the checksum, the arena a loaded policy plans,
+// and the accuracy table when it has one.
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -9,6 +11,7 @@
 
 #include "hydra/blob.h"
 #include "hydra/model_config.h"
+#include "hydra/policy.h"
 #include "tools/accuracy_table.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
@@ -59,8 +62,22 @@ int Inspect(const std::string& model) {
     std::fprintf(stderr, "inspect: %s: %s\n", model.c_str(), s.message().c_str());
     return 2;
   }
-  std::printf("%s: hydra-rt blob version %u, %zu bytes\nconfig: %s", model.c_str(), blob->version(),
-              blob->size(), ConfigSummary(config).c_str());
+  std::printf("%s: hydra-rt blob version %u, %zu bytes, CRC-32 %08x\nconfig: %s", model.c_str(),
+              blob->version(), blob->size(), blob->checksum(), ConfigSummary(config).c_str());
+  std::printf("inputs:\n");
+  for (const CameraConfig& cam : config.cameras)
+    std::printf("  %-24s uint8 [%d, %d, 3]  camera frame, native size\n", cam.name.c_str(),
+                cam.height, cam.width);
+  for (const LowDimConfig& d : config.low_dim)
+    std::printf("  %-24s float [%d]\n", d.name.c_str(), d.dim);
+  std::printf("outputs:\n  %-24s float [%d]\n", "action", config.action_dim);
+  if (config.gmm)
+    std::printf("  %-24s float [%d, %d]\n  %-24s float [%d]\n", "gmm_means", config.gmm_modes,
+                config.action_dim, "gmm_logits", config.gmm_modes);
+  if (config.has_mode_head) std::printf("  %-24s float [2]  (sparse, dense)\n", "mode_logits");
+  if (config.has_sparse_head)
+    std::printf("  %-24s float [%d]  (position, quaternion xyzw%s)\n", "waypoint",
+                config.waypoint_dim(), config.waypoint_gripper ? ", gripper" : "");
   std::printf("tensors (%zu):\n  %-48s %-5s %-22s %12s\n", blob->tensors().size(), "name", "dtype",
               "shape", "bytes");
   std::map<std::string, std::pair<int, size_t>> per_dtype;
@@ -77,6 +94,14 @@ int Inspect(const std::string& model) {
     std::printf(" %s %zu (%d tensors);", dtype.c_str(), d.second, d.first);
   std::printf("\n%s", has_table ? table.Format().c_str()
                                 : "no accuracy table (export with --dtype auto to measure one)\n");
+  std::unique_ptr<Policy> policy;
+  s = Policy::Load(model, {}, &policy);
+  if (!s.ok()) {
+    std::fprintf(stderr, "inspect: the policy does not load: %s\n", s.message().c_str());
+    return 2;
+  }
+  std::printf("policy: weights %zu bytes, arena %zu bytes (one buffer for every activation)\n",
+              policy->weight_bytes(), policy->arena_bytes());
   return 0;
 }
 
@@ -85,7 +110,9 @@ int Inspect(const std::string& model) {
 void AddInspectCommand(CLI::App* app, int* exit_code) {
   auto model = std::make_shared<std::string>();
   CLI::App* cmd = app->add_subcommand(
-      "inspect", "config, tensors (dtype, shape, bytes) and the accuracy table of a blob");
+      "inspect",
+      "config, inputs and outputs, tensors (dtype, shape, bytes), checksum, arena bytes and the "
+      "accuracy table of a blob");
   cmd->add_option("MODEL", *model, "policy blob (.hblob)")->required();
   cmd->footer("Exit codes: 0 success, 2 bad input or usage (a blob that does not load).");
   cmd->callback([model, exit_code] { *exit_code = Inspect(*model); });

@@ -1,6 +1,7 @@
 """hydra-rt's command line: help, version, usage errors, bench's JSON."""
 import json
 import re
+import zlib
 
 import pytest
 
@@ -69,3 +70,21 @@ def test_bench_json_has_the_per_tick_samples_and_control(tmp_path):
     assert doc["ticks"] == len(samples) == 7 and min(samples) > 0
     assert max(samples) == pytest.approx(doc["tick_ms"]["max"], abs=1e-4)
     assert "check_us" in doc["control"]
+
+
+def test_inspect_lists_inputs_outputs_checksum_and_arena(tmp_path):
+    from test_run_command import exported
+    exported(tmp_path, "small_gmm")
+    r = hydra_rt("inspect", tmp_path / "m.hblob")
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    crc = int(re.search(r"CRC-32 ([0-9a-f]{8})", out).group(1), 16)
+    data = (tmp_path / "m.hblob").read_bytes()
+    assert crc == zlib.crc32(data[128:])  # every byte after the 128-byte header
+    inputs = out[out.index("inputs:"):out.index("outputs:")]
+    assert re.search(r"agentview_image\s+uint8 \[40, 40, 3\]", inputs)
+    assert re.search(r"robot0_eef_pos\s+float \[3\]", inputs)
+    outputs = out[out.index("outputs:"):out.index("tensors (")]
+    assert re.search(r"gmm_means\s+float \[5, 7\]", outputs) and "mode_logits" not in outputs
+    arena = int(re.search(r"arena (\d+) bytes", out).group(1))
+    assert arena > 0 and arena % 64 == 0
