@@ -27,5 +27,6 @@ set(_hydra_libdirs "${HYDRA_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu:${HYDRA_A
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_hydra_libdirs}")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_hydra_libdirs}")
 
-# ctest and gtest_discover_tests run every test executable through this.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -L "${HYDRA_AARCH64_SYSROOT}")
+# ctest and gtest_discover_tests run every test executable through this;
+# -cpu max has the FP16 arithmetic and SDOT the fast kernels use.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -cpu max -L "${HYDRA_AARCH64_SYSROOT}")

@@ -21,6 +21,7 @@ target_link_libraries(hydra_util PUBLIC hydra_util_objects)
 # hydra_rt: the policy runtime (blob, arena, kernels, network, preprocessing).
 set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_direct.cc
+  kernels/fast/conv2d_f16_neon.cc
   kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
@@ -52,6 +53,7 @@ add_library(hydra_rt_objects OBJECT
   config/model_config.cc
   arena/arena_planner.cc
   kernels/reference/conv2d_reference.cc
+  kernels/reference/conv2d_f16_reference.cc
   kernels/reference/maxpool2d_reference.cc
   kernels/reference/spatial_softmax_reference.cc
   kernels/reference/linear_reference.cc

@@ -34,6 +34,14 @@ foreach(level baseline avx2 avx512 no-such-level)
   gtest_discover_tests(kernels_test TEST_SUFFIX ".${level}" DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "HYDRA_CPU=${level}")
 endforeach()
+if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  # aarch64: the SDOT level alone, and a check that the emulated (qemu -cpu
+  # max) or real CPU really takes the FP16 path.
+  gtest_discover_tests(kernels_test TEST_SUFFIX ".dotprod" DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "HYDRA_CPU=dotprod")
+  gtest_discover_tests(kernels_test TEST_SUFFIX ".fp16" DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "HYDRA_CPU=fp16;HYDRA_EXPECT_CPU=fp16")
+endif()
 hydra_test(accuracy_table_test cpp/accuracy_table_test.cc)
 target_link_libraries(accuracy_table_test PRIVATE hydra_tools)
 hydra_test(arena_test cpp/arena_test.cc)

@@ -48,6 +48,23 @@ struct ConvEpilogue {
   bool relu = false;
 };
 
+// f16 compute conv (fast::Conv2dF16Range is the aarch64 FP16 version):
+//  - the weights are IEEE halves in the fp32 blocked layout above;
+//  - the input map is rounded to half first (RoundToHalf, ties to even);
+//  - each output (pixel, channel) is, per kernel row ky in order, the k * Cin
+//    contiguous NHWC values of that row (padding taps 0) times their weights,
+//    accumulated in half precision by fused multiply-adds (one rounding each,
+//    FmaHalf in half.h) in chunks of kF16ConvChunk values from the row's
+//    start, each chunk starting from 0; each chunk's half sum is added into an
+//    f32 accumulator (from 0), in order;
+//  - then + bias [+ residual] [ReLU] in f32; the output is f32 NHWC.
+// Half accumulation is what runs at twice the f32 rate on FP16 NEON; the f32
+// chunk sums keep the rounding error from growing with the depth. Inputs and
+// products must stay within half range (|x| < 65520), like any half kernel.
+// The reference runs on any CPU; where the CPU has no FP16 arithmetic (every
+// x86 here) the runtime runs it for f16 convs too: correct, not fast.
+constexpr int kF16ConvChunk = 32;
+
 namespace ref {
 
 // `weight` in the blocked layout above.
@@ -76,6 +93,11 @@ void Tanh(int n, float* x);
 // padding channels past Cin).
 void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const float* w_scale,
                 const ConvEpilogue& e, float* out);
+// The f16 compute conv (above): the input rounded to half, then the conv.
+void RoundToHalf(size_t n, const float* in, uint16_t* out);
+// `in` is the input already rounded to half ([batch][H][W][Cin] halves).
+void Conv2dF16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+               const ConvEpilogue& e, float* out);
 // f16 weights (IEEE half bit patterns), fp32 everything else.
 void LinearF16(int n, int k, const uint16_t* w, const float* b, const float* x, float* y);
 // `unsigned_input`: x >= 0 (it follows a ReLU), quantized as uint8.
@@ -115,6 +137,14 @@ void MaxPool3x3s2Rows(int height, int width, int channels, int row0, int row1, c
 void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
                     const float* in, const float* weight, const float* bias, float* logits,
                     float* out);
+
+// ref::Conv2dF16 on aarch64 with FP16 arithmetic (Cpu().fp16), bitwise: a
+// tile of 8 output pixels x one 16-channel block (two 8-half vectors)
+// accumulates each chunk in registers with by-element half FMAs, then flushes
+// it into f32 sums. Ranges and split as in Conv2dRange; every split gives
+// bitwise the same output. Compiled for aarch64 only.
+void Conv2dF16Range(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                    const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out);
 
 // Rows [row0, row1) of ref::LinearF16 (same products, fixed order per row).
 void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,

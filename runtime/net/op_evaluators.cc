@@ -40,6 +40,20 @@ void ConvF32Reference(const Op& op, const StepContext& ctx) {
   ref::Conv2d(p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx), ctx.Floats(p.out));
 }
 
+void ConvF16(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvF16(ctx.pool, p.shape, ctx.Floats(p.in), p.hweight, Epilogue(p, ctx),
+                  reinterpret_cast<uint16_t*>(ctx.Bytes(p.scratch)), ctx.Floats(p.out));
+}
+
+void ConvF16Reference(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  uint16_t* in_half = reinterpret_cast<uint16_t*>(ctx.Bytes(p.scratch));
+  ref::RoundToHalf(static_cast<size_t>(p.shape.in_channels) * p.shape.in_pixels(), ctx.Floats(p.in),
+                   in_half);
+  ref::Conv2dF16(p.shape, in_half, p.hweight, Epilogue(p, ctx), ctx.Floats(p.out));
+}
+
 void ConvInt8(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
   ParallelConvInt8(ctx.pool, p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
@@ -182,6 +196,7 @@ Evaluator ChooseEvaluator(const Op& op, bool reference) {
         if constexpr (std::is_same_v<P, PreprocessOp>) return Preprocess;
         if constexpr (std::is_same_v<P, ConvOp>) {
           if (p.qweight != nullptr) return reference ? ConvInt8Reference : ConvInt8;
+          if (p.hweight != nullptr) return reference ? ConvF16Reference : ConvF16;
           return reference ? ConvF32Reference : ConvF32;
         }
         if constexpr (std::is_same_v<P, MaxPoolOp>) return reference ? MaxPoolReference : MaxPool;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "kernels/fast/cpu_features.h"
 #include "kernels/quantize.h"
 
 namespace hydra {
@@ -24,6 +25,26 @@ struct ConvJob {
   const ConvEpilogue* e;
   float* out;
 };
+
+struct ConvF16Job {
+  const ConvShape* s;
+  const float* in;
+  const uint16_t* weight;
+  const ConvEpilogue* e;
+  uint16_t* in_half;
+  float* out;
+};
+
+// Worker i of n's output pixels [p0, p1) x channel blocks [b0, b1) of a
+// direct conv (fp32 or f16).
+void ConvPart(const ConvShape& s, int i, int n, int* p0, int* p1, int* b0, int* b1) {
+  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  *p0 = 0, *p1 = pixels, *b0 = 0, *b1 = blocks;
+  if (pixels >= kPixelsPerWorker * n)
+    SplitRange(pixels, kPixelAlign, i, n, p0, p1);
+  else
+    SplitRange(blocks, 2, i, n, b0, b1);
+}
 
 struct MaxPoolJob {
   int height, width, channels, rows;
@@ -95,15 +116,38 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
   pool->Run(
       [](void* ctx, int i, int n) {
         const ConvJob& j = *static_cast<ConvJob*>(ctx);
-        const int pixels = j.s->out_columns(), blocks = j.s->out_channels / kConvBlock;
-        int p0 = 0, p1 = pixels, b0 = 0, b1 = blocks;
-        if (pixels >= kPixelsPerWorker * n)
-          SplitRange(pixels, kPixelAlign, i, n, &p0, &p1);
-        else
-          SplitRange(blocks, 2, i, n, &b0, &b1);
+        int p0, p1, b0, b1;
+        ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
         fast::Conv2dRange(*j.s, j.in, j.weight, *j.e, p0, p1, b0, b1, j.out);
       },
       &job);
+}
+
+void ParallelConvF16(WorkerPool* pool, const ConvShape& s, const float* in, const uint16_t* weight,
+                     const ConvEpilogue& e, uint16_t* in_half, float* out) {
+  ConvF16Job job{&s, in, weight, &e, in_half, out};
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        const auto& j = *static_cast<ConvF16Job*>(ctx);
+        int v0, v1;  // 64-value cuts: each worker writes its own cache lines
+        SplitRange(static_cast<int>(j.s->in_channels * j.s->in_pixels()), 64, i, n, &v0, &v1);
+        ref::RoundToHalf(v1 - v0, j.in + v0, j.in_half + v0);
+      },
+      &job);
+#if defined(__aarch64__)
+  if (fast::Cpu().fp16) {
+    pool->Run(
+        [](void* ctx, int i, int n) {
+          const auto& j = *static_cast<ConvF16Job*>(ctx);
+          int p0, p1, b0, b1;
+          ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
+          fast::Conv2dF16Range(*j.s, j.in_half, j.weight, *j.e, p0, p1, b0, b1, j.out);
+        },
+        &job);
+    return;
+  }
+#endif
+  ref::Conv2dF16(s, in_half, weight, e, out);  // no FP16 arithmetic here
 }
 
 void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,

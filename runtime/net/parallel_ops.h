@@ -22,6 +22,12 @@ void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float*
 void ParallelLinearF16(WorkerPool* pool, int n, int k, const uint16_t* w, const float* b,
                        const float* x, float* y);
 
+// f16 compute (kernels.h): the input rounded to half into `in_half`
+// (Cin x pixels halves), then the FP16 NEON kernel where the CPU has it
+// (aarch64, Cpu().fp16), split like ParallelConv; elsewhere the reference
+// kernel on the calling thread (correct, not fast).
+void ParallelConvF16(WorkerPool* pool, const ConvShape& s, const float* in, const uint16_t* weight,
+                     const ConvEpilogue& e, uint16_t* in_half, float* out);
 // int8: `scratch` holds fast::ConvInt8ScratchBytes(s) bytes.
 void ParallelConvInt8(WorkerPool* pool, const ConvShape& s, const float* in, const int8_t* weight,
                       const float* w_scale, const ConvEpilogue& e, uint8_t* scratch, float* out);

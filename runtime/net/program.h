@@ -48,15 +48,18 @@ struct PreprocessOp {
   auto Slots() const { return std::array{out, scratch}; }
 };
 
-// conv + bias [+ residual] [+ ReLU]. f32 weights blocked, int8 per row.
+// conv + bias [+ residual] [+ ReLU]: one of f32 weights (blocked), f16 ones
+// (IEEE half, blocked the same way; f16 compute) or int8 ones (per row).
 struct ConvOp {
   ConvShape shape{};
   const float* weight = nullptr;
+  const uint16_t* hweight = nullptr;
   const int8_t* qweight = nullptr;
   const float* scale = nullptr;
   const float* bias = nullptr;
   bool relu = false;
-  Slot in, residual, out, scratch;  // scratch: int8 only
+  // scratch: int8, fast::ConvInt8ScratchBytes; f16, the input rounded to half.
+  Slot in, residual, out, scratch;
   auto Slots() const { return std::array{in, residual, out, scratch}; }
 };
 
@@ -144,8 +147,8 @@ void ForEachSlot(const Op& op, F&& f) {
 
 // Builds the program for `config`, taking weights from `blob`. Every tensor
 // the config needs must be present with the exact shape and finite; weight
-// matrices may be f32, f16 (linear) or int8 (per-row scales), everything
-// else f32. A tensor the config does not use is an error too (naming it).
+// matrices and conv weights may be f32, f16 or int8 (per-row scales),
+// everything else f32. A tensor the config does not use is an error too (naming it).
 Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program);
 
 }  // namespace hydra

@@ -111,8 +111,8 @@ class Builder {
     return Status::Ok();
   }
 
-  // A weight matrix: f32 or (2-d only) f16, all finite, or int8 with one
-  // bounded positive scale per row.
+  // A weight matrix (2-d) or blocked conv weight (4-d): f32 or f16, all
+  // finite, or int8 with one bounded positive scale per row.
   Status Weights(const std::string& name, std::vector<int64_t> dims, Matrix* m) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
@@ -121,7 +121,7 @@ class Builder {
       m->f32 = t->f32();
       return Status::Ok();
     }
-    if (t->dtype == DType::kF16 && dims.size() == 2) {
+    if (t->dtype == DType::kF16) {
       m->f16 = static_cast<const uint16_t*>(t->data);
       HYDRA_RETURN_IF_ERROR(CheckFiniteHalf(name, m->f16, t->numel()));
       return Status::Ok();
@@ -129,7 +129,7 @@ class Builder {
     if (t->dtype != DType::kI8 || t->quant_axis != 0)
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
-                        "; weight matrices must be f32, int8 per row or (linear) f16");
+                        "; weight matrices must be f32, f16 or int8 per row");
     HYDRA_RETURN_IF_ERROR(CheckScales(name, *t));
     m->i8 = static_cast<const int8_t*>(t->data);
     m->scale = t->scales;
@@ -163,8 +163,8 @@ class Builder {
   static size_t FloatsFor(size_t bytes) { return (bytes + 3) / 4; }
 
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
-    // f32 weights are blocked, [Cout / 16, k, k, Cin * 16]; int8 ones [Cout, k, k, Cin padded
-    // to 4] (kernels.h).
+    // f32 and f16 weights are blocked, [Cout / 16, k, k, Cin * 16]; int8 ones [Cout, k, k, Cin
+    // padded to 4] (kernels.h).
     const TensorView* t = blob_.Find(name + ".weight");
     const bool int8 = t != nullptr && t->dtype == DType::kI8;
     if (!int8 &&
@@ -173,7 +173,7 @@ class Builder {
                     "conv '" + name + "': " + std::to_string(s.in_channels) + " -> " +
                         std::to_string(s.out_channels) + " channels, kernel " +
                         std::to_string(s.kernel) +
-                        "; f32 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
+                        "; f32 and f16 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
     Matrix m;
     HYDRA_RETURN_IF_ERROR(
         Weights(name + ".weight",
@@ -184,6 +184,7 @@ class Builder {
     ConvOp op;
     op.shape = s;
     op.weight = m.f32;
+    op.hweight = m.f16;
     op.qweight = m.i8;
     op.scale = m.scale;
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
@@ -193,6 +194,8 @@ class Builder {
     op.residual = residual;
     op.out = *out;
     if (op.qweight) op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
+    if (op.hweight)
+      op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
     Emit(op);
     return Status::Ok();
   }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -46,6 +47,13 @@ TEST(CpuFeatures, HonourTheHydraCpuCap) {
   }
   if (level == "avx512") {
     EXPECT_FALSE(f.avx512_vnni);
+  }
+  if (level == "dotprod") {
+    EXPECT_FALSE(f.fp16);
+  }
+  // The aarch64 build's qemu run (-cpu max) must take the FP16 and SDOT paths.
+  if (const char* want = std::getenv("HYDRA_EXPECT_CPU")) {
+    EXPECT_STREQ(f.name, want);
   }
 }
 
@@ -95,19 +103,100 @@ TEST(Conv, BlockedWeightIndexCoversTheTensorOnce) {
   EXPECT_EQ(ConvWeightIndex(s, 17, 2, 1, 0) - ConvWeightIndex(s, 16, 2, 1, 0), 1u);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    OddShapes, ConvTest,
-    ::testing::Values(ConvCase{{3, 13, 11, 16, 7, 2, 3}, false, true},     // conv1-like
-                      ConvCase{{5, 9, 10, 32, 3, 1, 1}, true, true},       // residual 3x3
-                      ConvCase{{6, 7, 5, 48, 3, 2, 1}, false, false},      // stride 2, 3 blocks
-                      ConvCase{{9, 5, 7, 16, 1, 2, 0}, false, false},      // downsample
-                      ConvCase{{19, 3, 3, 16, 1, 1, 0}, true, false},      // pointwise, 1 row
-                      ConvCase{{1, 1, 1, 16, 3, 1, 1}, false, true},       // 1x1 image
-                      ConvCase{{4, 9, 7, 32, 3, 2, 1, 2}, true, true},     // batch of 2
-                      ConvCase{{3, 11, 13, 16, 7, 2, 3, 3}, false, true},  // batch of 3
-                      ConvCase{{3, 20, 37, 64, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
-                      ConvCase{{64, 3, 3, 80, 3, 1, 1, 2}, true, true},    // 18 pixels, 5 blocks
-                      ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false}));    // 1x1 / 2, rows of 20
+const ConvCase kOddConvCases[] = {
+    ConvCase{{3, 13, 11, 16, 7, 2, 3}, false, true},     // conv1-like
+    ConvCase{{5, 9, 10, 32, 3, 1, 1}, true, true},       // residual 3x3
+    ConvCase{{6, 7, 5, 48, 3, 2, 1}, false, false},      // stride 2, 3 blocks
+    ConvCase{{9, 5, 7, 16, 1, 2, 0}, false, false},      // downsample
+    ConvCase{{19, 3, 3, 16, 1, 1, 0}, true, false},      // pointwise, 1 row
+    ConvCase{{1, 1, 1, 16, 3, 1, 1}, false, true},       // 1x1 image
+    ConvCase{{4, 9, 7, 32, 3, 2, 1, 2}, true, true},     // batch of 2
+    ConvCase{{3, 11, 13, 16, 7, 2, 3, 3}, false, true},  // batch of 3
+    ConvCase{{3, 20, 37, 64, 7, 2, 3, 2}, false, true},  // stride 2, rows of 19
+    ConvCase{{64, 3, 3, 80, 3, 1, 1, 2}, true, true},    // 18 pixels, 5 blocks
+    ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false},      // 1x1 / 2, rows of 20
+    ConvCase{{13, 6, 7, 32, 3, 1, 1, 2}, true, true}};   // rows of 39: 32 + 7
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest, ::testing::ValuesIn(kOddConvCases));
+
+std::vector<uint16_t> Halves(const std::vector<float>& v) {
+  std::vector<uint16_t> h(v.size());
+  ref::RoundToHalf(v.size(), v.data(), h.data());
+  return h;
+}
+
+#if defined(__aarch64__)
+std::vector<uint32_t> Bits(const std::vector<float>& v) {
+  std::vector<uint32_t> b(v.size());
+  std::memcpy(b.data(), v.data(), sizeof(float) * v.size());
+  return b;
+}
+#endif
+
+class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
+ protected:
+  void SetUp() override {
+    const ConvCase c = GetParam();
+    const ConvShape& s = c.shape;
+    in = Random(size_t(s.in_channels) * s.in_pixels(), 1);
+    w = Random(size_t(s.out_channels) * s.patch(), 2);
+    bias = Random(s.out_channels, 3);
+    res = Random(size_t(s.out_channels) * s.out_columns(), 4);
+    e.bias = bias.data();
+    e.residual = c.residual ? res.data() : nullptr;
+    e.relu = c.relu;
+    in_h = Halves(in);
+    w_h = Halves(w);
+    want.assign(res.size(), NAN);
+    ref::Conv2dF16(s, in_h.data(), w_h.data(), e, want.data());
+  }
+  std::vector<float> in, w, bias, res, want;
+  std::vector<uint16_t> in_h, w_h;
+  ConvEpilogue e;
+};
+
+// Half inputs and weights (relative error <= u = 2^-11 each) and chunks of
+// kF16ConvChunk fused steps (each <= u of its partial sum): the error is at
+// most (kF16ConvChunk + 2) u * sum |w x| (to first order). The rms error must
+// also stay near the random-walk size, far below that worst case.
+TEST_P(ConvF16Test, ReferenceIsWithinHalfPrecisionOfF32) {
+  const ConvShape& s = GetParam().shape;
+  std::vector<float> f32(want.size()), magnitude(want.size());
+  ref::Conv2d(s, in.data(), w.data(), e, f32.data());
+  std::vector<float> abs_in(in), abs_w(w);
+  for (auto& v : abs_in) v = std::fabs(v);
+  for (auto& v : abs_w) v = std::fabs(v);
+  ref::Conv2d(s, abs_in.data(), abs_w.data(), ConvEpilogue{}, magnitude.data());
+  const double u = std::ldexp(1.0, -11);
+  double err2 = 0, mag2 = 0;
+  for (size_t i = 0; i < want.size(); ++i) {
+    const double err = std::fabs(double(want[i]) - f32[i]);
+    ASSERT_LE(err, (kF16ConvChunk + 2) * u * magnitude[i] + 1e-6 * std::fabs(f32[i]))
+        << "element " << i;
+    err2 += err * err;
+    mag2 += double(magnitude[i]) * magnitude[i];
+  }
+  EXPECT_LT(std::sqrt(err2 / mag2), 2 * u);
+}
+
+// The NEON kernel's fused half FMAs are the reference's FmaHalf steps in the
+// same order, so it must match bitwise, for any pixel x channel-block split.
+TEST_P(ConvF16Test, NeonMatchesReferenceBitwise) {
+  if (!fast::Cpu().fp16) GTEST_SKIP() << "no FP16 arithmetic (" << fast::Cpu().name << ")";
+#if defined(__aarch64__)
+  const ConvShape& s = GetParam().shape;
+  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  std::vector<float> got(want.size(), NAN);
+  fast::Conv2dF16Range(s, in_h.data(), w_h.data(), e, 0, pixels, 0, blocks, got.data());
+  EXPECT_EQ(Bits(got), Bits(want));
+  std::vector<float> pieces(want.size(), NAN);
+  for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
+    for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
+      fast::Conv2dF16Range(s, in_h.data(), w_h.data(), e, p0, p1, b0, b1, pieces.data());
+  EXPECT_EQ(Bits(pieces), Bits(want));
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvF16Test, ::testing::ValuesIn(kOddConvCases));
 
 TEST(Linear, FastMatchesReference) {
   for (int n : {1, 3, 4, 5, 13}) {
@@ -265,6 +354,35 @@ TEST(Half, WidensEveryClassOfHalfExactly) {
   EXPECT_TRUE(std::signbit(HalfToFloat(0x8000)) && HalfToFloat(0x8000) == 0.f);
   EXPECT_TRUE(std::isinf(HalfToFloat(0x7C00)));
   EXPECT_TRUE(std::isnan(HalfToFloat(0x7E00)));
+}
+
+TEST(Half, NarrowsToNearestEven) {
+  EXPECT_EQ(FloatToHalf(1.f), 0x3C00);
+  EXPECT_EQ(FloatToHalf(1.f + std::ldexp(1.f, -11)), 0x3C00);      // tie: to even
+  EXPECT_EQ(FloatToHalf(1.f + 3 * std::ldexp(1.f, -11)), 0x3C02);  // tie: to even (up)
+  EXPECT_EQ(FloatToHalf(std::nextafter(1.f + std::ldexp(1.f, -11), 2.f)), 0x3C01);
+  EXPECT_EQ(FloatToHalf(-65519.f), 0xFBFF);
+  EXPECT_EQ(FloatToHalf(65520.f), 0x7C00);                  // overflows to Inf
+  EXPECT_EQ(FloatToHalf(std::ldexp(1.f, -25)), 0x0000);     // half the smallest subnormal: to 0
+  EXPECT_EQ(FloatToHalf(std::ldexp(3.f, -25)), 0x0002);     // 1.5 subnormal steps: to even
+  EXPECT_EQ(FloatToHalf(std::ldexp(2047.f, -25)), 0x0400);  // carries into the smallest normal
+  EXPECT_EQ(FloatToHalf(-0.f), 0x8000);
+  // A double just below a half midpoint (1 + 2^-11 - 2^-40) would round to the
+  // midpoint as a float, then to even: up. Rounded once, it goes down.
+  EXPECT_EQ(DoubleToHalf(1.0 + std::ldexp(1.0, -10) + std::ldexp(1.0, -11) - std::ldexp(1.0, -40)),
+            0x3C01);
+  for (uint32_t h = 0; h < 0x7C00; ++h) ASSERT_EQ(FloatToHalf(HalfToFloat(h)), h) << h;
+}
+
+TEST(Half, FusedMultiplyAddRoundsOnce) {
+  // (1 + 2^-10)(1 - 2^-11) - 1 = 2^-11 - 2^-21: rounding the product first
+  // (to 1) would give 0.
+  const uint16_t a = FloatToHalf(1.f + std::ldexp(1.f, -10));
+  const uint16_t b = FloatToHalf(1.f - std::ldexp(1.f, -11));
+  EXPECT_EQ(HalfToFloat(FmaHalf(a, b, FloatToHalf(-1.f))),
+            std::ldexp(1.f, -11) - std::ldexp(1.f, -21));
+  EXPECT_EQ(FmaHalf(FloatToHalf(2.f), FloatToHalf(3.f), FloatToHalf(1.f)), FloatToHalf(7.f));
+  EXPECT_EQ(FmaHalf(FloatToHalf(256.f), FloatToHalf(256.f), 0), 0x7C00);  // 65536: Inf
 }
 
 TEST(LinearF16, FastMatchesReference) {

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <cstring>
 #include <vector>
 
+#include "kernels/fast/cpu_features.h"
 #include "net/parallel_ops.h"
 #include "util/worker_pool.h"
 
@@ -64,12 +68,23 @@ TEST(ParallelKernels, AnyWorkerCountGivesBitwiseIdenticalResults) {
     ConvEpilogue e;
     e.bias = bias.data();
     e.relu = true;
+    std::vector<uint16_t> w_half(w.size()), in_half(in.size());
+    ref::RoundToHalf(w.size(), w.data(), w_half.data());
+    std::vector<float> f16_want(size_t(s.out_channels) * s.out_columns());
+    ref::RoundToHalf(in.size(), in.data(), in_half.data());
+    ref::Conv2dF16(s, in_half.data(), w_half.data(), e, f16_want.data());
     std::vector<std::vector<float>> outs, pool_outs, lin_outs;
     for (int workers : {1, 2, 3}) {
       WorkerPool pool(workers);
       std::vector<float> out(size_t(s.out_channels) * s.out_columns());
       ParallelConv(&pool, s, in.data(), w.data(), e, out.data());
       outs.push_back(out);
+      // f16 compute: the NEON kernel where the CPU has FP16, else the reference.
+      std::fill(in_half.begin(), in_half.end(), 0);
+      std::vector<float> f16_out(out.size(), NAN);
+      ParallelConvF16(&pool, s, in.data(), w_half.data(), e, in_half.data(), f16_out.data());
+      EXPECT_EQ(0, std::memcmp(f16_out.data(), f16_want.data(), sizeof(float) * out.size()))
+          << workers << " workers, " << fast::Cpu().name;
       std::vector<float> pooled(size_t(s.batch) * ((s.in_height - 1) / 2 + 1) *
                                 ((s.in_width - 1) / 2 + 1) * s.in_channels);
       ParallelMaxPool3x3s2(&pool, s.batch, s.in_height, s.in_width, s.in_channels, in.data(),

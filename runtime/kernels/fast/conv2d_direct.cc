@@ -1,44 +1,19 @@
 // Direct fp32 convolution on NHWC activations and 16-channel-blocked weights
 // (kernels.h). A tile of R output pixels x NV vectors of output channels is
 // accumulated in registers: per input value, NV weight vectors are loaded
-// once and each pixel's value is broadcast against them. Each pixel reads
-// its own input window, so a tile may span rows and images (short rows fill
-// whole tiles). A kernel row is k * Cin contiguous floats (NHWC) against
-// contiguous weights: one loop per row; a row in the padding reads zeros,
-// and one that crosses the left or right border is copied with its padding
-// taps zeroed first. Either way every output is the same products in the
-// same order. Pixels are taken
-// in chunks so a chunk's inputs stay in cache across the channel blocks.
+// once and each pixel's value is broadcast against them. Windows, border rows
+// and pixel chunks are conv_window.h's (shared with the f16 conv): one loop
+// per kernel row of k * Cin contiguous floats against contiguous weights.
 // Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q, x86 baseline
 // 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
 #include <algorithm>
 
+#include "kernels/fast/conv_window.h"
 #include "kernels/fast/simd.h"
 #include "kernels/kernels.h"
 
 namespace hydra::fast {
 namespace {
-
-constexpr int kChunkPixels = 96;
-alignas(64) const float kZeros[kDirectConvMaxRow] = {};
-
-// Kernel row iy of the window starting at column x0 of `image`: k * Cin
-// floats, read in place when inside the image, zeros above or below it, and
-// copied into `buffer` with the padding taps zeroed when it crosses the left
-// or right border.
-inline const float* KernelRow(const ConvShape& s, const float* image, int iy, int x0,
-                              float* buffer) {
-  const int k = s.kernel, cin = s.in_channels;
-  if (iy < 0 || iy >= s.in_height) return kZeros;
-  const float* line = image + static_cast<size_t>(iy) * s.in_width * cin;
-  if (x0 >= 0 && x0 + k <= s.in_width) return line + static_cast<size_t>(x0) * cin;
-  for (int kx = 0; kx < k; ++kx) {
-    const int ix = x0 + kx;
-    const float* src = ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeros;
-    for (int c = 0; c < cin; ++c) buffer[kx * cin + c] = src[c];
-  }
-  return buffer;
-}
 
 // acc[r][v] += sum_j w[v][16 j .. +lanes] * x[r][j] over j < n, j in order.
 template <typename V, int R, int NV>
@@ -59,15 +34,8 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
                                                 const float* weight, int p0, int oc0,
                                                 const ConvEpilogue& e, float* out) {
   constexpr int kL = kLanes<V>;
-  const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
-  const float* image[R];
-  int y0[R], x0[R];
-  for (int r = 0; r < R; ++r) {
-    const int p = p0 + r;
-    image[r] = in + static_cast<size_t>(p / (oh * ow)) * s.in_height * s.in_width * cin;
-    y0[r] = p / ow % oh * s.stride - s.pad;
-    x0[r] = p % ow * s.stride - s.pad;
-  }
+  const int k = s.kernel, cin = s.in_channels;
+  const TileWindows<float, R> windows(s, in, p0);
   const size_t block_floats = static_cast<size_t>(k) * k * cin * kConvBlock;
   const float* w[NV];
   for (int v = 0; v < NV; ++v) {
@@ -78,32 +46,13 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
   for (int r = 0; r < R; ++r)
     for (int v = 0; v < NV; ++v) acc[r][v] = V{};
   const int row = k * cin;  // one kernel row of taps x channels: contiguous in NHWC
-  const float* wrow[NV];
-  // The tile's pixels in one output row, every window inside the image's
-  // columns: pixel r's kernel row is the first one's plus r * stride * Cin.
-  const bool one_row = p0 / ow == (p0 + R - 1) / ow && x0[0] >= 0 && x0[R - 1] + k <= s.in_width;
-  if (one_row) {
-    const size_t step = static_cast<size_t>(s.stride) * cin;
-    for (int ky = 0; ky < k; ++ky) {
-      for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
-      const int iy = y0[0] + ky;
-      const float* x[R];
-      if (iy < 0 || iy >= s.in_height) {
-        for (int r = 0; r < R; ++r) x[r] = kZeros;
-      } else {
-        const float* base = image[0] + (static_cast<size_t>(iy) * s.in_width + x0[0]) * cin;
-        for (int r = 0; r < R; ++r) x[r] = base + r * step;
-      }
-      Accumulate<V, R, NV>(row, wrow, x, acc);
-    }
-  } else {
-    alignas(64) float buffer[R][kDirectConvMaxRow];
-    for (int ky = 0; ky < k; ++ky) {
-      for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
-      const float* x[R];
-      for (int r = 0; r < R; ++r) x[r] = KernelRow(s, image[r], y0[r] + ky, x0[r], buffer[r]);
-      Accumulate<V, R, NV>(row, wrow, x, acc);
-    }
+  alignas(64) float buffer[R][kDirectConvMaxRow];
+  for (int ky = 0; ky < k; ++ky) {
+    const float* wrow[NV];
+    for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
+    const float* x[R];
+    windows.Rows(s, ky, buffer, x);
+    Accumulate<V, R, NV>(row, wrow, x, acc);
   }
   for (int r = 0; r < R; ++r) {
     const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
@@ -137,8 +86,8 @@ __attribute__((always_inline)) inline void Body(const ConvShape& s, const float*
   constexpr int kGroup = NV * kLanes<V>;  // 16 or 32 channels: whole blocks
   static_assert(kGroup % kConvBlock == 0, "a channel group is whole weight blocks");
   const int oc_end = block1 * kConvBlock;
-  for (int c0 = p0; c0 < p1; c0 += kChunkPixels) {
-    const int c1 = std::min(p1, c0 + kChunkPixels);
+  for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
+    const int c1 = std::min(p1, c0 + kConvChunkPixels);
     int oc = block0 * kConvBlock;
     for (; oc + kGroup <= oc_end; oc += kGroup) Pixels<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
     if constexpr (kGroup > kConvBlock) {  // one block left of a two-block group

@@ -31,7 +31,9 @@ CpuFeatures Detect() {
              __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
   f.avx512_vnni = f.avx512 && __builtin_cpu_supports("avx512vnni");
 #elif defined(__aarch64__) && defined(__linux__)
-  f.dotprod = (getauxval(AT_HWCAP) & HWCAP_ASIMDDP) != 0;
+  const unsigned long hwcap = getauxval(AT_HWCAP);
+  f.dotprod = (hwcap & HWCAP_ASIMDDP) != 0;
+  f.fp16 = (hwcap & HWCAP_FPHP) != 0 && (hwcap & HWCAP_ASIMDHP) != 0;
 #endif
   return f;
 }
@@ -43,11 +45,13 @@ CpuFeatures Capped(CpuFeatures f, const char* cap) {
                     : std::strcmp(cap, "avx512") == 0     ? 2
                     : std::strcmp(cap, "avx512vnni") == 0 ? 3
                     : std::strcmp(cap, "dotprod") == 0    ? 3
+                    : std::strcmp(cap, "fp16") == 0       ? 4
                                                           : 0;
   f.avx2_fma = f.avx2_fma && level >= 1;
   f.avx512 = f.avx512 && level >= 2;
   f.avx512_vnni = f.avx512_vnni && level >= 3;
   f.dotprod = f.dotprod && level >= 3;
+  f.fp16 = f.fp16 && level >= 4;
   return f;
 }
 
@@ -56,6 +60,7 @@ CpuFeatures Resolve() {
   f.name = f.avx512_vnni ? "avx512vnni"
            : f.avx512    ? "avx512"
            : f.avx2_fma  ? "avx2"
+           : f.fp16      ? "fp16"
            : f.dotprod   ? "dotprod"
                          : "baseline";
   return f;

@@ -1,0 +1,139 @@
+// f16 compute conv on aarch64 with FP16 arithmetic (ARMv8.2 FMLA on half
+// vectors), bitwise ref::Conv2dF16 (kernels.h). A tile of 8 output pixels x
+// one 16-channel block (two 8-half vectors per pixel) accumulates one chunk
+// of kF16ConvChunk input values in 16 half registers: per 8 input values one
+// vector load per pixel, then per value two weight vectors against each
+// pixel's lane (vfmaq_laneq_f16, fused: one rounding, as FmaHalf). The chunk
+// is then widened and added into the tile's f32 sums. Windows, border rows
+// and pixel chunks are conv_window.h's, as in the fp32 direct conv. The
+// functions carry the FP16 target themselves, so the build runs on ARMv8.0;
+// they are called only when Cpu().fp16.
+#if defined(__aarch64__)
+#include <arm_neon.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "kernels/fast/conv_window.h"
+#include "kernels/kernels.h"
+
+#define HYDRA_FP16 __attribute__((target("arch=armv8.2-a+fp16"), always_inline)) inline
+
+namespace hydra::fast {
+namespace {
+
+constexpr int kTilePixels = 8;  // 16 half accumulators + 8 inputs (v0-v15) + 2 weights
+
+HYDRA_FP16 float16x8_t LoadHalves(const uint16_t* p) { return vreinterpretq_f16_u16(vld1q_u16(p)); }
+
+// acc[r] += w[value L] * x[r][L], for the 16 channels of the block.
+template <int L, int R>
+HYDRA_FP16 void Step(const uint16_t* w, const float16x8_t (&x)[R], float16x8_t (&acc)[R][2]) {
+  const float16x8_t w0 = LoadHalves(w + L * kConvBlock);
+  const float16x8_t w1 = LoadHalves(w + L * kConvBlock + 8);
+  for (int r = 0; r < R; ++r) {
+    acc[r][0] = vfmaq_laneq_f16(acc[r][0], w0, x[r], L);
+    acc[r][1] = vfmaq_laneq_f16(acc[r][1], w1, x[r], L);
+  }
+}
+
+// Values [j0, j0 + n) of each pixel's kernel row against weights w (value j
+// at w + 16 j), accumulated in half from 0, then added into sum.
+template <int R>
+HYDRA_FP16 void Chunk(int j0, int n, const uint16_t* w, const uint16_t* const (&x)[R],
+                      float32x4_t (&sum)[R][4]) {
+  float16x8_t acc[R][2];
+  for (int r = 0; r < R; ++r) acc[r][0] = acc[r][1] = vdupq_n_f16(0);
+  int j = 0;
+  for (; j + 8 <= n; j += 8) {
+    float16x8_t xv[R];
+    for (int r = 0; r < R; ++r) xv[r] = LoadHalves(x[r] + j0 + j);
+    const uint16_t* wj = w + static_cast<size_t>(j0 + j) * kConvBlock;
+    Step<0>(wj, xv, acc);
+    Step<1>(wj, xv, acc);
+    Step<2>(wj, xv, acc);
+    Step<3>(wj, xv, acc);
+    Step<4>(wj, xv, acc);
+    Step<5>(wj, xv, acc);
+    Step<6>(wj, xv, acc);
+    Step<7>(wj, xv, acc);
+  }
+  if (const int tail = n - j; tail > 0) {  // 1..7 values: only their steps run
+    float16x8_t xv[R];
+    for (int r = 0; r < R; ++r) {
+      uint16_t t[8] = {};
+      std::memcpy(t, x[r] + j0 + j, sizeof(uint16_t) * tail);
+      xv[r] = LoadHalves(t);
+    }
+    const uint16_t* wj = w + static_cast<size_t>(j0 + j) * kConvBlock;
+    Step<0>(wj, xv, acc);
+    if (tail > 1) Step<1>(wj, xv, acc);
+    if (tail > 2) Step<2>(wj, xv, acc);
+    if (tail > 3) Step<3>(wj, xv, acc);
+    if (tail > 4) Step<4>(wj, xv, acc);
+    if (tail > 5) Step<5>(wj, xv, acc);
+    if (tail > 6) Step<6>(wj, xv, acc);
+  }
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < 2; ++v) {
+      sum[r][2 * v] = vaddq_f32(sum[r][2 * v], vcvt_f32_f16(vget_low_f16(acc[r][v])));
+      sum[r][2 * v + 1] = vaddq_f32(sum[r][2 * v + 1], vcvt_high_f32_f16(acc[r][v]));
+    }
+}
+
+template <int R>
+HYDRA_FP16 void Tile(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
+                     int block, const ConvEpilogue& e, float* out) {
+  const int k = s.kernel, row = k * s.in_channels;
+  const TileWindows<uint16_t, R> windows(s, in, p0);
+  const uint16_t* w = weight + static_cast<size_t>(block) * k * row * kConvBlock;
+  float32x4_t sum[R][4];
+  for (int r = 0; r < R; ++r)
+    for (int q = 0; q < 4; ++q) sum[r][q] = vdupq_n_f32(0.f);
+  alignas(64) uint16_t buffer[R][kDirectConvMaxRow];
+  for (int ky = 0; ky < k; ++ky) {
+    const uint16_t* x[R];
+    windows.Rows(s, ky, buffer, x);
+    const uint16_t* wrow = w + static_cast<size_t>(ky) * row * kConvBlock;
+    for (int j0 = 0; j0 < row; j0 += kF16ConvChunk)
+      Chunk<R>(j0, std::min(kF16ConvChunk, row - j0), wrow, x, sum);
+  }
+  const int oc0 = block * kConvBlock;
+  for (int r = 0; r < R; ++r) {
+    float* o = out + static_cast<size_t>(p0 + r) * s.out_channels + oc0;
+    const float* res =
+        e.residual ? e.residual + static_cast<size_t>(p0 + r) * s.out_channels + oc0 : nullptr;
+    for (int q = 0; q < 4; ++q) {
+      float32x4_t y = sum[r][q];
+      if (e.bias) y = vaddq_f32(y, vld1q_f32(e.bias + oc0 + 4 * q));
+      if (res) y = vaddq_f32(y, vld1q_f32(res + 4 * q));
+      if (e.relu) y = vbslq_f32(vcltzq_f32(y), vdupq_n_f32(0.f), y);  // y < 0 ? 0 : y
+      vst1q_f32(o + 4 * q, y);
+    }
+  }
+}
+
+// Pixels [p0, p1) of one block as full tiles, then one shorter tile.
+template <int R>
+HYDRA_FP16 void Pixels(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
+                       int p1, int block, const ConvEpilogue& e, float* out) {
+  int p = p0;
+  for (; p + R <= p1; p += R) Tile<R>(s, in, weight, p, block, e, out);
+  if constexpr (R > 1) {
+    if (p < p1) Pixels<R - 1>(s, in, weight, p, p1, block, e, out);
+  }
+}
+
+}  // namespace
+
+__attribute__((target("arch=armv8.2-a+fp16"))) void Conv2dF16Range(
+    const ConvShape& s, const uint16_t* in, const uint16_t* weight, const ConvEpilogue& e, int p0,
+    int p1, int block0, int block1, float* out) {
+  for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
+    const int c1 = std::min(p1, c0 + kConvChunkPixels);
+    for (int b = block0; b < block1; ++b) Pixels<kTilePixels>(s, in, weight, c0, c1, b, e, out);
+  }
+}
+
+}  // namespace hydra::fast
+#endif  // __aarch64__

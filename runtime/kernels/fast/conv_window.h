@@ -1,0 +1,77 @@
+// The direct convs' input windows (fp32 and f16 share them): each output
+// pixel reads its own window of the NHWC input, so a tile of pixels may span
+// rows and images. A kernel row is k * Cin contiguous values (NHWC): read in
+// place when inside the image, zeros above or below it, and copied with its
+// padding taps zeroed when it crosses the left or right border. Either way
+// every output sees the same values in the same order.
+#pragma once
+
+#include <cstddef>
+
+#include "kernels/kernels.h"
+
+namespace hydra::fast {
+
+// Pixels per chunk: a chunk's inputs stay in cache across the channel blocks.
+constexpr int kConvChunkPixels = 96;
+
+template <typename T>
+alignas(64) inline constexpr T kZeroRow[kDirectConvMaxRow] = {};
+
+// The windows of output pixels p0 .. p0 + R - 1.
+template <typename T, int R>
+struct TileWindows {
+  const T* image[R];  // the pixel's input image
+  int y0[R], x0[R];   // its window's top row and left column (may be padding)
+  bool one_row;       // all in one output row, every window inside the columns
+
+  TileWindows(const ConvShape& s, const T* in, int p0) {
+    const int oh = s.out_height(), ow = s.out_width();
+    for (int r = 0; r < R; ++r) {
+      const int p = p0 + r;
+      image[r] = in + static_cast<size_t>(p / (oh * ow)) * s.in_height * s.in_width * s.in_channels;
+      y0[r] = p / ow % oh * s.stride - s.pad;
+      x0[r] = p % ow * s.stride - s.pad;
+    }
+    one_row = p0 / ow == (p0 + R - 1) / ow && x0[0] >= 0 && x0[R - 1] + s.kernel <= s.in_width;
+  }
+
+  // x[r] = pixel r's kernel row ky (k * Cin values); `buffer` holds the
+  // border rows' copies.
+  __attribute__((always_inline)) void Rows(const ConvShape& s, int ky,
+                                           T (&buffer)[R][kDirectConvMaxRow],
+                                           const T* (&x)[R]) const {
+    const int k = s.kernel, cin = s.in_channels;
+    if (one_row) {  // pixel r's kernel row is the first one's plus r * stride * Cin
+      const int iy = y0[0] + ky;
+      if (iy < 0 || iy >= s.in_height) {
+        for (int r = 0; r < R; ++r) x[r] = kZeroRow<T>;
+        return;
+      }
+      const T* base = image[0] + (static_cast<size_t>(iy) * s.in_width + x0[0]) * cin;
+      for (int r = 0; r < R; ++r) x[r] = base + static_cast<size_t>(r) * s.stride * cin;
+      return;
+    }
+    for (int r = 0; r < R; ++r) {
+      const int iy = y0[r] + ky;
+      if (iy < 0 || iy >= s.in_height) {
+        x[r] = kZeroRow<T>;
+        continue;
+      }
+      const T* line = image[r] + static_cast<size_t>(iy) * s.in_width * cin;
+      if (x0[r] >= 0 && x0[r] + k <= s.in_width) {
+        x[r] = line + static_cast<size_t>(x0[r]) * cin;
+        continue;
+      }
+      for (int kx = 0; kx < k; ++kx) {
+        const int ix = x0[r] + kx;
+        const T* src =
+            ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeroRow<T>;
+        for (int c = 0; c < cin; ++c) buffer[r][kx * cin + c] = src[c];
+      }
+      x[r] = buffer[r];
+    }
+  }
+};
+
+}  // namespace hydra::fast
