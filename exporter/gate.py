@@ -7,7 +7,9 @@ decisions on the user's own episode, measured with the real C++ runtime.
 Search (greedy per group; exporter/accuracy.py defines "kept"):
  1. all f32; if it already fails, the blob is fp32 and the reasons are given;
  2. each group alone at each of its reduced options (KIND_OPTIONS order, most
-    accurate first; a failed option stops that group's list), the rest f32;
+    accurate first, without those the runtime's CPU level has no fast kernel
+    for: quantize.fast_options; a failed option stops that group's list), the
+    rest f32;
  3. every group at its fastest option that passed alone; while that mix fails,
     the group whose option cost the most accuracy alone per unit of its work
     goes back one option.
@@ -35,9 +37,9 @@ from exporter.blob_format import read_blob_tensors, write_blob
 from exporter.blob_to_torch import load_blob_policy
 from exporter.fold import policy_tensors
 from exporter.observations import load_observations
-from exporter.quantize import GROUPS, KIND_OPTIONS, blob_tensors, model_groups, tensor_group
+from exporter.quantize import GROUPS, blob_tensors, fast_options, model_groups, tensor_group
 from exporter.reference import OUTPUTS, record
-from exporter.runtime_cli import HydraRtError, bench_tick_ms, hydra_rt_path, run_episode
+from exporter.runtime_cli import HydraRtError, bench_tick_ms, cpu_level, hydra_rt_path, run_episode
 from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint
 
 FORMAT = "hydra-accuracy"
@@ -125,10 +127,11 @@ class Gate:
         if why:
             return self.f32, self.base, ["even fp32 fails the gate: " + "; ".join(why)]
         work = group_work(self.config, self.tensors)
+        cpu = cpu_level(self.blob(self.f32), self.binary)
         allowed = {g: ["f32"] for g in self.groups}
         cost = {}  # (group, option) -> accuracy cost alone per unit of work
         for g in self.groups:
-            for option in KIND_OPTIONS[GROUPS[g]][1:]:
+            for option in fast_options(GROUPS[g], cpu)[1:]:
                 table, why = self.evaluate({**self.f32, g: option})
                 if why:
                     break

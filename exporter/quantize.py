@@ -8,7 +8,12 @@ projection and the waypoint normalization always stay f32. KIND_OPTIONS is
 the one table of which precisions each kind of group can take (the runtime
 picks its kernel per tensor dtype, runtime/net/program_builder.cc).
 
-f16: IEEE half; the runtime widens it inside its GEMV.
+f16: IEEE half. Linear/LSTM: the runtime widens it inside its GEMV. Convs
+(blocked like f32, [Cout/16, kh, kw, Cin*16]): f16 compute, the input rounded
+to half and the products summed in half in chunks (runtime/kernels/kernels.h);
+fast only on aarch64 CPUs with FP16 arithmetic, elsewhere the runtime runs its
+reference kernel, so the gate offers it only where the runtime reports that
+CPU level (CPU_OPTIONS).
 
 int8: weights symmetric per output channel (row), zero point 0, scale =
 max|w_row| / 127. Activations are quantized per tensor at run time by the
@@ -32,9 +37,18 @@ from exporter.conv_layout import block_conv_weight, unblock_conv_weight
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
-    "conv": ("f32", "int8"),
+    "conv": ("f32", "f16", "int8"),
     "linear": ("f32", "f16", "int8"),
 }
+# (kind, option) -> the runtime CPU levels (`hydra-rt bench --json` "cpu") where
+# it has a fast kernel; anywhere else it runs the reference kernel (correct,
+# slow). Options not listed are fast everywhere.
+CPU_OPTIONS = {("conv", "f16"): ("fp16",)}
+
+
+def fast_options(kind, cpu):
+    """KIND_OPTIONS[kind] without the options that are slow on runtime CPU level `cpu`."""
+    return tuple(o for o in KIND_OPTIONS[kind] if cpu in CPU_OPTIONS.get((kind, o), (cpu,)))
 GROUPS = {"stem": "conv", "layer1": "conv", "layer2": "conv", "layer3": "conv",
           "layer4": "conv", "feature": "linear", "lstm": "linear", "post_lstm": "linear",
           "action": "linear", "mode": "linear", "sparse": "linear"}
@@ -110,7 +124,8 @@ def _int8(name, arr):
 
 
 ENCODE = {"f32": lambda name, arr: Tensor(name, block_conv_weight(arr) if arr.ndim == 4 else arr),
-          "f16": lambda name, arr: Tensor(name, arr.astype(np.float16)),
+          "f16": lambda name, arr: Tensor(
+              name, (block_conv_weight(arr) if arr.ndim == 4 else arr).astype(np.float16)),
           "int8": _int8}
 
 

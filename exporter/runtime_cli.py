@@ -43,8 +43,17 @@ def run_episode(blob, episode, binary=None):
             return {k: npz[k] for k in npz.files}
 
 
+def _bench(blob, ticks, threads, binary, warmup=2):
+    out = _run(binary or hydra_rt_path(), "bench", blob, "--ticks", ticks, "--warmup", warmup,
+               "--threads", threads, "--json")
+    return json.loads(out)
+
+
 def bench_tick_ms(blob, ticks, threads=1, binary=None):
     """Median tick in ms from `hydra-rt bench BLOB --ticks N --json`."""
-    out = _run(binary or hydra_rt_path(), "bench", blob, "--ticks", ticks, "--warmup", 2,
-               "--threads", threads, "--json")
-    return json.loads(out)["tick_ms"]["median"]
+    return _bench(blob, ticks, threads, binary)["tick_ms"]["median"]
+
+
+def cpu_level(blob, binary=None):
+    """The fast kernels' CPU level hydra-rt uses here ("avx2", "fp16", ...; one tick of BLOB)."""
+    return _bench(blob, 1, 1, binary, warmup=0)["cpu"]

@@ -1,5 +1,7 @@
 """Precision per tensor group (exporter/quantize.py): the groups, the presets,
 the spec, its errors, and a mixed blob through the C++ runtime."""
+import os
+
 import numpy as np
 import pytest
 import torch
@@ -7,10 +9,13 @@ import torch
 from exporter.blob_format import read_blob
 from exporter.export import export_policy, main
 from exporter.fold import policy_tensors
-from exporter.quantize import GROUPS, KIND_OPTIONS, resolve_precision, tensor_group
+from exporter.quantize import (GROUPS, KIND_OPTIONS, fast_options, resolve_precision,
+                                tensor_group)
 from hydra_cli import hydra_rt, needs_hydra_rt
 from models.config import ModelConfig
 from models.policy import random_policy
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 torch.set_num_threads(1)
 
@@ -43,7 +48,7 @@ def test_presets_and_spec_overrides():
 
 @pytest.mark.parametrize("spec,message", [
     ("layer9=int8", "unknown group 'layer9'"),
-    ("stem=f16", "stem (conv) takes f32 / int8, not 'f16'"),
+    ("stem=bf16", "stem (conv) takes f32 / f16 / int8, not 'bf16'"),
     ("lstm=bf16", "lstm (linear) takes f32 / f16 / int8, not 'bf16'"),
     ("feature=f16", "this policy has no 'feature' group"),
     ("lstm", "lstm (linear) takes f32 / f16 / int8, not ''")])
@@ -56,6 +61,13 @@ def test_bad_spec_is_one_line_naming_the_problem(spec, message):
 def test_options_table_is_the_one_place():
     assert set(GROUPS.values()) == set(KIND_OPTIONS)
     assert all(opts[0] == "f32" for opts in KIND_OPTIONS.values())
+
+
+def test_f16_convs_are_offered_only_where_the_runtime_has_fp16_arithmetic():
+    assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
+    for cpu in ("avx2", "avx512vnni", "dotprod", "baseline"):
+        assert fast_options("conv", cpu) == ("f32", "int8")
+        assert fast_options("linear", cpu) == KIND_OPTIONS["linear"]
 
 
 def test_cli_bad_precision_exits_2(tmp_path, capsys):
@@ -79,3 +91,20 @@ def test_mixed_blob_loads_and_matches_within_its_loosest_bound(tmp_path):
     r = hydra_rt("check", blob, ref, "--atol", 5e-2)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "12/12 ticks agree" in r.stdout
+
+
+@needs_hydra_rt
+def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
+    """conv=f16: half weights blocked like f32, f16 compute (on x86 the
+    runtime's reference kernel, bitwise the aarch64 NEON one). Measured on this
+    fixture: action 3.1e-4, GMM means 3.2e-4; held to the f16 tolerance 1e-3."""
+    blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
+    export_policy(random_policy(cfg, seed=5), blob, ref, ticks=4, seed=6, precision="conv=f16")
+    _, tensors = read_blob(blob)
+    w = tensors["encoder1.trunk.layer2.0.conv1.weight"]  # [64 -> 128, 3x3]: [128/16, 3, 3, 64*16]
+    assert w.dtype == np.float16 and w.shape == (8, 3, 3, 1024)
+    assert tensors["lstm.0.weight"].dtype == np.float32
+    r = hydra_rt("check", blob, ref)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "tolerance 1.0e-03" in r.stdout and "4/4 ticks agree" in r.stdout
