@@ -60,9 +60,10 @@ struct ConvEpilogue {
 //  - then + bias [+ residual] [ReLU] in f32; the output is f32 NHWC.
 // Half accumulation is what runs at twice the f32 rate on FP16 NEON; the f32
 // chunk sums keep the rounding error from growing with the depth. Measured on
-// the robomimic_gmm sensitive fixture (README), all convs f16: action error
-// 5.3e-3, every GMM component kept; with the same half inputs and weights
-// summed in f32 instead: 2.9e-3. Inputs and products must stay within half
+// the sensitive fixtures (README), all convs f16: robomimic_gmm action 5.3e-3,
+// every GMM component kept; authors_real (10 ticks) action 3.7e-3, waypoint
+// 1.8e-2, every mode kept. The same half inputs and weights summed in f32:
+// action 2.9e-3 and 1.8e-3, waypoint 6.1e-3. Inputs and products must stay within half
 // range (|x| < 65520), like any half kernel.
 // The reference runs on any CPU; where the CPU has no FP16 arithmetic (every
 // x86 here) the runtime runs it for f16 convs too: correct, not fast.
