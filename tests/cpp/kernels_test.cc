@@ -116,7 +116,7 @@ const ConvCase kOddConvCases[] = {
     ConvCase{{64, 3, 3, 80, 3, 1, 1, 2}, true, true},    // 18 pixels, 5 blocks
     ConvCase{{9, 5, 40, 16, 1, 2, 0}, true, false},      // 1x1 / 2, rows of 20
     ConvCase{{13, 6, 7, 32, 3, 1, 1, 2}, true, true},    // rows of 39: 32 + 7
-    // Weights over kPassBytes per channel group: the f32 kernel rows in passes.
+    // Deep channel groups: 300 and 512 input channels (layer3/4-sized weight panels).
     ConvCase{{300, 5, 6, 32, 3, 1, 1, 2}, true, true},
     ConvCase{{512, 3, 3, 48, 3, 1, 1}, true, true}};  // layer4-like
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest, ::testing::ValuesIn(kOddConvCases));

@@ -4,10 +4,6 @@
 // once and each pixel's value is broadcast against them. Windows, border rows
 // and pixel chunks are conv_window.h's (shared with the f16 conv): one loop
 // per kernel row of k * Cin contiguous floats against contiguous weights.
-// A channel group's kernel rows run in passes of at most kPassBytes of
-// weights, so the weights a chunk's tiles share stay in L2 (a layer4 group's
-// 3 x 3 x 512 taps are 590 KB); between passes a tile's sums wait in the
-// output as floats, so every sum keeps its order whatever the passes.
 // Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q, x86 baseline
 // 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
 #include <algorithm>
@@ -18,14 +14,6 @@
 
 namespace hydra::fast {
 namespace {
-
-constexpr size_t kPassBytes = 128 * 1024;
-
-// Kernel rows [ky0, ky1) of a tile: sums start at zero (ky0 == 0) or from
-// the output, and get the epilogue after the last row (ky1 == k).
-struct RowPass {
-  int ky0, ky1;
-};
 
 // acc[r][v] += sum_j w[v][16 j .. +lanes] * x[r][j] over j < n, j in order.
 template <typename V, int R, int NV>
@@ -43,7 +31,7 @@ __attribute__((always_inline)) inline void Accumulate(int n, const float* const 
 
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float* in,
-                                                const float* weight, int p0, int oc0, RowPass pass,
+                                                const float* weight, int p0, int oc0,
                                                 const ConvEpilogue& e, float* out) {
   constexpr int kL = kLanes<V>;
   const int k = s.kernel, cin = s.in_channels;
@@ -55,28 +43,21 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
     w[v] = weight + static_cast<size_t>(o / kConvBlock) * block_floats + o % kConvBlock;
   }
   V acc[R][NV];
-  for (int r = 0; r < R; ++r) {
-    const float* partial = out + static_cast<size_t>(p0 + r) * s.out_channels + oc0;
-    for (int v = 0; v < NV; ++v) acc[r][v] = pass.ky0 == 0 ? V{} : LoadVec<V>(partial + v * kL);
-  }
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NV; ++v) acc[r][v] = V{};
   const int row = k * cin;  // one kernel row of taps x channels: contiguous in NHWC
   alignas(64) float buffer[R][kDirectConvMaxRow];
-  for (int ky = pass.ky0; ky < pass.ky1; ++ky) {
+  for (int ky = 0; ky < k; ++ky) {
     const float* wrow[NV];
     for (int v = 0; v < NV; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * row * kConvBlock;
     const float* x[R];
     windows.Rows(s, ky, buffer, x);
     Accumulate<V, R, NV>(row, wrow, x, acc);
   }
-  const bool last = pass.ky1 == k;
   for (int r = 0; r < R; ++r) {
     const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
     for (int v = 0; v < NV; ++v) {
       V y = acc[r][v];
-      if (!last) {
-        StoreVec(out + o + v * kL, y);
-        continue;
-      }
       if (e.bias) y += LoadVec<V>(e.bias + oc0 + v * kL);
       if (e.residual) y += LoadVec<V>(e.residual + o + v * kL);
       if (e.relu) y = y < 0.f ? V{} : y;
@@ -90,24 +71,12 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void Pixels(const ConvShape& s, const float* in,
                                                   const float* weight, int p0, int p1, int oc0,
-                                                  RowPass pass, const ConvEpilogue& e, float* out) {
-  int p = p0;
-  for (; p + R <= p1; p += R) Tile<V, R, NV>(s, in, weight, p, oc0, pass, e, out);
-  if constexpr (R > 1) {
-    if (p < p1) Pixels<V, R - 1, NV>(s, in, weight, p, p1, oc0, pass, e, out);
-  }
-}
-
-// Each pass over the kernel rows of one channel group, in order.
-template <typename V, int R, int NV>
-__attribute__((always_inline)) inline void Passes(const ConvShape& s, const float* in,
-                                                  const float* weight, int p0, int p1, int oc0,
                                                   const ConvEpilogue& e, float* out) {
-  const size_t row_bytes = sizeof(float) * s.kernel * s.in_channels * NV * kLanes<V>;
-  const int rows = static_cast<int>(std::max<size_t>(1, kPassBytes / row_bytes));
-  for (int ky0 = 0; ky0 < s.kernel; ky0 += rows)
-    Pixels<V, R, NV>(s, in, weight, p0, p1, oc0, RowPass{ky0, std::min(s.kernel, ky0 + rows)}, e,
-                     out);
+  int p = p0;
+  for (; p + R <= p1; p += R) Tile<V, R, NV>(s, in, weight, p, oc0, e, out);
+  if constexpr (R > 1) {
+    if (p < p1) Pixels<V, R - 1, NV>(s, in, weight, p, p1, oc0, e, out);
+  }
 }
 
 template <typename V, int R, int NV>
@@ -120,9 +89,9 @@ __attribute__((always_inline)) inline void Body(const ConvShape& s, const float*
   for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
     const int c1 = std::min(p1, c0 + kConvChunkPixels);
     int oc = block0 * kConvBlock;
-    for (; oc + kGroup <= oc_end; oc += kGroup) Passes<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
+    for (; oc + kGroup <= oc_end; oc += kGroup) Pixels<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
     if constexpr (kGroup > kConvBlock) {  // one block left of a two-block group
-      if (oc < oc_end) Passes<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
+      if (oc < oc_end) Pixels<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
     }
   }
 }
