@@ -135,9 +135,8 @@ class HYDRA_API Policy {
   // Arena size a blob's policy needs (to pass a caller-owned arena).
   static Status RequiredArenaBytes(const std::string& path, size_t* bytes);
 
-  class Impl;
-
  private:
+  class Impl;
   explicit Policy(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
