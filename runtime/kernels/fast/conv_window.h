@@ -15,8 +15,11 @@ namespace hydra::fast {
 // Pixels per chunk: a chunk's inputs stay in cache across the channel blocks.
 constexpr int kConvChunkPixels = 96;
 
+// Hidden by name: a shared libhydra_rt would export an inline variable
+// (a GNU unique symbol) despite -fvisibility=hidden.
 template <typename T>
-alignas(64) inline constexpr T kZeroRow[kDirectConvMaxRow] = {};
+alignas(64)
+    __attribute__((visibility("hidden"))) inline constexpr T kZeroRow[kDirectConvMaxRow] = {};
 
 // The windows of output pixels p0 .. p0 + R - 1.
 template <typename T, int R>
