@@ -43,6 +43,13 @@ std::vector<BufferLifetime> Lifetimes(const Program& p) {
   return life;
 }
 
+// `bytes` of 64-byte aligned memory, owned by `owner`.
+uint8_t* AlignedBytes(size_t bytes, std::unique_ptr<uint8_t[]>* owner) {
+  owner->reset(new uint8_t[bytes + kAlign]);
+  const uintptr_t base = reinterpret_cast<uintptr_t>(owner->get());
+  return owner->get() + (kAlign - base % kAlign) % kAlign;
+}
+
 Status NonFinite(const char* what, int i) {
   return Status(StatusCode::kFailedPrecondition, std::string("policy output ") + what + "[" +
                                                      std::to_string(i) +
@@ -119,9 +126,7 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
                         " bytes; this policy needs " + std::to_string(arena_bytes_));
     arena_ = static_cast<uint8_t*>(options.arena);
   } else {
-    owned_arena_.reset(new uint8_t[arena_bytes_ + kAlign]);
-    const uintptr_t base = reinterpret_cast<uintptr_t>(owned_arena_.get());
-    arena_ = owned_arena_.get() + (kAlign - base % kAlign) % kAlign;
+    arena_ = AlignedBytes(arena_bytes_, &owned_arena_);
   }
   std::memset(arena_, 0, arena_bytes_);
   h_.assign(static_cast<size_t>(config_.lstm_layers) * config_.lstm_hidden, 0.f);
@@ -326,9 +331,7 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
   if (data == nullptr && bytes > 0)
     return Status(StatusCode::kInvalidArgument, "blob in memory: null data");
   auto impl = std::make_unique<Impl>();
-  impl->blob_copy_.reset(new uint8_t[bytes + kAlign]);
-  const uintptr_t base = reinterpret_cast<uintptr_t>(impl->blob_copy_.get());
-  uint8_t* aligned = impl->blob_copy_.get() + (kAlign - base % kAlign) % kAlign;
+  uint8_t* aligned = AlignedBytes(bytes, &impl->blob_copy_);
   if (bytes > 0) std::memcpy(aligned, data, bytes);
   std::unique_ptr<Blob> blob;
   Status s = Blob::FromMemory(aligned, bytes, &blob);
