@@ -353,6 +353,9 @@ TEST(PolicyLoad, FromMemoryMatchesFromFile) {
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.message().rfind("blob in memory: ", 0), 0u) << s.message();
   EXPECT_EQ(truncated, nullptr);
+  s = Policy::LoadFromMemory(nullptr, bytes.size(), {}, &truncated);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "blob in memory: null data");
 }
 
 }  // namespace
