@@ -137,16 +137,17 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
 }
 
 double DefaultTolerance(const Blob& blob, std::string* precision) {
-  bool f16 = false;
+  bool f16 = false, f16_conv = false;
   for (const TensorView& t : blob.tensors()) {
     if (t.dtype == DType::kI8) {
       *precision = "int8";
       return 5e-2;
     }
     f16 = f16 || t.dtype == DType::kF16;
+    f16_conv = f16_conv || (t.dtype == DType::kF16 && t.name.find(".trunk.") != std::string::npos);
   }
-  *precision = f16 ? "f16" : "f32";
-  return f16 ? 1e-3 : 1e-4;
+  *precision = f16_conv ? "f16-compute convs" : f16 ? "f16" : "f32";
+  return f16_conv ? 2e-2 : f16 ? 1e-3 : 1e-4;
 }
 
 std::string FormatParityTable(const ParityReport& r) {

@@ -97,7 +97,8 @@ def test_mixed_blob_loads_and_matches_within_its_loosest_bound(tmp_path):
 def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
     """conv=f16: half weights blocked like f32, f16 compute (on x86 the
     runtime's reference kernel, bitwise the aarch64 NEON one). Measured on this
-    fixture: action 3.1e-4, GMM means 3.2e-4; held to the f16 tolerance 1e-3."""
+    fixture: action 3.1e-4, GMM means 3.2e-4; held here to 1e-3. check's default
+    for f16 convs is the looser 2e-2 (authors_real's waypoint error is 1.8e-2)."""
     blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
     cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
     export_policy(random_policy(cfg, seed=5), blob, ref, ticks=4, seed=6, precision="conv=f16")
@@ -107,4 +108,8 @@ def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
     assert tensors["lstm.0.weight"].dtype == np.float32
     r = hydra_rt("check", blob, ref)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "tolerance 1.0e-03" in r.stdout and "4/4 ticks agree" in r.stdout
+    assert "tolerance 2.0e-02 (the documented bound of the blob's loosest precision, " \
+           "f16-compute convs;" in r.stdout
+    r = hydra_rt("check", blob, ref, "--atol", 1e-3)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "tolerance 1.0e-03 (--atol)" in r.stdout and "4/4 ticks agree" in r.stdout
