@@ -9,6 +9,7 @@ packages=(
   libopenblas0-pthread locales
   clang libclang-rt-14-dev
   libcli11-dev pybind11-dev python3-dev python3-matplotlib
+  libmujoco-dev
 )
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"

@@ -1,0 +1,13 @@
+# hydra_sim: MuJoCo tasks for closed-loop evaluation and the scripted expert
+# that demonstrates them (internal; not installed). The MJCF is built in code.
+add_library(hydra_sim STATIC
+  task_env.cc
+  mjcf.cc
+  gripper_env.cc
+  transport_task.cc
+  insert_task.cc
+)
+target_include_directories(hydra_sim PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include
+                                            ${PROJECT_SOURCE_DIR}/runtime)
+target_link_libraries(hydra_sim PUBLIC hydra_control_internal mujoco::mujoco
+                                PRIVATE Eigen3::Eigen)
