@@ -5,6 +5,9 @@
 #include "blob/blob_format.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
+#ifdef HYDRA_WITH_SIM
+#include "sim/sim_command.h"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app("Runs, checks and benchmarks HYDRA policy blobs.", "hydra-rt");
@@ -26,5 +29,8 @@ int main(int argc, char** argv) {
   hydra::tools::AddBenchCommand(&app, &exit_code);
   hydra::tools::AddSegmentCommand(&app, &exit_code);
   hydra::tools::AddPlotCommand(&app, &exit_code);
+#ifdef HYDRA_WITH_SIM
+  hydra::sim::AddSimCommand(&app, &exit_code);
+#endif
   return hydra::tools::RunCli(&app, argc, argv, &exit_code);
 }
