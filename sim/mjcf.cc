@@ -44,7 +44,8 @@ Status LoadModelFromXml(const std::string& xml, mjModel** out) {
   mjModel* model = mj_loadXML(file, vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
   if (model == nullptr)
-    return Status(StatusCode::kUnsupported, std::string("MuJoCo: cannot compile the task: ") + error);
+    return Status(StatusCode::kUnsupported,
+                  std::string("MuJoCo: cannot compile the task: ") + error);
   *out = model;
   return Status::Ok();
 }
