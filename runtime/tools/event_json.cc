@@ -44,7 +44,8 @@ std::string JsonString(std::string_view s) {
   return out + "\"";
 }
 
-std::string TickEventJson(int tick, const Pose& eef, const TickResult& result) {
+std::string TickEventJson(int tick, const Pose& eef, const TickResult& result,
+                          const std::array<double, 3>* object) {
   const StepEvent& e = result.event;
   const bool has_waypoint = e.latched || e.release != ReleaseReason::kNone;
   std::string rejection = "null";
@@ -67,7 +68,8 @@ std::string TickEventJson(int tick, const Pose& eef, const TickResult& result) {
          ", \"segment_ticks\": " + std::to_string(e.segment_ticks) +
          ", \"segment_seconds\": " + Number(e.segment_seconds) + ", \"command\": " +
          Array(result.command.action, static_cast<size_t>(result.command.action_dim)) +
-         ", \"eef\": " + PoseJson(eef) + "}";
+         ", \"eef\": " + PoseJson(eef) +
+         (object ? ", \"object\": " + Array(*object, 3) : std::string()) + "}";
 }
 
 }  // namespace hydra::tools

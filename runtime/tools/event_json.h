@@ -10,10 +10,12 @@
 //    "detail": text or null,              why, for invalid waypoints and failed checks
 //    "segment_ticks": n, "segment_seconds": s,
 //    "command": [...],                    the action sent ([] on hold)
-//    "eef": POSE}                         the end-effector pose the tick used
+//    "eef": POSE,                         the end-effector pose the tick used
+//    "object": [x, y, z]}                 optional: the manipulated object's position
 //   POSE: {"position": [x, y, z], "quat_xyzw": [x, y, z, w]}
 #pragma once
 
+#include <array>
 #include <string>
 #include <string_view>
 
@@ -25,7 +27,8 @@ namespace hydra::tools {
 // `s` as a JSON string literal, quotes and control characters escaped.
 std::string JsonString(std::string_view s);
 
-// One tick's event line (no trailing newline).
-std::string TickEventJson(int tick, const Pose& eef, const TickResult& result);
+// One tick's event line (no trailing newline); "object" only when given.
+std::string TickEventJson(int tick, const Pose& eef, const TickResult& result,
+                          const std::array<double, 3>* object = nullptr);
 
 }  // namespace hydra::tools

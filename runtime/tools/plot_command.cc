@@ -33,17 +33,17 @@ struct Event {
   std::string release;  // empty: none
   bool rejected = false;
   bool has_waypoint = false;
-  cv::Point3d waypoint, eef;
+  bool has_object = false;  // a closed-loop episode's object position
+  cv::Point3d waypoint, eef, object;
 };
 
 Status Bad(const std::string& where, const std::string& what) {
   return Status(StatusCode::kInvalidArgument, where + ": " + what);
 }
 
-Status ReadPosition(const json::Value* pose, const std::string& where, cv::Point3d* out) {
-  const json::Value* p = pose && pose->is_object() ? pose->Find("position") : nullptr;
-  if (!p || !p->is_array() || p->items().size() != 3)
-    return Bad(where, "needs {\"position\": [x, y, z], ...}");
+// [x, y, z] of finite numbers.
+Status ReadPoint(const json::Value* p, const std::string& where, cv::Point3d* out) {
+  if (!p || !p->is_array() || p->items().size() != 3) return Bad(where, "needs [x, y, z]");
   double v[3];
   for (int i = 0; i < 3; ++i) {
     const json::Value& c = p->items()[i];
@@ -53,6 +53,12 @@ Status ReadPosition(const json::Value* pose, const std::string& where, cv::Point
   }
   *out = {v[0], v[1], v[2]};
   return Status::Ok();
+}
+
+Status ReadPosition(const json::Value* pose, const std::string& where, cv::Point3d* out) {
+  const json::Value* p = pose && pose->is_object() ? pose->Find("position") : nullptr;
+  if (!p) return Bad(where, "needs {\"position\": [x, y, z], ...}");
+  return ReadPoint(p, where + ": \"position\"", out);
 }
 
 Status ParseEvent(const std::string& text, const std::string& where, Event* e) {
@@ -90,6 +96,12 @@ Status ParseEvent(const std::string& text, const std::string& where, Event* e) {
     s = ReadPosition(waypoint, where + ": \"waypoint\"", &e->waypoint);
     if (!s.ok()) return s;
   }
+  const json::Value* object = v.Find("object");
+  e->has_object = object != nullptr;
+  if (object) {
+    s = ReadPoint(object, where + ": \"object\"", &e->object);
+    if (!s.ok()) return s;
+  }
   return ReadPosition(v.Find("eef"), where + ": \"eef\"", &e->eef);
 }
 
@@ -120,7 +132,7 @@ Status ReadEvents(const std::string& path, std::vector<Event>* events) {
 // Colours (BGR): matplotlib's tab10 blue, orange, green, red, purple, grey.
 const cv::Scalar kSparse(180, 119, 31), kDense(14, 127, 255), kLatch(44, 160, 44),
     kRelease(40, 39, 214), kRejection(189, 103, 148), kHold(127, 127, 127), kInk(40, 40, 40),
-    kGrid(225, 225, 225), kWhite(255, 255, 255);
+    kGrid(225, 225, 225), kWhite(255, 255, 255), kObject(75, 86, 140);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 cv::Scalar ExecutedColour(const std::string& executed) {
@@ -227,7 +239,8 @@ void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events,
   const auto c = [](const cv::Point3d& p, int k) { return k == 0 ? p.x : k == 1 ? p.y : p.z; };
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   for (const Event& e : events) {
-    for (const cv::Point3d* p : {&e.eef, e.has_waypoint ? &e.waypoint : nullptr}) {
+    for (const cv::Point3d* p :
+         {&e.eef, e.has_waypoint ? &e.waypoint : nullptr, e.has_object ? &e.object : nullptr}) {
       if (!p) continue;
       lo[0] = std::min(lo[0], c(*p, i)), hi[0] = std::max(hi[0], c(*p, i));
       lo[1] = std::min(lo[1], c(*p, j)), hi[1] = std::max(hi[1], c(*p, j));
@@ -238,6 +251,10 @@ void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events,
   DrawAxes(img, a, std::string(1, names[i]) + " (m)",
            title + " (" + names[j] + " over " + names[i] + ", m)", true);
   const auto map = [&](const cv::Point3d& p) { return a.Map(c(p, i), c(p, j)); };
+  for (size_t k = 0; k + 1 < events.size(); ++k) {
+    if (events[k].has_object && events[k + 1].has_object)
+      cv::line(img, map(events[k].object), map(events[k + 1].object), kObject, 2, cv::LINE_AA);
+  }
   for (size_t k = 0; k + 1 < events.size(); ++k)
     cv::line(img, map(events[k].eef), map(events[k + 1].eef), ExecutedColour(events[k].executed), 3,
              cv::LINE_AA);
@@ -266,6 +283,7 @@ int DrawLegend(cv::Mat& img, cv::Point at) {
       {"latch (waypoint: diamond)", kLatch, cv::MARKER_TRIANGLE_UP},
       {"release (r/t/u: reached/timeout/unsafe)", kRelease, cv::MARKER_TRIANGLE_DOWN},
       {"rejected latch", kRejection, cv::MARKER_TILTED_CROSS},
+      {"object (sim)", kObject, cv::MARKER_STAR},
       {"path start o, end []", kInk, cv::MARKER_SQUARE}};
   const int x0 = at.x;
   for (const Item& it : items) {

@@ -35,12 +35,28 @@ def event_lines(events):
     return [json.loads(line) for line in open(events)]
 
 
+def test_plot_draws_the_object_path_when_events_have_one(events, tmp_path):
+    lines = event_lines(events)
+    with_object = tmp_path / "sim.jsonl"
+    with_object.write_text("".join(json.dumps(dict(e, object=[0.3 + 0.005 * i, -0.2, 0.05])) + "\n"
+                                   for i, e in enumerate(lines)))
+    r = hydra_rt("plot", with_object, "--out", tmp_path / "ep.png")
+    assert r.returncode == 0, r.stderr
+    rgb = np.round(matplotlib.image.imread(tmp_path / "ep.png")[..., :3] * 255).astype(int)
+    object_colour = (140, 86, 75)  # tab:brown
+    assert (np.abs(rgb - object_colour).sum(-1) == 0).sum() > 200
+    r = hydra_rt("plot", events, "--out", tmp_path / "plain.png")
+    rgb = np.round(matplotlib.image.imread(tmp_path / "plain.png")[..., :3] * 255).astype(int)
+    assert (np.abs(rgb - object_colour).sum(-1) == 0).sum() < 200  # only the legend's star
+
+
 @pytest.mark.parametrize("edit,message", [
     (lambda lines: ["{not json"], ":1: bad JSON"),
     (lambda lines: lines[:1] + lines[:1], ":2: ticks must count up"),
     (lambda lines: [{k: v for k, v in lines[0].items() if k != "eef"}],
      ":1: \"eef\": needs {\"position\": [x, y, z], ...}"),
     (lambda lines: [dict(lines[0], policy_mode="maybe")], "\"policy_mode\" must be"),
+    (lambda lines: [dict(lines[0], object=[1, 2])], ":1: \"object\": needs [x, y, z]"),
     (lambda lines: [], "no events")])
 def test_a_malformed_events_file_exits_2_with_one_line(events, tmp_path, edit, message):
     bad = tmp_path / "bad.jsonl"
