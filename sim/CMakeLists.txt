@@ -8,15 +8,17 @@ add_library(hydra_sim STATIC
   insert_task.cc
   expert.cc
   demo_writer.cc
+  closed_loop.cc
+  eval_summary.cc
 )
 target_include_directories(hydra_sim PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include
                                             ${PROJECT_SOURCE_DIR}/runtime)
 target_link_libraries(hydra_sim PUBLIC hydra_control_internal hydra_tools mujoco::mujoco
                                 PRIVATE Eigen3::Eigen)
 
-# `hydra-rt sim demos`.
+# `hydra-rt sim demos` and `hydra-rt sim eval`.
 find_package(CLI11 CONFIG REQUIRED)
-add_library(hydra_sim_command STATIC sim_demos_command.cc)
-target_link_libraries(hydra_sim_command PUBLIC hydra_sim CLI11::CLI11)
+add_library(hydra_sim_command STATIC sim_demos_command.cc sim_eval_command.cc)
+target_link_libraries(hydra_sim_command PUBLIC hydra_sim hydra_segment_command CLI11::CLI11)
 target_link_libraries(hydra-rt PRIVATE hydra_sim_command)
 target_compile_definitions(hydra-rt PRIVATE HYDRA_WITH_SIM)

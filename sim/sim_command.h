@@ -7,7 +7,11 @@ class App;
 
 namespace hydra::sim {
 
-// Registers `sim` and its subcommand `demos` (see sim_demos_command.cc).
+// Registers `sim` and its subcommands `demos` (sim_demos_command.cc) and
+// `eval` (sim_eval_command.cc).
 void AddSimCommand(CLI::App* app, int* exit_code);
+
+// Registers `eval` on the `sim` group.
+void AddSimEvalCommand(CLI::App* sim, int* exit_code);
 
 }  // namespace hydra::sim

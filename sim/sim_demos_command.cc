@@ -76,7 +76,8 @@ int Demos(const DemosArgs& args) {
 }  // namespace
 
 void AddSimCommand(CLI::App* app, int* exit_code) {
-  CLI::App* sim = app->add_subcommand("sim", "MuJoCo simulation tasks (sim/): demonstrations");
+  CLI::App* sim =
+      app->add_subcommand("sim", "MuJoCo simulation tasks (sim/): demonstrations, evaluation");
   sim->require_subcommand(1);
   auto args = std::make_shared<DemosArgs>();
   CLI::App* cmd = sim->add_subcommand(
@@ -90,6 +91,7 @@ void AddSimCommand(CLI::App* app, int* exit_code) {
   cmd->add_option("--seed", args->seed, "first env seed")->capture_default_str();
   cmd->add_option("--out", args->out, "directory for demo_<k>.npz (created)")->required();
   cmd->callback([args, exit_code] { *exit_code = Demos(*args); });
+  AddSimEvalCommand(sim, exit_code);
   cmd->footer(
       "Convert for training: python3 -m models.datasets.convert DIR demos.hdf5 "
       "--valid-fraction 0.1\n"
