@@ -183,6 +183,11 @@ void Carry(Human* h, const Vec3& place, double place_yaw) {
   h->Reach(place, place_yaw, 1.0, false);
 }
 
+// How far (m, std per axis in xy) the human's free-space reach lands from
+// where the contact phase starts: the dense phase then corrects it, so the
+// demos teach the correction a policy needs when its own waypoint is off.
+constexpr double kArrivalMiss = 0.015;
+
 void Transport(Human* h) {
   const double block_half = 0.0225;
   const auto block = [h] { return View(h->obs()); };
@@ -190,7 +195,7 @@ void Transport(Human* h) {
   const auto grasp_yaw = [h, block] { return h->yaw() + WrapQuarter(block().yaw - h->yaw()); };
   Vec3 hover = block().position;
   hover[2] = h->rng().Uniform(0.1, 0.14);
-  h->Reach(h->Miss(hover, 0.006), grasp_yaw() + h->rng().Normal(0, 0.03), 0.0, false);
+  h->Reach(h->Miss(hover, kArrivalMiss), grasp_yaw() + h->rng().Normal(0, 0.03), 0.0, false);
   h->Servo(
       [&] {
         Vec3 p = block().position;
@@ -213,7 +218,8 @@ void Transport(Human* h) {
     return Vec3{v.fixture[0] - (v.position[0] - o.ee.position[0]),
                 v.fixture[1] - (v.position[1] - o.ee.position[1]), z};
   };
-  Carry(h, h->Miss(place(h->rng().Uniform(0.15, 0.18)), 0.008), h->yaw() + h->rng().Normal(0, 0.2));
+  Carry(h, h->Miss(place(h->rng().Uniform(0.15, 0.18)), kArrivalMiss),
+        h->yaw() + h->rng().Normal(0, 0.2));
   h->Servo([&] { return place(0.05); }, [h] { return h->yaw(); }, 1.0, 0.01, 0.006, 30);
   h->Hold(0.0, 4);
   h->Servo(
@@ -234,7 +240,7 @@ void Insert(Human* h) {
     return Vec3{v.position[0] + handle * std::cos(v.yaw), v.position[1] + handle * std::sin(v.yaw),
                 z};
   };
-  h->Reach(h->Miss(grasp_point(h->rng().Uniform(0.1, 0.13)), 0.006),
+  h->Reach(h->Miss(grasp_point(h->rng().Uniform(0.1, 0.13)), kArrivalMiss),
            grasp_yaw() + h->rng().Normal(0, 0.03), 0.0, false);
   h->Servo([&] { return grasp_point(0.012); }, grasp_yaw, 0.0, 0.01, 0.002, 40, 0.02);
   h->Hold(1.0, 5);
@@ -257,7 +263,7 @@ void Insert(Human* h) {
     const double ox = v.position[0] - o.ee.position[0], oy = v.position[1] - o.ee.position[1];
     return Vec3{v.fixture[0] - (c * ox - s * oy), v.fixture[1] - (s * ox + c * oy), z};
   };
-  Carry(h, h->Miss(over_post(h->rng().Uniform(0.15, 0.17)), 0.006),
+  Carry(h, h->Miss(over_post(h->rng().Uniform(0.15, 0.17)), kArrivalMiss),
         h->yaw() + turn() + h->rng().Normal(0, 0.03));
   // Align over the post (button held), then descend while aligned.
   for (int k = 0; k < 80 && h->ok(); ++k) {

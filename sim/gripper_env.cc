@@ -182,6 +182,8 @@ Observation GripperEnv::Observe() const {
   o.object.insert(o.object.end(), s.object_quat_xyzw.begin(), s.object_quat_xyzw.end());
   o.object.insert(o.object.end(), s.fixture_position.begin(), s.fixture_position.end());
   o.object.push_back(s.fixture_yaw);
+  for (int i = 0; i < 3; ++i) o.object.push_back(s.object_position[i] - o.ee.position[i]);
+  for (int i = 0; i < 3; ++i) o.object.push_back(s.fixture_position[i] - o.ee.position[i]);
   return o;
 }
 

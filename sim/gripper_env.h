@@ -11,9 +11,11 @@
 //   object     the task's one free body (block, nut)
 //   fixture    the task's static geometry (bin, post), placed per seed
 //
-// Observation `object` (kObjectDim = 11): object position (3), object quat
+// Observation `object` (kObjectDim = 17): object position (3), object quat
 // xyzw (4, continuous in time, not sign-canonicalized), fixture position (3,
-// its base on the table), fixture yaw (1, rad).
+// its base on the table), fixture yaw (1, rad), then object - ee position (3)
+// and fixture - ee position (3) (the relative vectors robosuite's object
+// states also carry: a small network reads them off directly).
 #pragma once
 
 #include <array>
@@ -30,7 +32,7 @@
 
 namespace hydra::sim {
 
-constexpr int kObjectDim = 11;
+constexpr int kObjectDim = 17;
 constexpr double kPhysicsStep = 0.002;                                          // s
 constexpr int kSubsteps = static_cast<int>(kTickSeconds / kPhysicsStep + 0.5);  // per tick
 constexpr double kFingerTravel = 0.045;  // m per finger: aperture 0 (closed) .. 0.09 (open)

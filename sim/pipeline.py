@@ -29,9 +29,9 @@ from models.config import LowDimSpec, ModelConfig
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 1000000  # held out: demos use seeds 0..demos-1
-SIZES = {  # demos, train steps, LSTM/head width, batch, eval episodes
-    "small": dict(demos=6, steps=30, hidden=16, batch=4, episodes=2),
-    "full": dict(demos=200, steps=20000, hidden=256, batch=16, episodes=50),
+SIZES = {  # demos, train steps, LSTM/head width, batch, Adam step size, eval episodes
+    "small": dict(demos=6, steps=30, hidden=16, batch=4, lr=1e-3, episodes=2),
+    "full": dict(demos=200, steps=20000, hidden=128, batch=16, lr=1e-3, episodes=50),
 }
 PRECISIONS = (("fp32", None), ("f16", ["--dtype", "f16"]),
               ("int8", ["--dtype", "int8", "--precision", "linear=int8"]))
@@ -84,7 +84,8 @@ def train_both(hdf5, config, size, work, seed):
         runs[name] = out
         cmd = [sys.executable, "-m", "models.train", "--data", hdf5, "--filter-key", "train",
                "--valid-key", "valid", "--config", config, "--out", out, "--steps", size["steps"],
-               "--batch-size", size["batch"], "--seed", seed, "--controller", "real",
+               "--batch-size", size["batch"], "--lr", size["lr"], "--seed", seed,
+               "--controller", "real",
                "--log-every", max(1, size["steps"] // 10)] + extra
         logf = open(os.path.join(work, f"train_{name}.log"), "w")
         procs.append((name, subprocess.Popen([str(c) for c in cmd], cwd=REPO, env=env, text=True,

@@ -37,7 +37,7 @@ def test_demos_are_read_by_episode_npz(with_sim, task, tmp_path):
         assert ep.obs["ee_orientation"].shape == (n, 4)
         np.testing.assert_allclose(np.linalg.norm(ep.obs["ee_orientation"], axis=1), 1, atol=1e-3)
         assert ep.obs["gripper_pos"].shape == (n, 1)
-        assert ep.obs["object"].shape == (n, 11)
+        assert ep.obs["object"].shape == (n, 17)
         assert ep.actions.shape == (n, 7)
         assert np.abs(ep.actions[:, :3]).max() <= 0.025 + 1e-6
         assert ep.rewards[-1] == 1 and ep.dones[-1] == 1 and ep.dones[:-1].sum() == 0

@@ -50,7 +50,13 @@ TEST(SimTest, TasksHaveTheirNamesAndLayout) {
     auto env = Make(task);
     EXPECT_EQ(env->name(), task);
     env->Reset(1);
-    EXPECT_EQ(static_cast<int>(env->Observe().object.size()), env->ObjectDim());
+    const Observation o = env->Observe();
+    ASSERT_EQ(static_cast<int>(o.object.size()), env->ObjectDim());
+    ASSERT_EQ(env->ObjectDim(), 17);
+    for (int i = 0; i < 3; ++i) {  // object - ee and fixture - ee
+      EXPECT_DOUBLE_EQ(o.object[11 + i], o.object[i] - o.ee.position[i]);
+      EXPECT_DOUBLE_EQ(o.object[14 + i], o.object[7 + i] - o.ee.position[i]);
+    }
     EXPECT_EQ(env->tick(), 0);
     EXPECT_FALSE(env->Success()) << task;
     EXPECT_GT(env->step_limit(), 0);
