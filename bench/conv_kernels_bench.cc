@@ -1,6 +1,8 @@
 // Google Benchmark of the encoder's convolutions, one ResNet-18 shape each
 // (the authors' layout at 84x84, both cameras in one batch): the fp32 conv,
 // the whole int8 conv, and the int8 conv's phases. Rates are GMAC/s.
+// f32/conv2t runs the fp32 conv split over two workers (ParallelConv), as
+// the runtime does with two threads.
 //   build/bench/conv_kernels_bench [--benchmark_filter=int8]
 #include <benchmark/benchmark.h>
 
@@ -11,6 +13,8 @@
 #include "encoder_conv_shapes.h"
 #include "kernels/kernels.h"
 #include "kernels/quantize.h"
+#include "net/parallel_ops.h"
+#include "util/worker_pool.h"
 
 namespace hydra {
 namespace {
@@ -60,6 +64,14 @@ void ConvF32(benchmark::State& state, ConvShape s) {
   SetRate(state, s);
 }
 
+void ConvF32TwoThreads(benchmark::State& state, ConvShape s) {
+  Data d = MakeData(s);
+  const ConvEpilogue e = d.Epilogue();
+  WorkerPool pool(2);
+  for (auto _ : state) ParallelConv(&pool, s, d.in.data(), d.weight.data(), e, d.out.data());
+  SetRate(state, s);
+}
+
 void ConvInt8(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
@@ -99,6 +111,8 @@ int Register() {
   for (const bench::NamedShape& n : bench::kEncoderConvs) {
     const std::string name = n.name;
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
+    benchmark::RegisterBenchmark(("f32/conv2t/" + name).c_str(), ConvF32TwoThreads, n.shape)
+        ->UseRealTime();
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
     benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);
