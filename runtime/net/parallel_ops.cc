@@ -18,6 +18,10 @@ constexpr int kLinearRowBlock = 4;
 // the AVX-512 tile is two blocks wide).
 constexpr int kPixelAlign = 24;
 constexpr int kPixelsPerWorker = 2 * kPixelAlign;
+// Small maps with many channels (layer4 at 216x288: 126 pixels, 9.4 MB of
+// weights) split their channel blocks whatever the pixel count, so each
+// worker streams only its own half of the weights and keeps whole tiles.
+constexpr int kChannelSplitPixels = 256;
 
 struct ConvJob {
   const ConvShape* s;
@@ -40,7 +44,9 @@ struct ConvF16Job {
 void ConvPart(const ConvShape& s, int i, int n, int* p0, int* p1, int* b0, int* b1) {
   const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
   *p0 = 0, *p1 = pixels, *b0 = 0, *b1 = blocks;
-  if (pixels >= kPixelsPerWorker * n)
+  if (pixels <= kChannelSplitPixels && blocks >= 2 * n)
+    SplitRange(blocks, 2, i, n, b0, b1);
+  else if (pixels >= kPixelsPerWorker * n)
     SplitRange(pixels, kPixelAlign, i, n, p0, p1);
   else
     SplitRange(blocks, 2, i, n, b0, b1);
