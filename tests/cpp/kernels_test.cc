@@ -118,7 +118,11 @@ const ConvCase kOddConvCases[] = {
     ConvCase{{13, 6, 7, 32, 3, 1, 1, 2}, true, true},    // rows of 39: 32 + 7
     // Deep channel groups: 300 and 512 input channels (layer3/4-sized weight panels).
     ConvCase{{300, 5, 6, 32, 3, 1, 1, 2}, true, true},
-    ConvCase{{512, 3, 3, 48, 3, 1, 1}, true, true}};  // layer4-like
+    ConvCase{{512, 3, 3, 48, 3, 1, 1}, true, true},  // layer4-like
+    // Windows too deep to copy whole (k * k * Cin > 256) yet shallow or wide:
+    // read row by row.
+    ConvCase{{12, 10, 9, 16, 5, 2, 2, 2}, true, true},
+    ConvCase{{20, 9, 7, 32, 5, 1, 2}, false, true}};
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest, ::testing::ValuesIn(kOddConvCases));
 
 std::vector<uint16_t> Halves(const std::vector<float>& v) {

@@ -31,6 +31,23 @@ __attribute__((always_inline)) inline void Accumulate(int n, const float* const 
   }
 }
 
+// out[p0 + r][oc0 ..] = act(acc[r] + bias [+ residual]).
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void Finish(const ConvShape& s, const V (&acc)[R][NV], int p0,
+                                                  int oc0, const ConvEpilogue& e, float* out) {
+  constexpr int kL = kLanes<V>;
+  for (int r = 0; r < R; ++r) {
+    const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
+    for (int v = 0; v < NV; ++v) {
+      V y = acc[r][v];
+      if (e.bias) y += LoadVec<V>(e.bias + oc0 + v * kL);
+      if (e.residual) y += LoadVec<V>(e.residual + o + v * kL);
+      if (e.relu) y = y < 0.f ? V{} : y;
+      StoreVec(out + o + v * kL, y);
+    }
+  }
+}
+
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float* in,
                                                 const float* weight, int p0, int oc0,
@@ -56,16 +73,7 @@ __attribute__((always_inline)) inline void Tile(const ConvShape& s, const float*
     windows.Rows(s, ky, buffer, x);
     Accumulate<V, R, NV>(row, wrow, x, acc);
   }
-  for (int r = 0; r < R; ++r) {
-    const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
-    for (int v = 0; v < NV; ++v) {
-      V y = acc[r][v];
-      if (e.bias) y += LoadVec<V>(e.bias + oc0 + v * kL);
-      if (e.residual) y += LoadVec<V>(e.residual + o + v * kL);
-      if (e.relu) y = y < 0.f ? V{} : y;
-      StoreVec(out + o + v * kL, y);
-    }
-  }
+  Finish<V, R, NV>(s, acc, p0, oc0, e, out);
 }
 
 // Pixels [p0, p1) of one channel group as R-pixel tiles, then one shorter
@@ -151,16 +159,7 @@ __attribute__((always_inline)) inline void TapTile(const ConvShape& s, const flo
       for (int v = 0; v < NV; ++v) StoreVec(partial[q + r] + v * kL, acc[r][v]);
     return;
   }
-  for (int r = 0; r < R; ++r) {
-    const size_t o = static_cast<size_t>(p + r) * s.out_channels + oc0;
-    for (int v = 0; v < NV; ++v) {
-      V y = acc[r][v];
-      if (e.bias) y += LoadVec<V>(e.bias + oc0 + v * kL);
-      if (e.residual) y += LoadVec<V>(e.residual + o + v * kL);
-      if (e.relu) y = y < 0.f ? V{} : y;
-      StoreVec(out + o + v * kL, y);
-    }
-  }
+  Finish<V, R, NV>(s, acc, p, oc0, e, out);
 }
 
 // Chunk pixels [q, q1) as R-pixel tiles, then one shorter tile for the rest.
@@ -233,16 +232,105 @@ __attribute__((always_inline)) inline void TapBody(const ConvShape& s, const flo
   }
 }
 
+// Shallow convs (the stem: 3 channels, 7x7 / 2): a chunk of pixels' whole
+// windows (k * k * Cin values each, in the weights' (ky, kx, c) order,
+// padding taps 0) are copied once into `patch`, then every channel group runs
+// one unbroken multiply-add chain per output over them with its weights in
+// L1. The same values in the same order as the row by row loop above.
+constexpr int kPatchFloats = 16 << 10;
+constexpr int kPatchMaxDepth = 256;  // chunks of 64 pixels and more
+
+inline void CopyWindows(const ConvShape& s, const float* in, int p0, int p1, float* patch) {
+  const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
+  const int row = k * cin;
+  int b = p0 / (oh * ow), y = p0 / ow % oh, x = p0 % ow;
+  for (int p = p0; p < p1; ++p) {
+    const float* image = in + static_cast<size_t>(b) * s.in_height * s.in_width * cin;
+    const int y0 = y * s.stride - s.pad, x0 = x * s.stride - s.pad;
+    for (int ky = 0; ky < k; ++ky, patch += row) {
+      const int iy = y0 + ky;
+      if (iy < 0 || iy >= s.in_height) {
+        for (int j = 0; j < row; ++j) patch[j] = 0.f;
+        continue;
+      }
+      const float* line = image + static_cast<size_t>(iy) * s.in_width * cin;
+      for (int kx = 0; kx < k; ++kx) {
+        const int ix = x0 + kx;
+        const float* src =
+            ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeroRow<float>;
+        for (int c = 0; c < cin; ++c) patch[kx * cin + c] = src[c];
+      }
+    }
+    if (++x == ow) {
+      x = 0;
+      if (++y == oh) y = 0, ++b;
+    }
+  }
+}
+
 template <typename V, int R, int NV>
-__attribute__((always_inline)) inline void Body(const ConvShape& s, const float* in,
-                                                const float* weight, const ConvEpilogue& e, int p0,
-                                                int p1, int block0, int block1, float* out) {
+__attribute__((always_inline)) inline void PatchPixels(const ConvShape& s, const float* patch,
+                                                       const float* const (&w)[NV], int q, int q1,
+                                                       int p, int oc0, const ConvEpilogue& e,
+                                                       float* out) {
+  const int depth = s.patch();
+  for (; q + R <= q1; q += R, p += R) {
+    const float* x[R];
+    for (int r = 0; r < R; ++r) x[r] = patch + static_cast<size_t>(q + r) * depth;
+    V acc[R][NV];
+    for (int r = 0; r < R; ++r)
+      for (int v = 0; v < NV; ++v) acc[r][v] = V{};
+    Accumulate<V, R, NV>(depth, w, x, acc);
+    Finish<V, R, NV>(s, acc, p, oc0, e, out);
+  }
+  if constexpr (R > 1) {
+    if (q < q1) PatchPixels<V, R - 1, NV>(s, patch, w, q, q1, p, oc0, e, out);
+  }
+}
+
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void PatchGroup(const ConvShape& s, const float* weight,
+                                                      const float* patch, int n, int p0, int oc0,
+                                                      const ConvEpilogue& e, float* out) {
+  constexpr int kL = kLanes<V>;
+  const size_t block_floats = static_cast<size_t>(s.patch()) * kConvBlock;
+  const float* w[NV];
+  for (int v = 0; v < NV; ++v) {
+    const int o = oc0 + v * kL;
+    w[v] = weight + static_cast<size_t>(o / kConvBlock) * block_floats + o % kConvBlock;
+  }
+  PatchPixels<V, R, NV>(s, patch, w, 0, n, p0, oc0, e, out);
+}
+
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void PatchBody(const ConvShape& s, const float* in,
+                                                     const float* weight, const ConvEpilogue& e,
+                                                     int p0, int p1, int block0, int block1,
+                                                     float* out) {
+  constexpr int kGroup = NV * kLanes<V>;
+  alignas(64) float patch[kPatchFloats];
+  const int chunk = std::min(kConvChunkPixels, kPatchFloats / s.patch());
+  const int oc_end = block1 * kConvBlock;
+  for (int c0 = p0; c0 < p1; c0 += chunk) {
+    const int c1 = std::min(p1, c0 + chunk);
+    CopyWindows(s, in, c0, c1, patch);
+    int oc = block0 * kConvBlock;
+    for (; oc + kGroup <= oc_end; oc += kGroup)
+      PatchGroup<V, R, NV>(s, weight, patch, c1 - c0, c0, oc, e, out);
+    if constexpr (kGroup > kConvBlock) {
+      if (oc < oc_end) PatchGroup<V, R, NV / 2>(s, weight, patch, c1 - c0, c0, oc, e, out);
+    }
+  }
+}
+
+// Row by row (any shape with k * Cin <= kDirectConvMaxRow).
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const float* in,
+                                                    const float* weight, const ConvEpilogue& e,
+                                                    int p0, int p1, int block0, int block1,
+                                                    float* out) {
   constexpr int kGroup = NV * kLanes<V>;  // 16 or 32 channels: whole blocks
   static_assert(kGroup % kConvBlock == 0, "a channel group is whole weight blocks");
-  if (s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps) {
-    TapBody<V, R, NV>(s, in, weight, e, p0, p1, block0, block1, out);
-    return;
-  }
   const int oc_end = block1 * kConvBlock;
   for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
     const int c1 = std::min(p1, c0 + kConvChunkPixels);
@@ -257,41 +345,55 @@ __attribute__((always_inline)) inline void Body(const ConvShape& s, const float*
 using ConvFn = void (*)(const ConvShape&, const float*, const float*, const ConvEpilogue&, int, int,
                         int, int, float*);
 
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx512f,avx512bw,avx512vl,fma"))) void ConvAvx512(
-    const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e, int p0, int p1,
-    int block0, int block1, float* out) {
-  Body<V16, 8, 2>(s, in, weight, e, p0, p1, block0, block1, out);
-}
-__attribute__((target("avx2,fma"))) void ConvAvx2(const ConvShape& s, const float* in,
-                                                  const float* weight, const ConvEpilogue& e,
-                                                  int p0, int p1, int block0, int block1,
-                                                  float* out) {
-  Body<V8, 6, 2>(s, in, weight, e, p0, p1, block0, block1, out);
-}
-#endif
-void ConvBaseline(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
-                  int p0, int p1, int block0, int block1, float* out) {
-#if defined(__aarch64__)
-  Body<V4, 5, 4>(s, in, weight, e, p0, p1, block0, block1, out);
-#else
-  Body<V4, 2, 4>(s, in, weight, e, p0, p1, block0, block1, out);
-#endif
-}
+// One ISA's three loops, each its own function: inlined into one, GCC
+// spilled the tiles' accumulators.
+struct ConvLoops {
+  ConvFn taps, patch, rows;
+};
 
-ConvFn SelectConv() {
+#define HYDRA_CONV_LOOPS(name, attr, V, R, NV)                                                     \
+  attr void name##Taps(const ConvShape& s, const float* in, const float* w, const ConvEpilogue& e, \
+                       int p0, int p1, int b0, int b1, float* out) {                               \
+    TapBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                           \
+  }                                                                                                \
+  attr void name##Patch(const ConvShape& s, const float* in, const float* w,                       \
+                        const ConvEpilogue& e, int p0, int p1, int b0, int b1, float* out) {       \
+    PatchBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                         \
+  }                                                                                                \
+  attr void name##Rows(const ConvShape& s, const float* in, const float* w, const ConvEpilogue& e, \
+                       int p0, int p1, int b0, int b1, float* out) {                               \
+    RowsBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                          \
+  }                                                                                                \
+  constexpr ConvLoops name{name##Taps, name##Patch, name##Rows};
+
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return ConvAvx512;
-  if (Cpu().avx2_fma) return ConvAvx2;
+HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2)
+HYDRA_CONV_LOOPS(kAvx2, __attribute__((target("avx2,fma"))), V8, 6, 2)
 #endif
-  return ConvBaseline;
+#if defined(__aarch64__)
+HYDRA_CONV_LOOPS(kBaseline, , V4, 5, 4)
+#else
+HYDRA_CONV_LOOPS(kBaseline, , V4, 2, 4)
+#endif
+#undef HYDRA_CONV_LOOPS
+
+const ConvLoops& SelectConv() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (Cpu().avx512) return kAvx512;
+  if (Cpu().avx2_fma) return kAvx2;
+#endif
+  return kBaseline;
 }
 
 }  // namespace
 
 void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
                  int p0, int p1, int block0, int block1, float* out) {
-  static const ConvFn impl = SelectConv();
+  static const ConvLoops& loops = SelectConv();
+  const ConvFn impl = s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps
+                          ? loops.taps
+                      : s.patch() <= kPatchMaxDepth ? loops.patch
+                                                    : loops.rows;
   impl(s, in, weight, e, p0, p1, block0, block1, out);
 }
 
