@@ -119,8 +119,7 @@ const ConvCase kOddConvCases[] = {
     // Deep channel groups: 300 and 512 input channels (layer3/4-sized weight panels).
     ConvCase{{300, 5, 6, 32, 3, 1, 1, 2}, true, true},
     ConvCase{{512, 3, 3, 48, 3, 1, 1}, true, true},  // layer4-like
-    // Windows too deep to copy whole (k * k * Cin > 256) yet shallow or wide:
-    // read row by row.
+    // 5x5 windows: read row by row (like the stem), not tap by tap.
     ConvCase{{12, 10, 9, 16, 5, 2, 2, 2}, true, true},
     ConvCase{{20, 9, 7, 32, 5, 1, 2}, false, true}};
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest, ::testing::ValuesIn(kOddConvCases));

@@ -3,9 +3,10 @@
 // accumulated in registers: per input value, NV weight vectors are loaded
 // once and each pixel's value is broadcast against them. Windows, border rows
 // and pixel chunks are conv_window.h's (shared with the f16 conv): one loop
-// per kernel row of k * Cin contiguous floats against contiguous weights.
-// Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q, x86 baseline
-// 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
+// per kernel row of k * Cin contiguous floats against contiguous weights
+// (the stem and other shallow convs); deep 3x3 and 1x1 convs go tap by tap
+// in L1-sized depth slices (TapBody). Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q,
+// x86 baseline 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -232,97 +233,6 @@ __attribute__((always_inline)) inline void TapBody(const ConvShape& s, const flo
   }
 }
 
-// Shallow convs (the stem: 3 channels, 7x7 / 2): a chunk of pixels' whole
-// windows (k * k * Cin values each, in the weights' (ky, kx, c) order,
-// padding taps 0) are copied once into `patch`, then every channel group runs
-// one unbroken multiply-add chain per output over them with its weights in
-// L1. The same values in the same order as the row by row loop above.
-constexpr int kPatchFloats = 16 << 10;
-constexpr int kPatchMaxDepth = 256;  // chunks of 64 pixels and more
-
-inline void CopyWindows(const ConvShape& s, const float* in, int p0, int p1, float* patch) {
-  const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
-  const int row = k * cin;
-  int b = p0 / (oh * ow), y = p0 / ow % oh, x = p0 % ow;
-  for (int p = p0; p < p1; ++p) {
-    const float* image = in + static_cast<size_t>(b) * s.in_height * s.in_width * cin;
-    const int y0 = y * s.stride - s.pad, x0 = x * s.stride - s.pad;
-    for (int ky = 0; ky < k; ++ky, patch += row) {
-      const int iy = y0 + ky;
-      if (iy < 0 || iy >= s.in_height) {
-        for (int j = 0; j < row; ++j) patch[j] = 0.f;
-        continue;
-      }
-      const float* line = image + static_cast<size_t>(iy) * s.in_width * cin;
-      for (int kx = 0; kx < k; ++kx) {
-        const int ix = x0 + kx;
-        const float* src =
-            ix >= 0 && ix < s.in_width ? line + static_cast<size_t>(ix) * cin : kZeroRow<float>;
-        for (int c = 0; c < cin; ++c) patch[kx * cin + c] = src[c];
-      }
-    }
-    if (++x == ow) {
-      x = 0;
-      if (++y == oh) y = 0, ++b;
-    }
-  }
-}
-
-template <typename V, int R, int NV>
-__attribute__((always_inline)) inline void PatchPixels(const ConvShape& s, const float* patch,
-                                                       const float* const (&w)[NV], int q, int q1,
-                                                       int p, int oc0, const ConvEpilogue& e,
-                                                       float* out) {
-  const int depth = s.patch();
-  for (; q + R <= q1; q += R, p += R) {
-    const float* x[R];
-    for (int r = 0; r < R; ++r) x[r] = patch + static_cast<size_t>(q + r) * depth;
-    V acc[R][NV];
-    for (int r = 0; r < R; ++r)
-      for (int v = 0; v < NV; ++v) acc[r][v] = V{};
-    Accumulate<V, R, NV>(depth, w, x, acc);
-    Finish<V, R, NV>(s, acc, p, oc0, e, out);
-  }
-  if constexpr (R > 1) {
-    if (q < q1) PatchPixels<V, R - 1, NV>(s, patch, w, q, q1, p, oc0, e, out);
-  }
-}
-
-template <typename V, int R, int NV>
-__attribute__((always_inline)) inline void PatchGroup(const ConvShape& s, const float* weight,
-                                                      const float* patch, int n, int p0, int oc0,
-                                                      const ConvEpilogue& e, float* out) {
-  constexpr int kL = kLanes<V>;
-  const size_t block_floats = static_cast<size_t>(s.patch()) * kConvBlock;
-  const float* w[NV];
-  for (int v = 0; v < NV; ++v) {
-    const int o = oc0 + v * kL;
-    w[v] = weight + static_cast<size_t>(o / kConvBlock) * block_floats + o % kConvBlock;
-  }
-  PatchPixels<V, R, NV>(s, patch, w, 0, n, p0, oc0, e, out);
-}
-
-template <typename V, int R, int NV>
-__attribute__((always_inline)) inline void PatchBody(const ConvShape& s, const float* in,
-                                                     const float* weight, const ConvEpilogue& e,
-                                                     int p0, int p1, int block0, int block1,
-                                                     float* out) {
-  constexpr int kGroup = NV * kLanes<V>;
-  alignas(64) float patch[kPatchFloats];
-  const int chunk = std::min(kConvChunkPixels, kPatchFloats / s.patch());
-  const int oc_end = block1 * kConvBlock;
-  for (int c0 = p0; c0 < p1; c0 += chunk) {
-    const int c1 = std::min(p1, c0 + chunk);
-    CopyWindows(s, in, c0, c1, patch);
-    int oc = block0 * kConvBlock;
-    for (; oc + kGroup <= oc_end; oc += kGroup)
-      PatchGroup<V, R, NV>(s, weight, patch, c1 - c0, c0, oc, e, out);
-    if constexpr (kGroup > kConvBlock) {
-      if (oc < oc_end) PatchGroup<V, R, NV / 2>(s, weight, patch, c1 - c0, c0, oc, e, out);
-    }
-  }
-}
-
 // Row by row (any shape with k * Cin <= kDirectConvMaxRow).
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const float* in,
@@ -345,10 +255,10 @@ __attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const fl
 using ConvFn = void (*)(const ConvShape&, const float*, const float*, const ConvEpilogue&, int, int,
                         int, int, float*);
 
-// One ISA's three loops, each its own function: inlined into one, GCC
+// One ISA's two loops, each its own function: inlined into one, GCC
 // spilled the tiles' accumulators.
 struct ConvLoops {
-  ConvFn taps, patch, rows;
+  ConvFn taps, rows;
 };
 
 #define HYDRA_CONV_LOOPS(name, attr, V, R, NV)                                                     \
@@ -356,15 +266,11 @@ struct ConvLoops {
                        int p0, int p1, int b0, int b1, float* out) {                               \
     TapBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                           \
   }                                                                                                \
-  attr void name##Patch(const ConvShape& s, const float* in, const float* w,                       \
-                        const ConvEpilogue& e, int p0, int p1, int b0, int b1, float* out) {       \
-    PatchBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                         \
-  }                                                                                                \
   attr void name##Rows(const ConvShape& s, const float* in, const float* w, const ConvEpilogue& e, \
                        int p0, int p1, int b0, int b1, float* out) {                               \
     RowsBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                          \
   }                                                                                                \
-  constexpr ConvLoops name{name##Taps, name##Patch, name##Rows};
+  constexpr ConvLoops name{name##Taps, name##Rows};
 
 #if defined(__x86_64__) && defined(__GNUC__)
 HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2)
@@ -390,10 +296,8 @@ const ConvLoops& SelectConv() {
 void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
                  int p0, int p1, int block0, int block1, float* out) {
   static const ConvLoops& loops = SelectConv();
-  const ConvFn impl = s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps
-                          ? loops.taps
-                      : s.patch() <= kPatchMaxDepth ? loops.patch
-                                                    : loops.rows;
+  const ConvFn impl =
+      s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps ? loops.taps : loops.rows;
   impl(s, in, weight, e, p0, p1, block0, block1, out);
 }
 
