@@ -255,6 +255,9 @@ void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events,
     if (events[k].has_object && events[k + 1].has_object)
       cv::line(img, map(events[k].object), map(events[k + 1].object), kObject, 2, cv::LINE_AA);
   }
+  if (events.front().has_object)
+    cv::drawMarker(img, map(events.front().object), kObject, cv::MARKER_STAR, 16, 2, cv::LINE_AA);
+  if (events.back().has_object) cv::circle(img, map(events.back().object), 6, kObject, cv::FILLED);
   for (size_t k = 0; k + 1 < events.size(); ++k)
     cv::line(img, map(events[k].eef), map(events[k + 1].eef), ExecutedColour(events[k].executed), 3,
              cv::LINE_AA);
@@ -283,7 +286,7 @@ int DrawLegend(cv::Mat& img, cv::Point at) {
       {"latch (waypoint: diamond)", kLatch, cv::MARKER_TRIANGLE_UP},
       {"release (r/t/u: reached/timeout/unsafe)", kRelease, cv::MARKER_TRIANGLE_DOWN},
       {"rejected latch", kRejection, cv::MARKER_TILTED_CROSS},
-      {"object (sim)", kObject, cv::MARKER_STAR},
+      {"object path (sim): start *, end dot", kObject, cv::MARKER_STAR},
       {"path start o, end []", kInk, cv::MARKER_SQUARE}};
   const int x0 = at.x;
   for (const Item& it : items) {
