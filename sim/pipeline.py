@@ -116,18 +116,30 @@ def export_all(hydra_rt, run_dir, steps):
     return blobs
 
 
-def evaluate(hydra_rt, task, blobs, episodes, work, condition, extra, events=None):
+def evaluate(hydra_rt, task, blobs, episodes, work, condition, extra):
     """`hydra-rt sim eval` of every blob on the same seeds; returns its JSON summaries."""
     summary = os.path.join(work, f"eval_{condition}.jsonl")
     cmd = [hydra_rt, "sim", "eval", "--task", task, "--episodes", episodes, "--seed", EVAL_SEED,
            "--json", summary] + extra + [b for _, b in blobs]
-    if events:
-        cmd += ["--events", events]
     log("  " + run(cmd, capture=True).strip().replace("\n", "\n  "))
     rows = [json.loads(line) for line in open(summary)]
     for (label, _), row in zip(blobs, rows):
         row.update(policy=label[0], precision=label[1], condition=condition)
     return rows
+
+
+def picture(hydra_rt, task, blob, rows, work, docs):
+    """One HYDRA fp32 episode drawn: the first nominal success (else the first episode)."""
+    row = next(r for r in rows if r["task"] == task and r["policy"] == "hydra"
+               and r["precision"] == "fp32" and r["condition"] == "nominal")
+    seed = (row["success_seeds"] or [row["first_seed"]])[0]
+    events = os.path.join(work, "episode_events.jsonl")
+    run([hydra_rt, "sim", "eval", "--task", task, "--episodes", 1, "--seed", seed,
+         "--events", events, blob])
+    os.makedirs(docs, exist_ok=True)
+    png = os.path.join(docs, f"closed_loop_{task}.png")
+    log(f"  seed {seed} ({'a success' if row['success_seeds'] else 'no success to show'}): "
+        + run([hydra_rt, "plot", events, "--out", png], capture=True).strip())
 
 
 def percent(x):
@@ -173,8 +185,7 @@ def pipeline(a):
         for name, run_dir in runs.items():
             for precision, blob in export_all(hydra_rt, run_dir, size["steps"]).items():
                 blobs.append(((name, precision), blob))
-        events = os.path.join(work, "episode_events.jsonl")
-        rows += evaluate(hydra_rt, task, blobs, size["episodes"], work, "nominal", [], events)
+        rows += evaluate(hydra_rt, task, blobs, size["episodes"], work, "nominal", [])
         rows += evaluate(hydra_rt, task, blobs, size["episodes"], work, "action noise",
                          ["--action-noise", a.action_noise])
         rows += evaluate(hydra_rt, task, blobs, size["episodes"], work, "push",
@@ -184,9 +195,7 @@ def pipeline(a):
         log(f"  {task}: demos {t1 - t0:.0f} s, training (both, side by side) {t2 - t1:.0f} s, "
             f"export + evaluation {t3 - t2:.0f} s")
         if a.docs:
-            os.makedirs(a.docs, exist_ok=True)
-            png = os.path.join(a.docs, f"closed_loop_{task}.png")
-            log("  " + run([hydra_rt, "plot", events, "--out", png], capture=True).strip())
+            picture(hydra_rt, task, blobs[0][1], rows, work, a.docs)
     text = table(rows)
     with open(os.path.join(a.work, "results.md"), "w") as f:
         f.write(text + "\n")

@@ -141,7 +141,14 @@ int Eval(const EvalArgs& args) {
       line += ", \"task\": " + tools::JsonString(env->name()) +
               ", \"blob\": " + tools::JsonString(blob) +
               ", \"perturbation\": " + tools::JsonString(PerturbationText(args.perturbation)) +
-              ", \"first_seed\": " + std::to_string(args.seed) + "}";
+              ", \"first_seed\": " + std::to_string(args.seed) + ", \"success_seeds\": [";
+      bool first = true;
+      for (const EpisodeResult& r : results) {
+        if (!r.success) continue;
+        line += (first ? "" : ", ") + std::to_string(r.seed);
+        first = false;
+      }
+      line += "]}";
       if (std::fprintf(json.get(), "%s\n", line.c_str()) < 0)
         return Fail("cannot write " + args.json);
     }
@@ -190,7 +197,8 @@ void AddSimEvalCommand(CLI::App* sim, int* exit_code) {
       ->check(tools::FiniteNumber(1e-6));
   cmd->add_option("--events", args->events,
                   "write the first blob's first episode as tick events (JSON lines) here");
-  cmd->add_option("--json", args->json, "write one JSON summary line per blob here");
+  cmd->add_option("--json", args->json,
+                  "write one JSON summary line per blob here (with the seeds that succeeded)");
   cmd->callback([args, exit_code] { *exit_code = Eval(*args); });
   cmd->footer(
       "Columns: success rate and its 95% Wilson interval; mean ticks per episode; per episode, "

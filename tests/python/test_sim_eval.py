@@ -60,6 +60,8 @@ def test_eval_runs_every_blob_on_the_same_seeds_and_reports(blobs):
         assert 0 <= lo <= row["success_rate"] <= hi <= 1
         assert row["mean_ticks"] > 0 and row["control_ms_mean"] > 0 and row["sim_ms_mean"] > 0
         assert row["control_ms_max"] >= row["control_ms_mean"]
+        assert len(row["success_seeds"]) == row["successes"]
+        assert set(row["success_seeds"]) <= {7, 8}
     # BC-RNN has no mode head: every tick is dense, nothing is ever latched.
     assert rows[1]["waypoint_share"] == 0 and rows[1]["latches"] == 0
     # The events are the first blob's first episode, one line per tick, with the object.
