@@ -161,6 +161,17 @@ class Human {
     }
   }
 
+  // Dense: straight up or down to height z where the hand is, yaw kept.
+  void ToHeight(double z, double grip, double speed, double tol, int max_ticks) {
+    Servo(
+        [this, z] {
+          Vec3 p = obs().ee.position;
+          p[2] = z;
+          return p;
+        },
+        [this] { return yaw(); }, grip, speed, tol, max_ticks);
+  }
+
   // The human's imprecision at a waypoint, in xy.
   Vec3 Miss(const Vec3& p, double s) {
     return {p[0] + rng_.Normal(0, s), p[1] + rng_.Normal(0, s), p[2]};
@@ -204,13 +215,7 @@ void Transport(Human* h) {
       },
       grasp_yaw, 0.0, 0.01, 0.003, 40, 0.03);
   h->Hold(1.0, 5);
-  h->Servo(
-      [&] {
-        Vec3 p = h->obs().ee.position;
-        p[2] = 0.1;
-        return p;
-      },
-      [h] { return h->yaw(); }, 1.0, 0.012, 0.006, 12);
+  h->ToHeight(0.1, 1.0, 0.012, 0.006, 12);
   // Above the bin, with the block (not the hand) over its centre.
   const auto place = [h, block](double z) {
     const Observation o = h->obs();
@@ -222,13 +227,7 @@ void Transport(Human* h) {
         h->yaw() + h->rng().Normal(0, 0.2));
   h->Servo([&] { return place(0.05); }, [h] { return h->yaw(); }, 1.0, 0.01, 0.006, 30);
   h->Hold(0.0, 4);
-  h->Servo(
-      [&] {
-        Vec3 p = h->obs().ee.position;
-        p[2] = 0.14;
-        return p;
-      },
-      [h] { return h->yaw(); }, 0.0, 0.012, 0.01, 6);
+  h->ToHeight(0.14, 0.0, 0.012, 0.01, 6);
 }
 
 void Insert(Human* h) {
@@ -244,13 +243,7 @@ void Insert(Human* h) {
            grasp_yaw() + h->rng().Normal(0, 0.03), 0.0, false);
   h->Servo([&] { return grasp_point(0.012); }, grasp_yaw, 0.0, 0.01, 0.002, 40, 0.02);
   h->Hold(1.0, 5);
-  h->Servo(
-      [&] {
-        Vec3 p = h->obs().ee.position;
-        p[2] = 0.12;
-        return p;
-      },
-      [h] { return h->yaw(); }, 1.0, 0.012, 0.006, 12);
+  h->ToHeight(0.12, 1.0, 0.012, 0.006, 12);
   // The hand pose that puts the nut over the post, aligned (a quarter turn's symmetry).
   const auto turn = [nut] {
     const ObjectView v = nut();
@@ -280,13 +273,7 @@ void Insert(Human* h) {
     h->Act(step, h->yaw() + 0.6 * eyaw, 1.0, true);
   }
   h->Hold(0.0, 4);
-  h->Servo(
-      [&] {
-        Vec3 p = h->obs().ee.position;
-        p[2] = 0.14;
-        return p;
-      },
-      [h] { return h->yaw(); }, 0.0, 0.012, 0.01, 6);
+  h->ToHeight(0.14, 0.0, 0.012, 0.01, 6);
 }
 
 }  // namespace
