@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 
 from exporter.export import export_policy
-from hydra_cli import hydra_rt, needs_hydra_rt
+from hydra_cli import HYDRA_RT, hydra_rt, needs_hydra_rt
 from models.config import CameraSpec, LowDimSpec
 from models.policy import HydraPolicy
 from models.train import as_bc_rnn
 from sim.pipeline import REPO, model_config
 
-pytestmark = needs_hydra_rt
+pytestmark = [needs_hydra_rt, pytest.mark.skipif(
+    os.path.exists(HYDRA_RT) and hydra_rt("sim", "--help").returncode != 0,
+    reason="hydra-rt built without the sim (HYDRA_BUILD_SIM=OFF)")]
 
 
 @pytest.fixture(scope="module")
