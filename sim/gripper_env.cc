@@ -37,6 +37,10 @@ std::array<double, 4> DownQuat(double yaw) {
   return {std::cos(0.5 * yaw), std::sin(0.5 * yaw), 0.0, 0.0};
 }
 
+// MuJoCo's warnings (an unstable step, say) go to stderr, not to a
+// MUJOCO_LOG.TXT in the working directory.
+void WarnOnStderr(const char* message) { std::fprintf(stderr, "MuJoCo warning: %s\n", message); }
+
 }  // namespace
 
 std::vector<BoxGeom> GripperBoxes(double finger_opening) {
@@ -94,6 +98,7 @@ std::string GripperEnv::ModelXml() const {
 
 Status GripperEnv::Create(TaskSpec spec, std::unique_ptr<TaskEnv>* out) {
   std::unique_ptr<GripperEnv> env(new GripperEnv(std::move(spec)));
+  mju_user_warning = WarnOnStderr;
   Status s = LoadModelFromXml(env->ModelXml(), &env->model_);
   if (!s.ok()) return s;
   const mjModel* m = env->model_;
