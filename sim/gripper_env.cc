@@ -14,6 +14,8 @@ constexpr const char* kDimNames[kActionDim] = {"dpos x",     "dpos y",   "dpos z
 constexpr double kFingerHalf[3] = {0.01, 0.006, 0.025};  // pad half sizes (x, y, z)
 constexpr double kFingerZ = -0.02;                       // pad centre: spans z -0.045 .. +0.005
 constexpr int kSettleSteps = 50;                         // physics steps after placement
+// The table: its top is z = 0. The physics and the scene use this one box.
+const BoxGeom kTable{"table", {0.5, 0.65, 0.025}, {0.5, 0.0, -0.025}};
 
 std::string Fmt(const char* format, double a, double b, double c) {
   char text[128];
@@ -30,9 +32,6 @@ void FromXyzw(const std::array<double, 4>& q, mjtNum* wxyz) {
   wxyz[3] = q[2];
 }
 
-std::array<double, 4> YawQuat(double yaw) {
-  return {0, 0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
-}
 std::array<double, 4> DownQuat(double yaw) {
   return {std::cos(0.5 * yaw), std::sin(0.5 * yaw), 0.0, 0.0};
 }
@@ -42,6 +41,11 @@ std::array<double, 4> DownQuat(double yaw) {
 void WarnOnStderr(const char* message) { std::fprintf(stderr, "MuJoCo warning: %s\n", message); }
 
 }  // namespace
+
+void PlaceGripperStart(Rng* rng, Placement* p) {
+  p->gripper_position = {rng->Uniform(0.4, 0.6), rng->Uniform(-0.1, 0.1), rng->Uniform(0.22, 0.32)};
+  p->gripper_yaw = rng->Uniform(-0.5, 0.5);
+}
 
 std::vector<BoxGeom> GripperBoxes(double finger_opening) {
   const double y = finger_opening + kFingerHalf[1];
@@ -61,8 +65,7 @@ std::string GripperEnv::ModelXml() const {
        "\" cone=\"elliptic\" impratio=\"10\"/>\n";
   x += "<size njmax=\"600\" nconmax=\"200\"/>\n";
   x += "<worldbody>\n";
-  x += BoxGeomXml({"table", {0.5, 0.65, 0.025}, {0.5, 0.0, -0.025}},
-                  "friction=\"1 0.005 0.0001\" rgba=\"0.8 0.7 0.5 1\"");
+  x += BoxGeomXml(kTable, "friction=\"1 0.005 0.0001\" rgba=\"0.8 0.7 0.5 1\"");
   // The hand and its mocap target start at the same pose: the weld's relative pose is the identity.
   x += "<body name=\"hand_target\" mocap=\"true\" pos=\"0.5 0 0.3\" quat=\"0 1 0 0\"/>\n";
   x += "<body name=\"hand\" pos=\"0.5 0 0.3\" quat=\"0 1 0 0\">\n<freejoint name=\"hand\"/>\n";
@@ -169,7 +172,7 @@ void GripperEnv::Reset(uint64_t seed, const Perturbation& perturbation) {
 
   scene_ = Scene{};
   for (const BoxGeom& b : GripperBoxes(kFingerTravel)) scene_.gripper.push_back(BoxPart(b));
-  scene_.obstacles.push_back(BoxPart({"table", {0.5, 0.65, 0.025}, {0.5, 0.0, -0.025}}));
+  scene_.obstacles.push_back(BoxPart(kTable));
   for (const BoxGeom& b : spec_.fixture_boxes)
     scene_.obstacles.push_back(BoxPart(b, p.fixture_position, p.fixture_yaw));
   scene_.workspace = kWorkspace;

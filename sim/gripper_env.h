@@ -56,6 +56,10 @@ struct Placement {
   double gripper_yaw = 0.0;
 };
 
+// Both tasks' gripper start: above the middle of the table, pointing down,
+// a random yaw (drawn after the task's own placement).
+void PlaceGripperStart(Rng* rng, Placement* p);
+
 struct TaskState {
   std::array<double, 3> object_position{};
   std::array<double, 4> object_quat_xyzw{};

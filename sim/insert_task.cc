@@ -37,9 +37,7 @@ TaskSpec InsertSpec() {
     p.object_yaw = rng->Uniform(-0.8, 0.8);
     p.fixture_position = {rng->Uniform(0.4, 0.6), side * rng->Uniform(0.15, 0.28), 0.0};
     p.fixture_yaw = rng->Uniform(-0.4, 0.4);
-    p.gripper_position = {rng->Uniform(0.4, 0.6), rng->Uniform(-0.1, 0.1),
-                          rng->Uniform(0.22, 0.32)};
-    p.gripper_yaw = rng->Uniform(-0.5, 0.5);
+    PlaceGripperStart(rng, &p);
     return p;
   };
   // The nut lies flat around the post and the gripper has let go.

@@ -17,6 +17,10 @@ std::string BoxGeomXml(const BoxGeom& box, const std::string& extra) {
   return text;
 }
 
+std::array<double, 4> YawQuat(double yaw) {
+  return {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
+}
+
 ScenePart BoxPart(const BoxGeom& box, const std::array<double, 3>& body_position, double body_yaw) {
   const double c = std::cos(body_yaw), s = std::sin(body_yaw);
   ScenePart part;
@@ -26,8 +30,7 @@ ScenePart BoxPart(const BoxGeom& box, const std::array<double, 3>& body_position
   part.pose.position = {body_position[0] + c * box.pos[0] - s * box.pos[1],
                         body_position[1] + s * box.pos[0] + c * box.pos[1],
                         body_position[2] + box.pos[2]};
-  const double yaw = body_yaw + box.yaw;
-  part.pose.quat_xyzw = {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
+  part.pose.quat_xyzw = YawQuat(body_yaw + box.yaw);
   return part;
 }
 

@@ -25,6 +25,9 @@ struct BoxGeom {
 // `<geom type="box" .../>` with `extra` attributes appended (e.g. friction).
 std::string BoxGeomXml(const BoxGeom& box, const std::string& extra = "");
 
+// xyzw quaternion of a rotation by yaw about z.
+std::array<double, 4> YawQuat(double yaw);
+
 // The box as a scene part in the frame of a body at (position, yaw about z).
 ScenePart BoxPart(const BoxGeom& box, const std::array<double, 3>& body_position = {},
                   double body_yaw = 0.0);

@@ -41,9 +41,9 @@ def log(msg):
     print(msg, flush=True)
 
 
-def run(cmd, env=None, capture=False):
+def run(cmd, capture=False):
     """Runs cmd; a failure raises with its output, so the pipeline stops naming the step."""
-    r = subprocess.run([str(c) for c in cmd], cwd=REPO, env=env, text=True,
+    r = subprocess.run([str(c) for c in cmd], cwd=REPO, text=True,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(map(str, cmd))} exited {r.returncode}:\n{r.stdout}")

@@ -5,13 +5,28 @@
 
 namespace hydra::sim {
 
-std::vector<std::string> TaskNames() { return {"transport", "insert"}; }
+namespace {
+
+const struct {
+  const char* name;
+  TaskSpec (*spec)();
+} kTasks[] = {{"transport", TransportSpec}, {"insert", InsertSpec}};
+
+}  // namespace
+
+std::vector<std::string> TaskNames() {
+  std::vector<std::string> names;
+  for (const auto& t : kTasks) names.push_back(t.name);
+  return names;
+}
 
 Status TaskEnv::Create(const std::string& task, std::unique_ptr<TaskEnv>* out) {
-  if (task == "transport") return GripperEnv::Create(TransportSpec(), out);
-  if (task == "insert") return GripperEnv::Create(InsertSpec(), out);
+  for (const auto& t : kTasks)
+    if (task == t.name) return GripperEnv::Create(t.spec(), out);
+  std::string names;
+  for (const auto& t : kTasks) names += std::string(names.empty() ? "" : ", ") + t.name;
   return Status(StatusCode::kInvalidArgument,
-                "sim: unknown task '" + task + "' (tasks: transport, insert)");
+                "sim: unknown task '" + task + "' (tasks: " + names + ")");
 }
 
 }  // namespace hydra::sim

@@ -38,9 +38,7 @@ TaskSpec TransportSpec() {
     p.object_yaw = rng->Uniform(-M_PI / 4, M_PI / 4);
     p.fixture_position = {rng->Uniform(0.4, 0.6), side * rng->Uniform(0.17, 0.3), 0.0};
     p.fixture_yaw = rng->Uniform(-0.3, 0.3);
-    p.gripper_position = {rng->Uniform(0.4, 0.6), rng->Uniform(-0.1, 0.1),
-                          rng->Uniform(0.22, 0.32)};
-    p.gripper_yaw = rng->Uniform(-0.5, 0.5);
+    PlaceGripperStart(rng, &p);
     return p;
   };
   // The block rests inside the bin's walls and the gripper has let go.
