@@ -2,7 +2,9 @@
 // (the authors' layout at 84x84, both cameras in one batch): the fp32 conv,
 // the whole int8 conv, and the int8 conv's phases. Rates are GMAC/s.
 // f32/conv2t runs the fp32 conv split over two workers (ParallelConv), as
-// the runtime does with two threads.
+// the runtime does with two threads. f32/winograd[2t] runs the 3x3 / 1 convs
+// as Winograd F(2x2, 3x3) (including layer4, which the runtime keeps
+// direct); its GMAC/s counts the direct conv's MACs, so the rates compare.
 //   build/bench/conv_kernels_bench [--benchmark_filter=int8]
 #include <benchmark/benchmark.h>
 
@@ -72,6 +74,18 @@ void ConvF32TwoThreads(benchmark::State& state, ConvShape s) {
   SetRate(state, s);
 }
 
+void ConvWinograd(benchmark::State& state, ConvShape s, int threads) {
+  Data d = MakeData(s);
+  const ConvEpilogue e = d.Epilogue();
+  std::vector<float> u(fast::WinogradWeightFloats(s));
+  fast::WinogradWeights(s, d.weight.data(), u.data());
+  std::vector<float> scratch(fast::WinogradScratchFloats(s) * threads);
+  WorkerPool pool(threads);
+  for (auto _ : state)
+    ParallelConvWinograd(&pool, s, d.in.data(), u.data(), e, scratch.data(), d.out.data());
+  SetRate(state, s);
+}
+
 void ConvInt8(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
@@ -113,6 +127,11 @@ int Register() {
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
     benchmark::RegisterBenchmark(("f32/conv2t/" + name).c_str(), ConvF32TwoThreads, n.shape)
         ->UseRealTime();
+    if (n.shape.kernel == 3 && n.shape.stride == 1) {
+      benchmark::RegisterBenchmark(("f32/winograd/" + name).c_str(), ConvWinograd, n.shape, 1);
+      benchmark::RegisterBenchmark(("f32/winograd2t/" + name).c_str(), ConvWinograd, n.shape, 2)
+          ->UseRealTime();
+    }
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
     benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);

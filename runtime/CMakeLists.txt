@@ -21,6 +21,7 @@ target_link_libraries(hydra_util PUBLIC hydra_util_objects)
 # hydra_rt: the policy runtime (blob, arena, kernels, network, preprocessing).
 set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_direct.cc
+  kernels/fast/conv2d_winograd.cc
   kernels/fast/conv2d_f16_neon.cc
   kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc

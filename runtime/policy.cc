@@ -104,7 +104,10 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
     return Status(StatusCode::kInvalidArgument,
                   "threads must be in [1, 64], got " + std::to_string(options.threads));
   const bool reference = options.reference_kernels;
-  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, &program_));
+  ProgramOptions program_options;
+  program_options.workers = reference ? 1 : options.threads;
+  program_options.fast_kernels = !reference;
+  HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_options, &program_));
   for (const Op& op : program_.ops) evaluators_.push_back(ChooseEvaluator(op, reference));
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   if (options.pin_first_cpu >= cpus)
@@ -341,9 +344,13 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
   return Status::Ok();
 }
 
-Status Policy::RequiredArenaBytes(const std::string& path, size_t* bytes) {
+Status Policy::RequiredArenaBytes(const std::string& path, const PolicyOptions& options,
+                                  size_t* bytes) {
+  PolicyOptions own = options;
+  own.arena = nullptr;
+  own.arena_bytes = 0;
   std::unique_ptr<Policy> p;
-  HYDRA_RETURN_IF_ERROR(Load(path, PolicyOptions{}, &p));
+  HYDRA_RETURN_IF_ERROR(Load(path, own, &p));
   *bytes = p->arena_bytes();
   return Status::Ok();
 }

@@ -26,7 +26,7 @@ function(hydra_fixture_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES FIXTURES_REQUIRED blobs)
 endfunction()
 
-hydra_test(kernels_test cpp/kernels_test.cc)
+hydra_test(kernels_test cpp/kernels_test.cc cpp/conv_winograd_test.cc)
 target_link_libraries(kernels_test PRIVATE hydra_rt_internal)
 # The same tests with the fast kernels capped at each lower instruction set
 # (an unrecognised cap means baseline).

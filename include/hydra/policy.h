@@ -39,7 +39,8 @@ struct PolicyOptions {
   // Threads that run one step (the caller's plus threads - 1 workers created
   // at load). Outputs are bitwise identical for every thread count.
   int threads = 1;
-  // Optional caller-owned arena: 64-byte aligned, at least RequiredArenaBytes.
+  // Optional caller-owned arena: 64-byte aligned, at least
+  // RequiredArenaBytes(path, these options).
   void* arena = nullptr;
   size_t arena_bytes = 0;
   // mlock() the weights, the arena and the LSTM state at load, so no step
@@ -132,8 +133,10 @@ class HYDRA_API Policy {
   const float* gmm_means() const;
   const float* gmm_logits() const;
 
-  // Arena size a blob's policy needs (to pass a caller-owned arena).
-  static Status RequiredArenaBytes(const std::string& path, size_t* bytes);
+  // Arena size a blob's policy needs with these options (their arena
+  // ignored): the size depends on the threads and the kernels.
+  static Status RequiredArenaBytes(const std::string& path, const PolicyOptions& options,
+                                   size_t* bytes);
 
  private:
   class Impl;

@@ -126,6 +126,31 @@ void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const
 void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
             float* out);
 
+// Winograd F(2x2, 3x3) for 3x3 / 1 / pad 1 fp32 convs: each 2x2 output tile
+// from its 4x4 input tile, 16 multiply-adds per tile and channel pair instead
+// of 36. Not bitwise Conv2d: the transforms round differently (tests bound
+// it against ref::Conv2d). Tiles run over batch x ceil(OH/2) x ceil(OW/2).
+// WinogradSuits: Cin >= kWinogradMinChannels and a multiple of 16, the
+// transformed weights at most kWinogradMaxWeightPairs (Cin x Cout) pairs
+// (layer4's 512 x 512 would add 12 MB per conv), and at most 25% of the
+// tiles' outputs past the map's edge.
+constexpr int kWinogradMinChannels = 16;
+constexpr long long kWinogradMaxWeightPairs = 256 * 256;
+constexpr int kWinogradChunkTiles = 42;  // tiles transformed and multiplied per pass
+bool WinogradSuits(const ConvShape& s);
+int WinogradTiles(const ConvShape& s);
+// The transformed weights: per transform position xi (16), a 1x1 conv weight
+// in the blocked layout, [16][Cout / 16][Cin][16]; from the blocked 3x3 one.
+size_t WinogradWeightFloats(const ConvShape& s);
+void WinogradWeights(const ConvShape& s, const float* weight, float* u);
+// One worker's scratch (the transformed input and products of one chunk).
+size_t WinogradScratchFloats(const ConvShape& s);
+// Tiles [tile0, tile1) x output channel blocks [block0, block1); every output
+// is computed the same way whatever the ranges, so any split is bitwise the
+// whole.
+void Conv2dWinogradRange(const ConvShape& s, const float* in, const float* u, const ConvEpilogue& e,
+                         int tile0, int tile1, int block0, int block1, float* scratch, float* out);
+
 void Linear(int n, int k, const float* w, const float* b, const float* x, float* y);
 // Rows [row0, row1) of Linear; row0 a multiple of 4 keeps every split bitwise
 // identical to the whole.

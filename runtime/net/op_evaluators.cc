@@ -32,6 +32,9 @@ ConvEpilogue Epilogue(const ConvOp& p, const StepContext& ctx) {
 
 void ConvF32(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
+  if (p.winograd)
+    return ParallelConvWinograd(ctx.pool, p.shape, ctx.Floats(p.in), p.winograd, Epilogue(p, ctx),
+                                ctx.Floats(p.scratch), ctx.Floats(p.out));
   ParallelConv(ctx.pool, p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx), ctx.Floats(p.out));
 }
 

@@ -52,6 +52,24 @@ void ConvPart(const ConvShape& s, int i, int n, int* p0, int* p1, int* b0, int* 
     SplitRange(blocks, 2, i, n, b0, b1);
 }
 
+struct WinogradJob {
+  const ConvShape* s;
+  const float *in, *u;
+  const ConvEpilogue* e;
+  float *scratch, *out;
+};
+
+// Worker i of n's tiles x channel blocks of a Winograd conv: tiles while each
+// worker gets kPixelsPerWorker, else channel blocks (pairs, as ConvPart).
+void WinogradPart(const ConvShape& s, int i, int n, int* t0, int* t1, int* b0, int* b1) {
+  const int tiles = fast::WinogradTiles(s), blocks = s.out_channels / kConvBlock;
+  *t0 = 0, *t1 = tiles, *b0 = 0, *b1 = blocks;
+  if (tiles >= kPixelsPerWorker * n || blocks < 2 * n)
+    SplitRange(tiles, kPixelAlign, i, n, t0, t1);
+  else
+    SplitRange(blocks, 2, i, n, b0, b1);
+}
+
 struct MaxPoolJob {
   int height, width, channels, rows;
   const float* in;
@@ -125,6 +143,20 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
         int p0, p1, b0, b1;
         ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
         fast::Conv2dRange(*j.s, j.in, j.weight, *j.e, p0, p1, b0, b1, j.out);
+      },
+      &job);
+}
+
+void ParallelConvWinograd(WorkerPool* pool, const ConvShape& s, const float* in, const float* u,
+                          const ConvEpilogue& e, float* scratch, float* out) {
+  WinogradJob job{&s, in, u, &e, scratch, out};
+  pool->Run(
+      [](void* ctx, int i, int n) {
+        const auto& j = *static_cast<WinogradJob*>(ctx);
+        int t0, t1, b0, b1;
+        WinogradPart(*j.s, i, n, &t0, &t1, &b0, &b1);
+        fast::Conv2dWinogradRange(*j.s, j.in, j.u, *j.e, t0, t1, b0, b1,
+                                  j.scratch + fast::WinogradScratchFloats(*j.s) * i, j.out);
       },
       &job);
 }

@@ -14,6 +14,10 @@ void SplitRange(int total, int align, int index, int count, int* begin, int* end
 
 void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const float* weight,
                   const ConvEpilogue& e, float* out);
+// Winograd (kernels.h) with transformed weights `u`; `scratch` holds
+// fast::WinogradScratchFloats(s) floats per worker.
+void ParallelConvWinograd(WorkerPool* pool, const ConvShape& s, const float* in, const float* u,
+                          const ConvEpilogue& e, float* scratch, float* out);
 void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,
                           const float* in, float* out);
 void ParallelLinear(WorkerPool* pool, int n, int k, const float* w, const float* b, const float* x,

@@ -50,15 +50,19 @@ struct PreprocessOp {
 
 // conv + bias [+ residual] [+ ReLU]: one of f32 weights (blocked), f16 ones
 // (IEEE half, blocked the same way; f16 compute) or int8 ones (per row).
+// f32 convs the fast kernels run as Winograd also have their transformed
+// weights (fast::WinogradWeights, made at load).
 struct ConvOp {
   ConvShape shape{};
   const float* weight = nullptr;
+  const float* winograd = nullptr;
   const uint16_t* hweight = nullptr;
   const int8_t* qweight = nullptr;
   const float* scale = nullptr;
   const float* bias = nullptr;
   bool relu = false;
-  // scratch: int8, fast::ConvInt8ScratchBytes; f16, the input rounded to half.
+  // scratch: int8, fast::ConvInt8ScratchBytes; f16, the input rounded to half;
+  // Winograd, fast::WinogradScratchFloats per worker.
   Slot in, residual, out, scratch;
   auto Slots() const { return std::array{in, residual, out, scratch}; }
 };
@@ -133,6 +137,7 @@ struct Program {
   Slot action, mode_logits, waypoint, gmm_means, gmm_logits;
   size_t weight_bytes = 0;
   std::deque<std::vector<int32_t>> row_sums;  // storage for Matrix::row_sums
+  std::deque<std::vector<float>> winograd;    // storage for ConvOp::winograd
 };
 
 // Calls f(slot) for every slot an op touches (valid or not).
@@ -149,6 +154,11 @@ void ForEachSlot(const Op& op, F&& f) {
 // the config needs must be present with the exact shape and finite; weight
 // matrices and conv weights may be f32, f16 or int8 (per-row scales),
 // everything else f32. A tensor the config does not use is an error too (naming it).
-Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program);
+struct ProgramOptions {
+  int workers = 1;           // threads that run a step: per-worker scratch
+  bool fast_kernels = true;  // false: the reference kernels (no Winograd)
+};
+Status BuildProgram(const ModelConfig& config, const Blob& blob, const ProgramOptions& options,
+                    Program* program);
 
 }  // namespace hydra

@@ -11,7 +11,8 @@ namespace {
 
 class Builder {
  public:
-  Builder(const ModelConfig& c, const Blob& blob, Program* p) : c_(c), blob_(blob), p_(p) {}
+  Builder(const ModelConfig& c, const Blob& blob, const ProgramOptions& o, Program* p)
+      : c_(c), blob_(blob), o_(o), p_(p) {}
 
   Status Build() {
     x_ = NewBuffer(c_.input_dim());
@@ -196,6 +197,13 @@ class Builder {
     if (op.qweight) op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
     if (op.hweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
+    if (op.weight && o_.fast_kernels && fast::WinogradSuits(s)) {
+      std::vector<float>& u = p_->winograd.emplace_back(fast::WinogradWeightFloats(s));
+      fast::WinogradWeights(s, op.weight, u.data());
+      p_->weight_bytes += sizeof(float) * u.size();
+      op.winograd = u.data();
+      op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * o_.workers);
+    }
     Emit(op);
     return Status::Ok();
   }
@@ -437,6 +445,7 @@ class Builder {
 
   const ModelConfig& c_;
   const Blob& blob_;
+  const ProgramOptions& o_;
   Program* p_;
   Slot x_;
   int stage_ = 0;
@@ -445,9 +454,10 @@ class Builder {
 
 }  // namespace
 
-Status BuildProgram(const ModelConfig& config, const Blob& blob, Program* program) {
+Status BuildProgram(const ModelConfig& config, const Blob& blob, const ProgramOptions& options,
+                    Program* program) {
   *program = Program();
-  return Builder(config, blob, program).Build();
+  return Builder(config, blob, options, program).Build();
 }
 
 }  // namespace hydra

@@ -13,17 +13,10 @@
 #include "kernels/half.h"
 #include "kernels/kernels.h"
 #include "kernels/quantize.h"
+#include "random_floats.h"
 
 namespace hydra {
 namespace {
-
-std::vector<float> Random(size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> d(0.f, 1.f);
-  std::vector<float> v(n);
-  for (auto& x : v) x = d(rng);
-  return v;
-}
 
 void ExpectClose(const std::vector<float>& a, const std::vector<float>& b, float tol) {
   ASSERT_EQ(a.size(), b.size());

@@ -136,12 +136,14 @@ TEST_P(PolicyFixtures, MatchesPyTorchReferenceWithBothKernelSets) {
 
 TEST_P(PolicyFixtures, CallerArenaGivesIdenticalOutputs) {
   size_t need = 0;
-  ASSERT_TRUE(Policy::RequiredArenaBytes(Fixture(std::string(GetParam()) + ".hblob"), &need).ok());
+  PolicyOptions o;
+  o.threads = 2;  // per-worker scratch: the size depends on the threads
+  ASSERT_TRUE(
+      Policy::RequiredArenaBytes(Fixture(std::string(GetParam()) + ".hblob"), o, &need).ok());
   ASSERT_GT(need, 0u);
   std::vector<uint64_t> buffer(need / 8 + 16);
   void* aligned =
       reinterpret_cast<void*>((reinterpret_cast<uintptr_t>(buffer.data()) + 63) & ~uintptr_t{63});
-  PolicyOptions o;
   o.arena = aligned;
   o.arena_bytes = need;
   auto mine = Load(GetParam(), o);

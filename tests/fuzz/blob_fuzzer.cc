@@ -17,6 +17,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   hydra::ModelConfig config;
   if (!hydra::ModelConfig::FromJson(blob->config_json(), &config).ok()) return 0;
   hydra::Program program;
-  (void)hydra::BuildProgram(config, *blob, &program);
+  (void)hydra::BuildProgram(config, *blob, hydra::ProgramOptions{}, &program);
   return 0;
 }
