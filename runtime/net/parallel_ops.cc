@@ -39,10 +39,9 @@ struct ConvF16Job {
   float* out;
 };
 
-// Worker i of n's output pixels [p0, p1) x channel blocks [b0, b1) of a
-// direct conv (fp32 or f16).
-void ConvPart(const ConvShape& s, int i, int n, int* p0, int* p1, int* b0, int* b1) {
-  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+// Worker i of n's output pixels (or Winograd tiles) [p0, p1) x channel
+// blocks [b0, b1) of a conv with `pixels` outputs x `blocks` blocks.
+void ConvPart(int pixels, int blocks, int i, int n, int* p0, int* p1, int* b0, int* b1) {
   *p0 = 0, *p1 = pixels, *b0 = 0, *b1 = blocks;
   if (pixels <= kChannelSplitPixels && blocks >= 2 * n)
     SplitRange(blocks, 2, i, n, b0, b1);
@@ -58,17 +57,6 @@ struct WinogradJob {
   const ConvEpilogue* e;
   float *scratch, *out;
 };
-
-// Worker i of n's tiles x channel blocks of a Winograd conv: tiles while each
-// worker gets kPixelsPerWorker, else channel blocks (pairs, as ConvPart).
-void WinogradPart(const ConvShape& s, int i, int n, int* t0, int* t1, int* b0, int* b1) {
-  const int tiles = fast::WinogradTiles(s), blocks = s.out_channels / kConvBlock;
-  *t0 = 0, *t1 = tiles, *b0 = 0, *b1 = blocks;
-  if (tiles >= kPixelsPerWorker * n || blocks < 2 * n)
-    SplitRange(tiles, kPixelAlign, i, n, t0, t1);
-  else
-    SplitRange(blocks, 2, i, n, b0, b1);
-}
 
 struct MaxPoolJob {
   int height, width, channels, rows;
@@ -141,7 +129,7 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
       [](void* ctx, int i, int n) {
         const ConvJob& j = *static_cast<ConvJob*>(ctx);
         int p0, p1, b0, b1;
-        ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
+        ConvPart(j.s->out_columns(), j.s->out_channels / kConvBlock, i, n, &p0, &p1, &b0, &b1);
         fast::Conv2dRange(*j.s, j.in, j.weight, *j.e, p0, p1, b0, b1, j.out);
       },
       &job);
@@ -154,7 +142,8 @@ void ParallelConvWinograd(WorkerPool* pool, const ConvShape& s, const float* in,
       [](void* ctx, int i, int n) {
         const auto& j = *static_cast<WinogradJob*>(ctx);
         int t0, t1, b0, b1;
-        WinogradPart(*j.s, i, n, &t0, &t1, &b0, &b1);
+        ConvPart(fast::WinogradTiles(*j.s), j.s->out_channels / kConvBlock, i, n, &t0, &t1, &b0,
+                 &b1);
         fast::Conv2dWinogradRange(*j.s, j.in, j.u, *j.e, t0, t1, b0, b1,
                                   j.scratch + fast::WinogradScratchFloats(*j.s) * i, j.out);
       },
@@ -178,7 +167,7 @@ void ParallelConvF16(WorkerPool* pool, const ConvShape& s, const float* in, cons
         [](void* ctx, int i, int n) {
           const auto& j = *static_cast<ConvF16Job*>(ctx);
           int p0, p1, b0, b1;
-          ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
+          ConvPart(j.s->out_columns(), j.s->out_channels / kConvBlock, i, n, &p0, &p1, &b0, &b1);
           fast::Conv2dF16Range(*j.s, j.in_half, j.weight, *j.e, p0, p1, b0, b1, j.out);
         },
         &job);
