@@ -158,6 +158,10 @@ Status Policy::Impl::LockMemory() const {
     HYDRA_RETURN_IF_ERROR(lock(t.data, t.bytes, "tensor '" + t.name + "'"));
     HYDRA_RETURN_IF_ERROR(lock(t.scales, sizeof(float) * t.scale_count, "its scales"));
   }
+  for (const std::vector<float>& u : program_.winograd)
+    HYDRA_RETURN_IF_ERROR(lock(u.data(), sizeof(float) * u.size(), "Winograd conv weights"));
+  for (const std::vector<int32_t>& sums : program_.row_sums)
+    HYDRA_RETURN_IF_ERROR(lock(sums.data(), sizeof(int32_t) * sums.size(), "int8 row sums"));
   HYDRA_RETURN_IF_ERROR(lock(arena_, arena_bytes_, "the arena"));
   HYDRA_RETURN_IF_ERROR(lock(h_.data(), sizeof(float) * h_.size(), "the LSTM h state"));
   return lock(c_.data(), sizeof(float) * c_.size(), "the LSTM c state");
