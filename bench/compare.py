@@ -1,7 +1,7 @@
 """hydra-rt vs PyTorch (and ONNX Runtime) on one exported model, in one run.
 
 usage: /usr/bin/python3 bench/compare.py (MODEL REFERENCE | --preset NAME) [--hydra-rt PATH]
-                                         [--ticks N] [--ort] [--json]
+                                         [--ticks N] [--ort] [--also BLOB]... [--json]
 MODEL is an f32 blob; its f16 and int8 twins (exporter/quantize.py) are
 written to a temporary folder. --preset exports the seeded preset NAME
 (authors_84, authors_real: the robot's 216x288 crop, ...) to out/NAME.hblob
@@ -9,7 +9,8 @@ and .href first unless they exist. Prints hydra-rt's per-stage table, the
 conv kernels' rate against the FMA peak, every runtime's tick, and ratios
 (hydra-rt / peer median tick; below 1 means hydra-rt is faster). --ort adds
 ONNX Runtime fp32 and int8 on 1 and 2 threads (bench/ort/peer.py; set up by
-bench/ort/setup.sh). Runs go one after another; progress goes to stderr."""
+bench/ort/setup.sh). --also BLOB times another blob of the same policy (the
+gate's pick, say) beside them, with its ratios to fp32 and ORT int8. Runs go one after another; progress goes to stderr."""
 import argparse
 import errno
 import json
@@ -62,19 +63,21 @@ def preset_model(name, ticks):
 
 
 def conv_kernel_rates(crop, fma_gflops):
-    """[(conv, GFLOP/s, share of the FMA peak)] from conv_kernels_bench for the
-    crop's encoder shapes (84x84 or 216x288), or [] where it has none."""
+    """{"conv"|"winograd": [(conv, GFLOP/s, share of the FMA peak)]} from
+    conv_kernels_bench for the crop's encoder shapes (84x84 or 216x288), or {}
+    where it has none. Winograd rates count the direct conv's FLOPs."""
     bench = os.path.join(REPO, "build", "bench", "conv_kernels_bench")
     size = {(84, 84): "84", (216, 288): "216x288"}.get(crop)
     if size is None or not os.path.exists(bench):
-        return []
-    out = subprocess.run([bench, f"--benchmark_filter=f32/conv/{size}/",
+        return {}
+    out = subprocess.run([bench, f"--benchmark_filter=f32/(conv|winograd)/{size}/",
                           "--benchmark_min_time=0.2", "--benchmark_format=json"],
                          check=True, capture_output=True, text=True).stdout
-    rates = []
+    rates = {}
     for b in json.loads(out)["benchmarks"]:
+        _, kind, _, conv = b["name"].split("/")
         gflops = 2 * b["GMAC/s"]
-        rates.append((b["name"].rsplit("/", 1)[1], gflops, gflops / fma_gflops))
+        rates.setdefault(kind, []).append((conv, gflops, gflops / fma_gflops))
     return rates
 
 
@@ -86,6 +89,9 @@ def main(argv=None):
     ap.add_argument("--hydra-rt", default=os.path.join(REPO, "build", "hydra-rt"))
     ap.add_argument("--ticks", type=int, default=200)
     ap.add_argument("--ort", action="store_true", help="add the ONNX Runtime peer")
+    ap.add_argument("--also", action="append", default=[], metavar="BLOB",
+                    help="another blob of the same policy (e.g. the gate's pick) timed in the "
+                         "same run, with its ratios to hydra-rt fp32 and ORT int8")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if not args.preset and not (args.model and args.reference):
@@ -97,6 +103,9 @@ def main(argv=None):
                            ("--hydra-rt", args.hydra_rt)):
             if not os.path.isfile(path):
                 raise FileNotFoundError(errno.ENOENT, f"{what} not found", path)
+        for path in args.also:
+            if not os.path.isfile(path):
+                raise FileNotFoundError(errno.ENOENT, "--also blob not found", path)
         with tempfile.TemporaryDirectory(prefix="hydra-compare-") as tmp:
             return compare(args, tmp)
     except subprocess.CalledProcessError as e:
@@ -123,6 +132,8 @@ def compare(args, tmp):
         return json.loads(out) if json_out else out
 
     table = bench(args.model, 1, json_out=False)
+    also = {os.path.basename(p): p for p in args.also}
+    twins.update(also)
     ours = {f"{dtype}_{t}t": bench(m, t) for dtype, m in twins.items() for t in (1, 2)}
     peak = json.loads(subprocess.run([args.hydra_rt, "bench", "--peak", "--json"], check=True,
                                      capture_output=True, text=True).stdout)["peak"]
@@ -142,8 +153,12 @@ def compare(args, tmp):
          args.reference, "--ticks", str(max(50, args.ticks // 2)), "--threads", str(t), "--json"],
         check=True, capture_output=True, text=True).stdout) for t in (1, 2)}
     peer = peers[1]
-    rows = [(f"hydra-rt {k.replace('_', ', ').replace('1t', '1 thread').replace('2t', '2 threads')}",
-             v["tick_ms"], v["peak_rss_kib"] / 1024) for k, v in ours.items()]
+    def threads_text(key):
+        name, t = key.rsplit("_", 1)
+        return f"{name}, {t[0]} thread{'s' * (t != '1t')}"
+
+    rows = [(f"hydra-rt {threads_text(k)}", v["tick_ms"], v["peak_rss_kib"] / 1024)
+            for k, v in ours.items()]
     rows += [("PyTorch eager, 1 thread", peer["eager"], None)]
     for t, p in peers.items():
         threads = f"{t} thread{'s' * (t > 1)}"
@@ -151,8 +166,8 @@ def compare(args, tmp):
                  (f"PyTorch quantize_dynamic+jit+ofi, {threads}", p["dynamic_int8_jit_ofi"], None)]
     report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peers,
               "peak": peak, "conv_gflop_per_tick": flops / 1e9,
-              "conv_kernels": [{"conv": c, "gflops": g, "share_of_fma_peak": f}
-                               for c, g, f in rates]}
+              "conv_kernels": {kind: [{"conv": c, "gflops": g, "share_of_fma_peak": f}
+                                      for c, g, f in r] for kind, r in rates.items()}}
     ratios = [("hydra-rt fp32 1T / PyTorch jit+ofi 1T", ours["fp32_1t"], peer["jit_ofi"]),
               ("hydra-rt fp32 2T / PyTorch jit+ofi 2T", ours["fp32_2t"], peers[2]["jit_ofi"]),
               ("hydra-rt int8 1T / PyTorch quantize_dynamic 1T", ours["int8_1t"],
@@ -161,6 +176,9 @@ def compare(args, tmp):
                peers[2]["dynamic_int8_jit_ofi"]),
               ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
               ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
+    for name in also:
+        ratios += [(f"hydra-rt {name} {t}T / hydra-rt fp32 {t}T", ours[f"{name}_{t}t"],
+                    ours[f"fp32_{t}t"]["tick_ms"]) for t in (1, 2)]
     if args.ort:
         progress("ONNX Runtime peer")
         ort = json.loads(subprocess.run(
@@ -170,10 +188,12 @@ def compare(args, tmp):
         report["ort"] = ort
         for key in ORT_RUNS:
             dtype, threads = key.split("_")
-            rows.append((f"ONNX Runtime {dtype}, {threads[0]} thread{'s' * (threads != '1t')}",
+            rows.append((f"ONNX Runtime {threads_text(key)}",
                          ort[key]["tick_ms"], ort[key]["peak_rss_mb"]))
             ratios.append((f"hydra-rt {dtype} {threads.upper()} / ORT {dtype} {threads.upper()}",
                            ours[key], ort[key]["tick_ms"]))
+        ratios += [(f"hydra-rt {name} {t}T / ORT int8 {t}T", ours[f"{name}_{t}t"],
+                    ort[f"int8_{t}t"]["tick_ms"]) for name in also for t in (1, 2)]
     if args.json:
         print(json.dumps(report))
         return 0
@@ -187,10 +207,13 @@ def compare(args, tmp):
         enc = sum(v["median"] for k, v in ours[key]["stages"].items() if k.startswith("encoder"))
         rate = flops / (enc * 1e-3) / 1e9
         print(f"  hydra-rt {key.replace('_1t', '')} encoders, 1 thread: {enc:.2f} ms = "
-              f"{rate:.0f} G(FL)OP/s, {100 * rate / top:.0f}% of that peak")
-    if rates:
-        print("  fp32 direct conv per encoder shape (conv_kernels_bench, 1 thread): " +
-              ", ".join(f"{c} {100 * f:.0f}%" for c, _, f in rates) + " of the FMA peak")
+              f"{rate:.0f} G(FL)OP/s, {100 * rate / top:.0f}% of that peak" +
+              (" (direct-conv FLOPs; Winograd convs do fewer)" * (key == "fp32_1t")))
+    for kind, what in (("conv", "fp32 direct conv"), ("winograd", "fp32 Winograd (direct FLOPs)")):
+        if rates.get(kind):
+            print(f"  {what} per encoder shape (conv_kernels_bench, 1 thread): " +
+                  ", ".join(f"{c} {100 * f:.0f}%" for c, _, f in rates[kind]) +
+                  " of the FMA peak")
     print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
           ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()))
     print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")

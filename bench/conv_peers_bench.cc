@@ -1,4 +1,5 @@
-// conv_peers_bench: hydra-rt's fp32 direct conv beside oneDNN and XNNPACK
+// conv_peers_bench: hydra-rt's fp32 conv (the kernel the runtime picks per
+// shape: Winograd or direct) beside oneDNN and XNNPACK
 // (Debian's libdnnl-dev 2.6 and libxnnpack-dev) on the encoder's conv
 // shapes, NHWC activations, bias + ReLU, weights reordered once before
 // timing. Prints per conv the median ms of each (runs interleaved), the
@@ -92,6 +93,18 @@ Runner HydraConv(const ConvShape& s, const Operands& x, WorkerPool* pool, std::v
   ConvEpilogue e;
   e.bias = x.bias.data();
   e.relu = true;
+  // The kernel the runtime picks for the shape: Winograd or direct.
+  if (fast::WinogradSuits(s)) {
+    auto u = std::make_shared<std::vector<float>>(fast::WinogradWeightFloats(s));
+    fast::WinogradWeights(s, blocked->data(), u->data());
+    auto scratch =
+        std::make_shared<std::vector<float>>(fast::WinogradScratchFloats(s) * pool->workers());
+    return {[=, &x] {
+              ParallelConvWinograd(pool, s, x.in.data(), u->data(), e, scratch->data(),
+                                   out->data());
+            },
+            "hydra-rt Winograd"};
+  }
   return {[=, &x] { ParallelConv(pool, s, x.in.data(), blocked->data(), e, out->data()); },
           "hydra-rt direct"};
 }

@@ -30,13 +30,19 @@ struct TileWindows {
 
   TileWindows(const ConvShape& s, const T* in, int p0) {
     const int oh = s.out_height(), ow = s.out_width();
+    const size_t image_values = static_cast<size_t>(s.in_height) * s.in_width * s.in_channels;
+    int b = p0 / (oh * ow), y = p0 / ow % oh, x = p0 % ow;  // then stepped: no division per pixel
     for (int r = 0; r < R; ++r) {
-      const int p = p0 + r;
-      image[r] = in + static_cast<size_t>(p / (oh * ow)) * s.in_height * s.in_width * s.in_channels;
-      y0[r] = p / ow % oh * s.stride - s.pad;
-      x0[r] = p % ow * s.stride - s.pad;
+      image[r] = in + b * image_values;
+      y0[r] = y * s.stride - s.pad;
+      x0[r] = x * s.stride - s.pad;
+      if (++x == ow) {
+        x = 0;
+        if (++y == oh) y = 0, ++b;
+      }
     }
-    one_row = p0 / ow == (p0 + R - 1) / ow && x0[0] >= 0 && x0[R - 1] + s.kernel <= s.in_width;
+    one_row = image[0] == image[R - 1] && y0[0] == y0[R - 1] && x0[0] >= 0 &&
+              x0[R - 1] + s.kernel <= s.in_width;
   }
 
   // x[r] = pixel r's kernel row ky (k * Cin values); `buffer` holds the
