@@ -86,10 +86,11 @@ TEST(Winograd, SuitsTheStagesWhoseTilesFitAndWeightsStaySmall) {
   EXPECT_TRUE(suits(256, 14, 18));
   EXPECT_TRUE(suits(64, 21, 21));
   EXPECT_TRUE(suits(256, 6, 6));
-  EXPECT_FALSE(suits(512, 7, 9));   // 16 x 512 x 512 transformed weights
-  EXPECT_FALSE(suits(128, 3, 3));   // 16 outputs computed for 9
-  EXPECT_FALSE(suits(8, 20, 20));   // too shallow
-  EXPECT_FALSE(suits(24, 20, 20));  // not whole 16-channel vectors
+  EXPECT_FALSE(suits(512, 14, 18));  // 16 x 512 x 512 transformed weights
+  EXPECT_FALSE(suits(256, 7, 9));    // 80 outputs computed for 63 (layer4's map at 216x288)
+  EXPECT_FALSE(suits(128, 3, 3));    // 16 outputs computed for 9
+  EXPECT_FALSE(suits(8, 20, 20));    // too shallow
+  EXPECT_FALSE(suits(24, 20, 20));   // not whole 16-channel vectors
   EXPECT_FALSE(fast::WinogradSuits({64, 54, 72, 128, 3, 2, 1}));  // stride 2
   EXPECT_FALSE(fast::WinogradSuits({64, 54, 72, 128, 1, 1, 0}));  // 1x1
 }
