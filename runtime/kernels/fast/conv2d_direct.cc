@@ -5,8 +5,9 @@
 // and pixel chunks are conv_window.h's (shared with the f16 conv): one loop
 // per kernel row of k * Cin contiguous floats against contiguous weights
 // (the stem and other shallow convs); deep 3x3 and 1x1 convs go tap by tap
-// in L1-sized depth slices (TapBody). Tiles: AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm, aarch64 5 x 4 q,
-// x86 baseline 2 x 4 xmm (accumulators + weights + one broadcast within the registers).
+// in L1-sized depth slices (TapBody). Tiles (pixels x vectors): AVX-512 8 x 2
+// zmm, AVX2 6 x 2 ymm (rows: 3 x 4, the weights as FMA memory operands, 4-6%
+// faster on the stem), aarch64 5 x 4 q, x86 baseline 2 x 4 xmm.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -255,31 +256,31 @@ __attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const fl
 using ConvFn = void (*)(const ConvShape&, const float*, const float*, const ConvEpilogue&, int, int,
                         int, int, float*);
 
-// One ISA's two loops, each its own function: inlined into one, GCC
-// spilled the tiles' accumulators.
+// One ISA's two loops, each its own function (inlined into one, GCC
+// spilled the tiles' accumulators), with tiles R x NV (taps), RR x RNV (rows).
 struct ConvLoops {
   ConvFn taps, rows;
 };
 
-#define HYDRA_CONV_LOOPS(name, attr, V, R, NV)                                                     \
+#define HYDRA_CONV_LOOPS(name, attr, V, R, NV, RR, RNV)                                            \
   attr void name##Taps(const ConvShape& s, const float* in, const float* w, const ConvEpilogue& e, \
                        int p0, int p1, int b0, int b1, float* out) {                               \
     TapBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                           \
   }                                                                                                \
   attr void name##Rows(const ConvShape& s, const float* in, const float* w, const ConvEpilogue& e, \
                        int p0, int p1, int b0, int b1, float* out) {                               \
-    RowsBody<V, R, NV>(s, in, w, e, p0, p1, b0, b1, out);                                          \
+    RowsBody<V, RR, RNV>(s, in, w, e, p0, p1, b0, b1, out);                                        \
   }                                                                                                \
   constexpr ConvLoops name{name##Taps, name##Rows};
 
 #if defined(__x86_64__) && defined(__GNUC__)
-HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2)
-HYDRA_CONV_LOOPS(kAvx2, __attribute__((target("avx2,fma"))), V8, 6, 2)
+HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2, 8, 2)
+HYDRA_CONV_LOOPS(kAvx2, __attribute__((target("avx2,fma"))), V8, 6, 2, 3, 4)
 #endif
 #if defined(__aarch64__)
-HYDRA_CONV_LOOPS(kBaseline, , V4, 5, 4)
+HYDRA_CONV_LOOPS(kBaseline, , V4, 5, 4, 5, 4)
 #else
-HYDRA_CONV_LOOPS(kBaseline, , V4, 2, 4)
+HYDRA_CONV_LOOPS(kBaseline, , V4, 2, 4, 2, 4)
 #endif
 #undef HYDRA_CONV_LOOPS
 
