@@ -92,6 +92,9 @@ def main(argv=None):
     ap.add_argument("--hydra-rt", default=hydra_rt_path(),
                     help="auto: the hydra-rt binary that measures candidates "
                     "(default $HYDRA_RT, else $HYDRA_BUILD_DIR or build/)")
+    ap.add_argument("--threads", type=int,
+                    help="auto: policy threads to time the pick and fp32 on, as deployed "
+                    "(default 1)")
     args = ap.parse_args(argv)
     auto = args.dtype == "auto"
     if auto and not args.observations:
@@ -100,6 +103,10 @@ def main(argv=None):
         ap.error("--precision and --dtype auto exclude each other")
     if args.bound and not auto:
         ap.error("--bound needs --dtype auto")
+    if args.threads is not None and not auto:
+        ap.error("--threads needs --dtype auto")
+    if args.threads is not None and not 1 <= args.threads <= 64:
+        ap.error(f"--threads must be in [1, 64], got {args.threads}")
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
         policy = _source_policy(ap, args)
@@ -117,7 +124,8 @@ def main(argv=None):
     dtype, precision, metadata = args.dtype, args.precision, None
     try:
         if auto:
-            chosen, metadata, reasons = choose(policy, args.observations, bounds, args.hydra_rt)
+            chosen, metadata, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
+                                               threads=args.threads or 1)
             dtype, precision = "f32", describe(chosen)
             print_document(metadata, reasons)
         size, ref = export_policy(policy, args.out, args.reference, observations=observations,

@@ -2,7 +2,9 @@
 decisions on the user's own episode, measured with the real C++ runtime.
 
   python3 -m exporter.export ... --dtype auto --observations EP.npz [--bound action=1e-2]
+                                  [--threads N]
   python3 -m exporter.gate BLOB --observations EP.npz [--float F32_BLOB|CHECKPOINT] [--write]
+                           [--threads N]
 
 Search (greedy per group; exporter/accuracy.py defines "kept"):
  1. all f32; if it already fails, the blob is fp32 and the reasons are given;
@@ -16,9 +18,10 @@ Search (greedy per group; exporter/accuracy.py defines "kept"):
 Speed (a cost model): KIND_OPTIONS lists each kind's options slowest first,
 and a group's work is its multiply-accumulates per tick (group_work); timing
 each group alone on this shared 2-core machine moved by more than the LSTM's
-whole cost. The final pick is timed against fp32 with `hydra-rt bench` (about
-BENCH_MS of ticks each, in turn, the lower of TIMING_ROUNDS) and kept only if
-faster.
+whole cost. The final pick is timed against fp32 with `hydra-rt bench` on
+--threads policy threads (the deployment's: an int8 stage that wins on one
+thread can lose on two), about BENCH_MS of ticks each, in turn, the lower of
+TIMING_ROUNDS, and kept only if faster.
 
 `python3 -m exporter.gate` measures an existing blob on a new episode against
 its float policy (the blob itself when it is all f32, else --float) and with
@@ -92,9 +95,11 @@ def severity(table):
 class Gate:
     """Measures candidate precisions of one float policy on one episode."""
 
-    def __init__(self, config, tensors, reference, episode, bounds, binary=None, log=print):
+    def __init__(self, config, tensors, reference, episode, bounds, binary=None, log=print,
+                 threads=1):
         self.config, self.tensors, self.reference = config, tensors, reference
         self.episode, self.bounds, self.binary, self.log = episode, bounds, binary, log
+        self.threads = threads  # policy threads of every timing (outputs do not depend on it)
         self.groups = model_groups(tensors)
         self.f32 = {g: "f32" for g in self.groups}
         self.candidates = 0
@@ -156,14 +161,16 @@ class Gate:
 
     def bench(self, precision, path=None):
         """Median tick (ms) of the blob of `precision` (or the blob at `path`)."""
-        return bench_tick_ms(path or self.blob(precision), self.bench_ticks, binary=self.binary)
+        return bench_tick_ms(path or self.blob(precision), self.bench_ticks, self.threads,
+                             binary=self.binary)
 
     def tick_ms(self, precision, path=None):
         """Median tick (ms) of `precision` (or `path`) and of fp32: the lower of
         TIMING_ROUNDS timings each, taken in turn (other jobs on a shared machine
         slow one timing, rarely both rounds)."""
         rounds = [(self.bench(precision, path), self.bench(self.f32)) for _ in range(TIMING_ROUNDS)]
-        return {"blob": min(r[0] for r in rounds), "f32": min(r[1] for r in rounds)}
+        return {"blob": min(r[0] for r in rounds), "f32": min(r[1] for r in rounds),
+                "threads": self.threads}
 
 
 def group_work(config, tensors):
@@ -195,11 +202,12 @@ def document(table, precision, episode, tick_ms, candidates):
             "candidates": candidates}
 
 
-def choose(policy, episode, bounds, binary=None, log=print):
-    """Runs the gate on a float policy: (precision, accuracy document, reasons it is fp32)."""
+def choose(policy, episode, bounds, binary=None, log=print, threads=1):
+    """Runs the gate on a float policy: (precision, accuracy document, reasons it is fp32).
+    `threads`: the policy threads the candidates are timed on (the deployment's)."""
     obs = load_observations(episode, policy.cfg)
     gate = Gate(policy.cfg.to_dict(), policy_tensors(policy), record(policy, obs), episode,
-                bounds, binary, log)
+                bounds, binary, log, threads)
     log(f"gate: {len(gate.groups)} groups on {episode} ({len(next(iter(obs.values())))} ticks), "
         f"bounds {bounds}, decisions kept with headroom >= {SAFETY:g}")
     precision, table, reasons = gate.search()
@@ -224,7 +232,7 @@ def print_document(doc, reasons=()):
               f"headroom {d['smallest_headroom']:.3g} (needs {doc['safety']:g})")
     t = doc["tick_ms"]
     print(f"gate: tick {t['blob']:.1f} ms vs fp32 {t['f32']:.1f} ms (x{t['f32'] / t['blob']:.2f}, "
-          f"hydra-rt bench, the lower of {TIMING_ROUNDS} in turn; "
+          f"hydra-rt bench on {t['threads']} thread(s), the lower of {TIMING_ROUNDS} in turn; "
           f"{doc['candidates']} candidate(s) evaluated)")
 
 
@@ -255,6 +263,8 @@ def main(argv=None):
                     ",".join(f"{k}={v:g}" for k, v in DEFAULT_BOUNDS.items()))
     ap.add_argument("--write", action="store_true", help="store the measured table in BLOB")
     ap.add_argument("--hydra-rt", default=hydra_rt_path())
+    ap.add_argument("--threads", type=int, default=1,
+                    help="policy threads to time the blob and fp32 on (default 1)")
     ap.add_argument(TRUST_FLAG, dest="trust_checkpoint", action="store_true",
                     help="--float checkpoint: unpickle even non-weight types (runs its code)")
     args = ap.parse_args(argv)
@@ -266,8 +276,10 @@ def main(argv=None):
             raise ValueError(f"the float policy's config differs from {args.blob}'s")
         bounds = parse_bounds(args.bound)
         obs = load_observations(args.observations, policy.cfg)
+        if not 1 <= args.threads <= 64:
+            raise ValueError(f"--threads must be in [1, 64], got {args.threads}")
         gate = Gate(config, policy_tensors(policy), record(policy, obs), args.observations,
-                    bounds, args.hydra_rt)
+                    bounds, args.hydra_rt, threads=args.threads)
         table = measure(gate.reference, run_episode(args.blob, args.observations, args.hydra_rt),
                         bounds)
         gate.calibrate_bench()

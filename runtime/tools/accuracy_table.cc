@@ -84,6 +84,7 @@ Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
   json::Fields tf(*tick, "tick_ms.", kDocument);
   HYDRA_RETURN_IF_ERROR(tf.Number("blob", 0, 1e9, &t.tick_ms));
   HYDRA_RETURN_IF_ERROR(tf.Number("f32", 0, 1e9, &t.f32_tick_ms));
+  if (tf.Get("threads") != nullptr) HYDRA_RETURN_IF_ERROR(tf.Int("threads", 1, 64, &t.threads));
   HYDRA_RETURN_IF_ERROR(tf.NoUnknown());
   HYDRA_RETURN_IF_ERROR(f.NoUnknown());
   *out = std::move(t);
@@ -115,8 +116,9 @@ std::string AccuracyTable::Format() const {
                   d.smallest_margin_tick, d.smallest_headroom, safety);
     s += line;
   }
-  std::snprintf(line, sizeof line, "\n  tick %.2f ms vs fp32 %.2f ms (measured at export)\n",
-                tick_ms, f32_tick_ms);
+  std::snprintf(line, sizeof line,
+                "\n  tick %.2f ms vs fp32 %.2f ms (measured at export, %d thread%s)\n", tick_ms,
+                f32_tick_ms, threads, threads == 1 ? "" : "s");
   return s + line;
 }
 

@@ -27,6 +27,7 @@ struct AccuracyTable {
   std::vector<std::pair<std::string, double>> max_abs_error, bounds;
   std::vector<Decision> decisions;
   double tick_ms = 0, f32_tick_ms = 0;  // median ticks, one after another
+  int threads = 1;                      // policy threads of those timings (absent: 1)
   int candidates = 0;
 
   // Parses and validates; errors name the field ("accuracy table field 'ticks' ...").

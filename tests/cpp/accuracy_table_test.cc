@@ -47,7 +47,14 @@ TEST(AccuracyTable, ParsesAndPrintsEveryPart) {
                       "26), headroom 6.85 (needs 2)"),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("tick 36.60 ms vs fp32 39.70 ms"), std::string::npos) << text;
+  EXPECT_NE(text.find("tick 36.60 ms vs fp32 39.70 ms (measured at export, 1 thread)"),
+            std::string::npos)
+      << text;  // a table without "threads" was timed on one
+  ASSERT_TRUE(
+      AccuracyTable::FromJson(Replace(kGood, "\"f32\": 39.7", "\"f32\": 39.7, \"threads\": 2"), &t)
+          .ok());
+  EXPECT_EQ(t.threads, 2);
+  EXPECT_NE(t.Format().find("(measured at export, 2 threads)"), std::string::npos);
 }
 
 TEST(AccuracyTable, BadFieldsAreNamed) {
@@ -65,6 +72,8 @@ TEST(AccuracyTable, BadFieldsAreNamed) {
             "accuracy table field 'extra' is not a known field");
   EXPECT_EQ(Error(Replace(kGood, "\"f32\": 39.7", "\"fp32\": 39.7")),
             "accuracy table field 'tick_ms.f32' is missing");
+  EXPECT_EQ(Error(Replace(kGood, "\"f32\": 39.7", "\"f32\": 39.7, \"threads\": 0")),
+            "accuracy table field 'tick_ms.threads' must be an integer in [1, 64]");
   EXPECT_NE(Error("{\"format\": ").find("accuracy table: "), std::string::npos);
 }
 

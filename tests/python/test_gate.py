@@ -72,15 +72,17 @@ def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys)
     export_policy(fx.policy, blob, precision="conv=int8,linear=int8")
     new_episode = tmp_path / "new_episode.npz"
     write_episode(new_episode, episode(fx.policy.cfg, seed=7))
-    rc = gate.main([str(blob), "--observations", str(new_episode), "--float", ckpt, "--write"])
+    rc = gate.main([str(blob), "--observations", str(new_episode), "--float", ckpt, "--write",
+                    "--threads", "2"])
     out = capsys.readouterr().out
     _, tensors, doc = read_blob_tensors(blob)
     assert rc == 1 and "gate: FAIL" in out, out
     assert doc["episode"] == "new_episode.npz" and doc["precision"]["layer2"] == "int8"
+    assert doc["tick_ms"]["threads"] == 2 and "hydra-rt bench on 2 thread(s)" in out
     assert doc["decisions"]["gmm_component"]["kept"] < 30 or \
         doc["max_abs_error"]["action"] > 1e-2
     r = hydra_rt("inspect", blob)
-    assert "episode new_episode.npz" in r.stdout
+    assert "episode new_episode.npz" in r.stdout and "measured at export, 2 threads" in r.stdout
     assert gate.main([str(blob), "--observations", str(new_episode)]) == 2
     assert "holds reduced-precision weights; pass --float" in capsys.readouterr().err
 
@@ -119,7 +121,9 @@ def test_bad_gate_input_is_one_line_exit_2(low_dim, capsys, extra, message):
 
 @pytest.mark.parametrize("extra,message", [
     (["--dtype", "auto", "--precision", "lstm=f16"], "exclude each other"),
-    (["--bound", "action=1"], "--bound needs --dtype auto")])
+    (["--bound", "action=1"], "--bound needs --dtype auto"),
+    (["--threads", "2"], "--threads needs --dtype auto"),
+    (["--dtype", "auto", "--threads", "0"], "--threads must be in [1, 64], got 0")])
 def test_conflicting_options_exit_2(low_dim, capsys, extra, message):
     args, _ = low_dim
     with pytest.raises(SystemExit) as e:
