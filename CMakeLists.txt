@@ -51,6 +51,10 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(Threads REQUIRED)
+# Here, not in runtime/control: the static hydra_control's link to the fcl
+# target must resolve wherever it is linked (else it is a bare -lfcl, which a
+# cross build cannot find). CMake package, not fcl.pc (which forces -std=c++11).
+find_package(fcl REQUIRED)
 
 if(HYDRA_BUILD_BENCH)
   add_subdirectory(bench)

@@ -22,8 +22,9 @@ set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 
 # The compiler keeps its own libc (/usr/aarch64-linux-gnu); the linker finds
-# the sysroot libraries' own dependencies here.
-set(_hydra_libdirs "${HYDRA_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu:${HYDRA_AARCH64_SYSROOT}/lib/aarch64-linux-gnu")
+# the sysroot libraries' own dependencies here (a few, such as GDAL's
+# armadillo and HDF4, live in plain /usr/lib).
+set(_hydra_libdirs "${HYDRA_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu:${HYDRA_AARCH64_SYSROOT}/lib/aarch64-linux-gnu:${HYDRA_AARCH64_SYSROOT}/usr/lib")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_hydra_libdirs}")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_hydra_libdirs}")
 

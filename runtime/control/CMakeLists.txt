@@ -1,6 +1,5 @@
 # hydra_control: test-time execution (mode machine, waypoint controller,
 # FCL segment checker, scene loading).
-find_package(fcl REQUIRED)  # CMake package, not fcl.pc (which forces -std=c++11)
 
 add_library(hydra_control_objects OBJECT
   control_clock.cc

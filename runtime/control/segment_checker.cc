@@ -219,9 +219,10 @@ Status SegmentChecker::CheckPath(const PosePath& path, SegmentCheck* out) const 
         impl_->workspace ? WorkspaceExit(*impl_->workspace, from, to) : std::nullopt;
     // Contact is looked for up to the workspace exit only: past it the piece
     // is unsafe anyway, and a far-off end would swamp FCL's motion bound.
-    const double searched = exit.value_or(1.0);
+    const bool exits = exit.has_value();
+    const double searched = exit.value_or(1.0);  // the exit time when it exits
     Contact contact;
-    Status s = impl_->PieceContact(from, exit ? Interpolate(from, to, searched) : to, &contact);
+    Status s = impl_->PieceContact(from, exits ? Interpolate(from, to, searched) : to, &contact);
     if (!s.ok()) return s;
     contact.time *= searched;
     if (contact.obstacle != nullptr) {
@@ -232,10 +233,10 @@ Status SegmentChecker::CheckPath(const PosePath& path, SegmentCheck* out) const 
       check.obstacle = contact.obstacle->name;
       break;
     }
-    if (exit) {
+    if (exits) {
       check.verdict = SegmentVerdict::kOutsideWorkspace;
       check.piece = piece;
-      check.time_of_contact = *exit;
+      check.time_of_contact = searched;
       break;
     }
   }
