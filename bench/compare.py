@@ -143,8 +143,14 @@ def compare(args, tmp):
     progress("conv kernels")
     rates = conv_kernel_rates((cams[0]["crop_height"], cams[0]["crop_width"]) if cams else None,
                               peak["fma_gflops"])
-    check = subprocess.run([args.hydra_rt, "check", int8_model, args.reference, "--atol", "1"],
-                           check=True, capture_output=True, text=True).stdout
+    # Exit 1 (a flipped decision, as int8 gives on sensitive models) still prints the errors.
+    run = subprocess.run([args.hydra_rt, "check", int8_model, args.reference, "--atol", "1"],
+                         capture_output=True, text=True)
+    if run.returncode not in (0, 1):
+        raise subprocess.CalledProcessError(run.returncode, run.args, run.stdout, run.stderr)
+    check = run.stdout
+    int8_decisions = [m.group(0) for m in re.finditer(r"^(mode|gmm choice)\s+\d+/\d+ ticks agree",
+                                                       check, re.M)]
     int8_error = {m.group(1): float(m.group(2))
                   for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", check, re.M)}
     progress("PyTorch peers")
@@ -164,7 +170,9 @@ def compare(args, tmp):
         threads = f"{t} thread{'s' * (t > 1)}"
         rows += [(f"PyTorch jit+optimize_for_inference, {threads}", p["jit_ofi"], None),
                  (f"PyTorch quantize_dynamic+jit+ofi, {threads}", p["dynamic_int8_jit_ofi"], None)]
-    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error, "pytorch": peers,
+    report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error,
+              "hydra_rt_int8_decisions": [" ".join(d.split()) for d in int8_decisions],
+              "pytorch": peers,
               "peak": peak, "conv_gflop_per_tick": flops / 1e9,
               "conv_kernels": {kind: [{"conv": c, "gflops": g, "share_of_fma_peak": f}
                                       for c, g, f in r] for kind, r in rates.items()}}
@@ -215,7 +223,8 @@ def compare(args, tmp):
                   ", ".join(f"{c} {100 * f:.0f}%" for c, _, f in rates[kind]) +
                   " of the FMA peak")
     print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
-          ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()))
+          ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()) +
+          "".join(f"; {' '.join(d.split())}" for d in int8_decisions))
     print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")
     for name, t, rss in rows:
         rss_text = f"{rss:12.0f}" if rss is not None else f"{'-':>12s}"

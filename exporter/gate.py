@@ -21,7 +21,9 @@ each group alone on this shared 2-core machine moved by more than the LSTM's
 whole cost. The final pick is timed against fp32 with `hydra-rt bench` on
 --threads policy threads (the deployment's: an int8 stage that wins on one
 thread can lose on two), about BENCH_MS of ticks each, in turn, the lower of
-TIMING_ROUNDS, and kept only if faster.
+TIMING_ROUNDS, and kept only if faster; if it is not, every reduced group
+steps back one option (int8 -> f16 -> f32) and that mix is measured and timed,
+until one is faster or all is fp32.
 
 `python3 -m exporter.gate` measures an existing blob on a new episode against
 its float policy (the blob itself when it is all f32, else --float) and with
@@ -49,7 +51,7 @@ from models.errors import error_message
 FORMAT = "hydra-accuracy"
 BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
 MIN_BENCH_TICKS = 10
-TIMING_ROUNDS = 2
+TIMING_ROUNDS = 3
 BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
                         np.dtype(np.int8): "int8"}
 
@@ -133,11 +135,11 @@ class Gate:
         if why:
             return self.f32, self.base, ["even fp32 fails the gate: " + "; ".join(why)]
         work = group_work(self.config, self.tensors)
-        cpu = cpu_level(self.blob(self.f32), self.binary)
+        self.cpu = cpu_level(self.blob(self.f32), self.binary)
         allowed = {g: ["f32"] for g in self.groups}
         cost = {}  # (group, option) -> accuracy cost alone per unit of work
         for g in self.groups:
-            for option in fast_options(GROUPS[g], cpu)[1:]:
+            for option in fast_options(GROUPS[g], self.cpu)[1:]:
                 table, why = self.evaluate({**self.f32, g: option})
                 if why:
                     break
@@ -153,6 +155,14 @@ class Gate:
             allowed[worst].pop()
             choice[worst] = allowed[worst][-1]
         return self.f32, self.base, ["no group passes the gate in reduced precision"]
+
+    def step_back(self, precision):
+        """Every reduced group one option back towards f32 (int8 -> f16 -> f32)."""
+        back = {}
+        for g, option in precision.items():
+            options = fast_options(GROUPS[g], self.cpu)
+            back[g] = options[max(0, options.index(option) - 1)]
+        return back
 
     def calibrate_bench(self):
         """Sets the ticks per timing from fp32's tick (about BENCH_MS); fp32's median tick."""
@@ -212,10 +222,23 @@ def choose(policy, episode, bounds, binary=None, log=print, threads=1):
         f"bounds {bounds}, decisions kept with headroom >= {SAFETY:g}")
     precision, table, reasons = gate.search()
     tick_ms = gate.tick_ms(precision)
-    if not reasons and tick_ms["blob"] >= tick_ms["f32"]:
-        reasons = [f"the passing mix {describe(precision)} is not faster than fp32 "
-                   f"({tick_ms['blob']:.1f} vs {tick_ms['f32']:.1f} ms)"]
-        precision, table, tick_ms["blob"] = gate.f32, gate.base, tick_ms["f32"]
+    # Not faster (an option's kernel can lose to f32 on this CPU): every group
+    # steps back one option and the mix is measured and timed again.
+    slower = []
+    while not reasons and tick_ms["blob"] >= tick_ms["f32"] and precision != gate.f32:
+        slower.append(f"{describe(precision)} ({tick_ms['blob']:.1f} vs {tick_ms['f32']:.1f} ms)")
+        log(f"  not faster than fp32: {slower[-1]}")
+        precision = gate.step_back(precision)
+        if precision == gate.f32:
+            break
+        table, why = gate.evaluate(precision)
+        if why:
+            continue
+        tick_ms = gate.tick_ms(precision)
+    if not reasons and (precision == gate.f32 or tick_ms["blob"] >= tick_ms["f32"]):
+        reasons = ["no passing mix is faster than fp32: " + "; ".join(slower)]
+        precision, table = gate.f32, gate.base
+        tick_ms["blob"] = tick_ms["f32"]
     return precision, document(table, precision, episode, tick_ms, gate.candidates), reasons
 
 

@@ -41,9 +41,13 @@ KIND_OPTIONS = {
     "linear": ("f32", "f16", "int8"),
 }
 # (kind, option) -> the runtime CPU levels (`hydra-rt bench --json` "cpu") where
-# it has a fast kernel; anywhere else it runs the reference kernel (correct,
-# slow). Options not listed are fast everywhere.
-CPU_OPTIONS = {("conv", "f16"): ("fp16",)}
+# it is faster than f32; options not listed are faster everywhere. f16 convs
+# run the reference kernel (correct, slow) off FP16 hardware. int8 convs without
+# an int8 dot product (AVX2, baseline) multiply at about the f32 direct rate,
+# below the f32 Winograd convs: authors_real at 216x288 on AVX2 (Zen 3), one
+# compare.py run, int8 1T 171 ms against fp32 95 ms.
+CPU_OPTIONS = {("conv", "f16"): ("fp16",),
+               ("conv", "int8"): ("avx512", "avx512vnni", "dotprod", "fp16")}
 
 
 def fast_options(kind, cpu):

@@ -108,6 +108,29 @@ def test_when_nothing_passes_the_blob_is_fp32_and_says_why(low_dim, capsys):
     assert doc["candidates"] == 1 and doc["bounds"]["action"] == 1e-9
 
 
+@pytest.mark.parametrize("faster", ["f16", "nothing"])
+def test_a_mix_that_is_not_faster_steps_back_towards_fp32(low_dim, capsys, monkeypatch, faster):
+    # Timings stubbed: only mixes without int8 (or none) beat fp32.
+    def tick_ms(self, precision, path=None):
+        quick = faster == "f16" and "int8" not in precision.values() and \
+            set(precision.values()) != {"f32"}
+        return {"blob": 1.0 if quick else 2.0, "f32": 1.5, "threads": 1}
+    monkeypatch.setattr(gate.Gate, "tick_ms", tick_ms)
+    args, blob = low_dim
+    assert export.main(args + ["--dtype", "auto"]) == 0
+    out = capsys.readouterr().out
+    _, tensors, doc = read_blob_tensors(blob)
+    assert "not faster than fp32: " in out and "int8" in out.split("not faster than fp32: ")[1]
+    if faster == "f16":
+        assert "f16" in doc["precision"].values(), doc["precision"]
+        assert "int8" not in doc["precision"].values(), doc["precision"]
+        assert doc["tick_ms"]["blob"] == 1.0
+        assert all(d["kept"] == d["ticks"] for d in doc["decisions"].values())
+    else:
+        assert "gate: fp32: no passing mix is faster than fp32: " in out, out
+        assert {t.array.dtype for t in tensors} == {np.dtype(np.float32)}
+
+
 @pytest.mark.parametrize("extra,message", [
     (["--bound", "action=-1"], "--bound action: needs a positive number, got '-1'"),
     (["--bound", "speed=1"], "--bound: unknown output 'speed'"),

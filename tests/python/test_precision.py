@@ -63,10 +63,14 @@ def test_options_table_is_the_one_place():
     assert all(opts[0] == "f32" for opts in KIND_OPTIONS.values())
 
 
-def test_f16_convs_are_offered_only_where_the_runtime_has_fp16_arithmetic():
+def test_conv_options_are_offered_only_where_they_beat_f32():
+    # f16 convs need FP16 arithmetic; int8 convs an int8 dot product (or AVX-512).
     assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
-    for cpu in ("avx2", "avx512vnni", "dotprod", "baseline"):
+    for cpu in ("avx512", "avx512vnni", "dotprod"):
         assert fast_options("conv", cpu) == ("f32", "int8")
+    for cpu in ("avx2", "baseline"):
+        assert fast_options("conv", cpu) == ("f32",)
+    for cpu in ("avx2", "avx512vnni", "dotprod", "baseline", "fp16"):
         assert fast_options("linear", cpu) == KIND_OPTIONS["linear"]
 
 
