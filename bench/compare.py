@@ -149,8 +149,8 @@ def compare(args, tmp):
     if run.returncode not in (0, 1):
         raise subprocess.CalledProcessError(run.returncode, run.args, run.stdout, run.stderr)
     check = run.stdout
-    int8_decisions = [m.group(0) for m in re.finditer(r"^(mode|gmm choice)\s+\d+/\d+ ticks agree",
-                                                       check, re.M)]
+    int8_decisions = [" ".join(m.group(0).split()) for m in
+                      re.finditer(r"^(mode|gmm choice)\s+\d+/\d+ ticks agree", check, re.M)]
     int8_error = {m.group(1): float(m.group(2))
                   for m in re.finditer(r"^(\w+)\s+([0-9.e+-]+)\s", check, re.M)}
     progress("PyTorch peers")
@@ -171,7 +171,7 @@ def compare(args, tmp):
         rows += [(f"PyTorch jit+optimize_for_inference, {threads}", p["jit_ofi"], None),
                  (f"PyTorch quantize_dynamic+jit+ofi, {threads}", p["dynamic_int8_jit_ofi"], None)]
     report = {"hydra_rt": ours, "hydra_rt_int8_error": int8_error,
-              "hydra_rt_int8_decisions": [" ".join(d.split()) for d in int8_decisions],
+              "hydra_rt_int8_decisions": int8_decisions,
               "pytorch": peers,
               "peak": peak, "conv_gflop_per_tick": flops / 1e9,
               "conv_kernels": {kind: [{"conv": c, "gflops": g, "share_of_fma_peak": f}
@@ -224,7 +224,7 @@ def compare(args, tmp):
                   " of the FMA peak")
     print("hydra-rt int8 vs float PyTorch on the reference ticks, max abs: " +
           ", ".join(f"{k} {v:.2g}" for k, v in int8_error.items()) +
-          "".join(f"; {' '.join(d.split())}" for d in int8_decisions))
+          "".join(f"; {d}" for d in int8_decisions))
     print(f"{'runtime':48s} {'median_ms':>10s} {'p99_ms':>10s} {'peak_rss_MB':>12s}")
     for name, t, rss in rows:
         rss_text = f"{rss:12.0f}" if rss is not None else f"{'-':>12s}"

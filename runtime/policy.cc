@@ -104,8 +104,9 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
     return Status(StatusCode::kInvalidArgument,
                   "threads must be in [1, 64], got " + std::to_string(options.threads));
   const bool reference = options.reference_kernels;
+  const int workers = reference ? 1 : options.threads;  // the reference kernels run on one
   ProgramOptions program_options;
-  program_options.workers = reference ? 1 : options.threads;
+  program_options.workers = workers;
   program_options.fast_kernels = !reference;
   HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_options, &program_));
   for (const Op& op : program_.ops) evaluators_.push_back(ChooseEvaluator(op, reference));
@@ -114,7 +115,7 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
     return Status(StatusCode::kInvalidArgument,
                   "pin_first_cpu " + std::to_string(options.pin_first_cpu) + ": this machine has " +
                       std::to_string(cpus) + " CPUs");
-  pool_ = std::make_unique<WorkerPool>(reference ? 1 : options.threads, options.pin_first_cpu);
+  pool_ = std::make_unique<WorkerPool>(workers, options.pin_first_cpu);
   const std::vector<BufferLifetime> life = Lifetimes(program_);
   const ArenaPlan plan = PlanArena(life, kAlign);
   HYDRA_RETURN_IF_ERROR(VerifyArenaPlan(life, plan, kAlign));

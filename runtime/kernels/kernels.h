@@ -130,11 +130,9 @@ void Conv2d(const ConvShape& s, const float* in, const float* weight, const Conv
 // from its 4x4 input tile, 16 multiply-adds per tile and channel pair instead
 // of 36. Not bitwise Conv2d: the transforms round differently (tests bound
 // it against ref::Conv2d). Tiles run over batch x ceil(OH/2) x ceil(OW/2).
-// WinogradSuits: Cin >= kWinogradMinChannels and a multiple of 16, the
-// transformed weights at most kWinogradMaxWeightPairs (Cin x Cout) pairs
-// (layer4's 512 x 512 would add 12 MB per conv), and at most 25% of the
-// tiles' outputs past the map's edge.
-constexpr int kWinogradMinChannels = 16;
+// WinogradSuits: Cin a multiple of 16 (whole vectors), the transformed weights at most
+// kWinogradMaxWeightPairs (Cin x Cout) pairs (layer4's 512 x 512 would add 12 MB per conv), and at
+// most 25% of the tiles' outputs past the map's edge.
 constexpr long long kWinogradMaxWeightPairs = 256 * 256;
 constexpr int kWinogradChunkTiles = 42;  // tiles transformed and multiplied per pass
 bool WinogradSuits(const ConvShape& s);

@@ -51,6 +51,11 @@ void ConvPart(int pixels, int blocks, int i, int n, int* p0, int* p1, int* b0, i
     SplitRange(blocks, 2, i, n, b0, b1);
 }
 
+// The same over a direct conv's output pixels.
+void ConvPart(const ConvShape& s, int i, int n, int* p0, int* p1, int* b0, int* b1) {
+  ConvPart(s.out_columns(), s.out_channels / kConvBlock, i, n, p0, p1, b0, b1);
+}
+
 struct WinogradJob {
   const ConvShape* s;
   const float *in, *u;
@@ -129,7 +134,7 @@ void ParallelConv(WorkerPool* pool, const ConvShape& s, const float* in, const f
       [](void* ctx, int i, int n) {
         const ConvJob& j = *static_cast<ConvJob*>(ctx);
         int p0, p1, b0, b1;
-        ConvPart(j.s->out_columns(), j.s->out_channels / kConvBlock, i, n, &p0, &p1, &b0, &b1);
+        ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
         fast::Conv2dRange(*j.s, j.in, j.weight, *j.e, p0, p1, b0, b1, j.out);
       },
       &job);
@@ -167,7 +172,7 @@ void ParallelConvF16(WorkerPool* pool, const ConvShape& s, const float* in, cons
         [](void* ctx, int i, int n) {
           const auto& j = *static_cast<ConvF16Job*>(ctx);
           int p0, p1, b0, b1;
-          ConvPart(j.s->out_columns(), j.s->out_channels / kConvBlock, i, n, &p0, &p1, &b0, &b1);
+          ConvPart(*j.s, i, n, &p0, &p1, &b0, &b1);
           fast::Conv2dF16Range(*j.s, j.in_half, j.weight, *j.e, p0, p1, b0, b1, j.out);
         },
         &job);

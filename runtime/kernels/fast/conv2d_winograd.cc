@@ -129,7 +129,7 @@ const Transforms& SelectTransforms() {
 }  // namespace
 
 bool WinogradSuits(const ConvShape& s) {
-  if (s.kernel != 3 || s.stride != 1 || s.pad != 1 || s.in_channels < kWinogradMinChannels ||
+  if (s.kernel != 3 || s.stride != 1 || s.pad != 1 || s.in_channels <= 0 ||
       s.in_channels % kConvBlock != 0 || s.in_channels > kDirectConvMaxRow ||
       s.out_channels % kConvBlock != 0)
     return false;
