@@ -142,6 +142,15 @@ def test_bad_gate_input_is_one_line_exit_2(low_dim, capsys, extra, message):
     assert message in err and "Traceback" not in err, err
 
 
+def test_gate_refuses_a_bad_thread_count(low_dim, capsys):
+    args, blob = low_dim
+    assert export.main(args[:2] + args[4:]) == 0  # no --observations: a plain f32 blob
+    capsys.readouterr()
+    assert gate.main([str(blob), "--observations", args[3], "--threads", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--threads must be in [1, 64], got 0" in err and "Traceback" not in err, err
+
+
 @pytest.mark.parametrize("extra,message", [
     (["--dtype", "auto", "--precision", "lstm=f16"], "exclude each other"),
     (["--bound", "action=1"], "--bound needs --dtype auto"),
