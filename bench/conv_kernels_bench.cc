@@ -13,7 +13,8 @@
 #include <vector>
 
 #include "encoder_conv_shapes.h"
-#include "kernels/kernels.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv2d_int8.h"
 #include "kernels/quantize.h"
 #include "net/parallel_ops.h"
 #include "util/worker_pool.h"
@@ -52,6 +53,10 @@ Data MakeData(const ConvShape& s) {
   return d;
 }
 
+// The table the runtime would use on this CPU (weights here are random, so
+// their layout does not matter).
+const KernelTable& Kernels() { return KernelsFor(DetectedCpuLevel()); }
+
 double Macs(const ConvShape& s) { return double(s.out_channels) * s.patch() * s.out_columns(); }
 
 void SetRate(benchmark::State& state, const ConvShape& s) {
@@ -62,7 +67,7 @@ void SetRate(benchmark::State& state, const ConvShape& s) {
 void ConvF32(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
-  for (auto _ : state) fast::Conv2d(s, d.in.data(), d.weight.data(), e, d.out.data());
+  for (auto _ : state) fast::Conv2d(Kernels(), s, d.in.data(), d.weight.data(), e, d.out.data());
   SetRate(state, s);
 }
 
@@ -70,7 +75,8 @@ void ConvF32TwoThreads(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
   WorkerPool pool(2);
-  for (auto _ : state) ParallelConv(&pool, s, d.in.data(), d.weight.data(), e, d.out.data());
+  for (auto _ : state)
+    ParallelConv(&pool, Kernels(), s, d.in.data(), d.weight.data(), e, d.out.data());
   SetRate(state, s);
 }
 
@@ -82,7 +88,8 @@ void ConvWinograd(benchmark::State& state, ConvShape s, int threads) {
   std::vector<float> scratch(fast::WinogradScratchFloats(s) * threads);
   WorkerPool pool(threads);
   for (auto _ : state)
-    ParallelConvWinograd(&pool, s, d.in.data(), u.data(), e, scratch.data(), d.out.data());
+    ParallelConvWinograd(&pool, Kernels(), s, d.in.data(), u.data(), e, scratch.data(),
+                         d.out.data());
   SetRate(state, s);
 }
 
@@ -90,8 +97,8 @@ void ConvInt8(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
   for (auto _ : state)
-    fast::Conv2dInt8(s, d.in.data(), d.qweight.data(), d.w_scale.data(), e, d.qscratch.data(),
-                     d.out.data());
+    fast::Conv2dInt8(Kernels(), s, d.in.data(), d.qweight.data(), d.w_scale.data(), e,
+                     d.qscratch.data(), d.out.data());
   SetRate(state, s);
 }
 
@@ -100,14 +107,16 @@ void Int8Quantize(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   for (auto _ : state) {
     const float scale = U8Scale(d.in.size(), d.in.data());
-    fast::QuantizeToPixelMajor(s, d.in.data(), scale, 0, s.in_pixels(), d.Int8Parts(s).in_q);
+    fast::QuantizeToPixelMajor(Kernels(), s, d.in.data(), scale, 0, s.in_pixels(),
+                               d.Int8Parts(s).in_q);
   }
 }
 
 void Int8Im2col(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const fast::Int8Scratch parts = d.Int8Parts(s);
-  for (auto _ : state) fast::Im2colU8Columns(s, parts.in_q, 0, s.out_columns(), parts.packed);
+  for (auto _ : state)
+    fast::Im2colU8Columns(Kernels(), s, parts.in_q, 0, s.out_columns(), parts.packed);
 }
 
 void Int8Gemm(benchmark::State& state, ConvShape s) {
@@ -115,9 +124,9 @@ void Int8Gemm(benchmark::State& state, ConvShape s) {
   const ConvEpilogue e = d.Epilogue();
   const uint8_t* packed = d.Int8Parts(s).packed;
   for (auto _ : state)
-    fast::GemmU8S8Panels(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
-                         s.int8_patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
-                         d.out.data());
+    Kernels().gemm_u8s8(0, s.out_channels, 0, fast::GemmPanels(s.out_columns()), s.out_columns(),
+                        s.int8_patch(), d.qweight.data(), packed, d.w_scale.data(), 0.01f, e,
+                        d.out.data());
   SetRate(state, s);
 }
 

@@ -26,8 +26,9 @@
 
 #include "alloc_counter.h"
 #include "encoder_conv_shapes.h"
+#include "kernels/conv2d.h"
 #include "kernels/fast/fma_peak.h"
-#include "kernels/kernels.h"
+#include "kernels/packing/weight_packing.h"
 #include "net/parallel_ops.h"
 #include "util/worker_pool.h"
 
@@ -52,13 +53,13 @@ size_t AllocationsOf(const std::function<void()>& fn) {
 }
 
 double FmaPeakFlops() {
-  const fast::FmaLoop fma = fast::SelectFmaLoop();
+  const KernelTable& k = KernelsFor(DetectedCpuLevel());
   constexpr long kIterations = 2000000;
   volatile float sink = 0.f;
   double best = 1e9;
   for (int i = 0; i < 5; ++i)
-    best = std::min(best, Seconds([&] { sink = sink + fma.run(kIterations); }));
-  return fma.flops_per_iteration * kIterations / best;
+    best = std::min(best, Seconds([&] { sink = sink + k.fma_chains(kIterations); }));
+  return FmaFlopsPerIteration(k) * kIterations / best;
 }
 
 // One conv's operands: NHWC input, [Cout, Cin, k, k] weights, bias.
@@ -84,28 +85,25 @@ struct Runner {
 };
 
 Runner HydraConv(const ConvShape& s, const Operands& x, WorkerPool* pool, std::vector<float>* out) {
+  const KernelTable& k = KernelsFor(DetectedCpuLevel());
   auto blocked = std::make_shared<std::vector<float>>(x.w.size());
-  for (int o = 0; o < s.out_channels; ++o)
-    for (int i = 0; i < s.in_channels; ++i)
-      for (int ky = 0; ky < s.kernel; ++ky)
-        for (int kx = 0; kx < s.kernel; ++kx)
-          (*blocked)[ConvWeightIndex(s, o, i, ky, kx)] = x.W(s, o, i, ky, kx);
+  PackConvBlocked(s, x.w.data(), blocked->data());
   ConvEpilogue e;
   e.bias = x.bias.data();
   e.relu = true;
   // The kernel the runtime picks for the shape: Winograd or direct.
   if (fast::WinogradSuits(s)) {
     auto u = std::make_shared<std::vector<float>>(fast::WinogradWeightFloats(s));
-    fast::WinogradWeights(s, blocked->data(), u->data());
+    fast::WinogradWeights(s, x.w.data(), u->data());
     auto scratch =
         std::make_shared<std::vector<float>>(fast::WinogradScratchFloats(s) * pool->workers());
     return {[=, &x] {
-              ParallelConvWinograd(pool, s, x.in.data(), u->data(), e, scratch->data(),
+              ParallelConvWinograd(pool, k, s, x.in.data(), u->data(), e, scratch->data(),
                                    out->data());
             },
             "hydra-rt Winograd"};
   }
-  return {[=, &x] { ParallelConv(pool, s, x.in.data(), blocked->data(), e, out->data()); },
+  return {[=, &x, &k] { ParallelConv(pool, k, s, x.in.data(), blocked->data(), e, out->data()); },
           "hydra-rt direct"};
 }
 

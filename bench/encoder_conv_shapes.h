@@ -3,7 +3,7 @@
 // kernel benchmarks.
 #pragma once
 
-#include "kernels/kernels.h"
+#include "kernels/conv_shape.h"
 
 namespace hydra::bench {
 

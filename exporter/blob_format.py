@@ -3,18 +3,22 @@
     header (128 B) | config JSON | [metadata JSON] | tensor table (128 B per entry) | data
 
 Every tensor's data starts on a 64-byte boundary. The header's CRC-32 (zlib
-polynomial) covers every byte after the header. Version 2 adds an optional
-metadata JSON section (the accuracy table of exporter/gate.py); a blob without
-metadata is written as version 1, so older runtimes still read it. The C++ reader with all its
-validation is runtime/blob/blob_reader.cc; keep the two in step.
+polynomial) covers every byte after the header. Version 2 added an optional
+metadata JSON section (the accuracy table of exporter/gate.py). Version 3
+stores every weight in its canonical layout (convs [Cout, Cin, kh, kw],
+linears [out, in], the LSTM as PyTorch's weight_ih / weight_hh / bias_ih /
+bias_hh); the runtime packs them at load for the CPU at hand. Versions 1 and 2
+stored the runtime's old kernel layouts (exporter/legacy_layout.py reads them
+back to canonical). The C++ reader with all its validation is
+runtime/blob/blob_reader.cc; keep the two in step.
 
 Header (offsets in bytes)                 Tensor entry
   0  magic "HYDRARTB"                        0  name, NUL-padded (<= 63 bytes)
-  8  u32 format version (1 or 2)            64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8)
+  8  u32 format version (1 to 3)             64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8)
  12  u32 header size (128)                  68  u32 rank (0..4)
  16  u64 file size                          72  u32 dims[4] (unused = 0)
  24  u32 endian tag 0x01020304              88  u64 data offset (from data start)
- 28  u32 flags (0)                          96  u64 data bytes
+ 28  u32 flags (v3: 1, canonical layouts)  96  u64 data bytes
  32  u64 config offset, 40 u64 size        104  u64 scale offset (i8: f32 per channel)
  48  u64 table offset, 56 u32 count        112  u32 scale count
  60  u32 table entry size (128)            116  u32 quantization axis
@@ -22,7 +26,7 @@ Header (offsets in bytes)                 Tensor entry
  80  u32 alignment (64)
  84  u32 checksum kind (1 = CRC-32)
  88  u32 checksum
- 92  v2: u64 metadata offset, 100 u64 size (0, 0: none); v1: zero
+ 92  v2+: u64 metadata offset, 100 u64 size (0, 0: none); v1: zero
 108  reserved, zero, to 128
 """
 import json
@@ -32,12 +36,13 @@ import zlib
 import numpy as np
 
 MAGIC = b"HYDRARTB"
-VERSION = 2
-VERSIONS = (1, 2)  # 1: no metadata section
+VERSION = 3
+VERSIONS = (1, 2, 3)  # 1: no metadata section; 1, 2: kernel layouts (legacy_layout.py)
 HEADER_SIZE = 128
 ENTRY_SIZE = 128
 ALIGN = 64
 ENDIAN_TAG = 0x01020304
+FLAG_CANONICAL = 1  # set exactly in version 3: a flipped version bit cannot pass as another
 CHECKSUM_CRC32 = 1
 NAME_BYTES = 64
 
@@ -70,7 +75,7 @@ class Tensor:
 
 
 def write_blob(path, config: dict, tensors, metadata: dict = None):
-    """Writes the blob; `metadata` (a JSON object) makes it version 2."""
+    """Writes a version 3 blob; `metadata`: an optional JSON object."""
     names = [t.name for t in tensors]
     if len(set(names)) != len(names):
         raise ValueError("duplicate tensor names")
@@ -108,8 +113,8 @@ def write_blob(path, config: dict, tensors, metadata: dict = None):
     for off, raw in chunks:
         put(data_offset + off, raw)
     crc = zlib.crc32(body) & 0xFFFFFFFF
-    header = _HEADER.pack(MAGIC, VERSION if meta_bytes else 1, HEADER_SIZE, file_size, ENDIAN_TAG,
-                          0, config_offset, len(config_bytes), table_offset, len(tensors),
+    header = _HEADER.pack(MAGIC, VERSION, HEADER_SIZE, file_size, ENDIAN_TAG,
+                          FLAG_CANONICAL, config_offset, len(config_bytes), table_offset, len(tensors),
                           ENTRY_SIZE, data_offset, data_size, ALIGN, CHECKSUM_CRC32, crc,
                           meta_offset, len(meta_bytes))
     with open(path, "wb") as f:
@@ -125,7 +130,14 @@ def read_blob(path):
 
 
 def read_blob_tensors(path):
-    """(config dict, [Tensor] with their int8 scales, metadata dict or None)."""
+    """(config dict, [Tensor] with their int8 scales, metadata dict or None), the
+    tensors as stored (read_canonical in legacy_layout.py converts v1/v2)."""
+    config, tensors, metadata, _ = read_blob_file(path)
+    return config, tensors, metadata
+
+
+def read_blob_file(path):
+    """read_blob_tensors plus the format version."""
     with open(path, "rb") as f:
         data = f.read()
     h = _HEADER.unpack_from(data, 0)
@@ -150,4 +162,4 @@ def read_blob_tensors(path):
             if scale_count else None
         tensors.append(Tensor(name, arr, scales=scales, axis=axis))
     metadata = json.loads(data[meta_offset:meta_offset + meta_size]) if meta_size else None
-    return config, tensors, metadata
+    return config, tensors, metadata, version

@@ -5,8 +5,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from exporter.blob_format import read_blob
-from exporter.conv_layout import unblock_conv_weight
+from exporter.legacy_layout import read_canonical
 from models.config import ModelConfig
 from models.policy import HydraPolicy
 
@@ -16,7 +15,7 @@ def _set(param, array):
 
 
 def _conv_bn(conv, bn, weight, bias):
-    _set(conv.weight, unblock_conv_weight(weight))
+    _set(conv.weight, weight)
     bn.weight.data.fill_(1.0)
     _set(bn.bias, bias)
     bn.running_mean.zero_()
@@ -34,7 +33,8 @@ def _mlp(seq, t, prefix):
 
 
 def load_blob_policy(path):
-    config, t = read_blob(path)
+    config, tensors, _ = read_canonical(path)
+    t = {x.name: x.array for x in tensors}
     policy = HydraPolicy(ModelConfig.from_dict(config))
     cfg = policy.cfg
     for i, enc in enumerate(policy.encoders):
@@ -53,12 +53,8 @@ def load_blob_policy(path):
         if enc.feature is not None:
             _linear(enc.feature, t, f"encoder{i}.feature")
     for l in range(cfg.lstm_layers):
-        w = t[f"lstm.{l}.weight"]
-        n_in = w.shape[1] - cfg.lstm_hidden
-        _set(getattr(policy.lstm, f"weight_ih_l{l}"), w[:, :n_in])
-        _set(getattr(policy.lstm, f"weight_hh_l{l}"), w[:, n_in:])
-        _set(getattr(policy.lstm, f"bias_ih_l{l}"), t[f"lstm.{l}.bias"])
-        getattr(policy.lstm, f"bias_hh_l{l}").data.zero_()
+        for part in ("weight_ih", "weight_hh", "bias_ih", "bias_hh"):
+            _set(getattr(policy.lstm, f"{part}_l{l}"), t[f"lstm.{l}.{part}"])
     if policy.post_lstm is not None:
         _linear(policy.post_lstm, t, "post_lstm")
     if cfg.action_head == "gmm":

@@ -1,4 +1,5 @@
-"""Policy modules -> the blob's named fp32 tensors (BatchNorm folded into convs)."""
+"""Policy modules -> the blob's named fp32 tensors in canonical layouts (BatchNorm
+folded into convs, [Cout, Cin, kh, kw])."""
 import numpy as np
 import torch.nn as nn
 
@@ -53,14 +54,9 @@ def policy_tensors(policy: HydraPolicy):
         out[p + ".keypoints.bias"] = kp.bias.detach().float().numpy()
         if enc.feature is not None:
             _linear(p + ".feature", enc.feature, out)
-    lstm = policy.lstm
-    for l in range(cfg.lstm_layers):
-        w_ih = getattr(lstm, f"weight_ih_l{l}").detach().float().numpy()
-        w_hh = getattr(lstm, f"weight_hh_l{l}").detach().float().numpy()
-        b = (getattr(lstm, f"bias_ih_l{l}").detach().double()
-             + getattr(lstm, f"bias_hh_l{l}").detach().double())
-        out[f"lstm.{l}.weight"] = np.ascontiguousarray(np.concatenate([w_ih, w_hh], axis=1))
-        out[f"lstm.{l}.bias"] = b.float().numpy()
+    for l in range(cfg.lstm_layers):  # as PyTorch holds it; the runtime joins the two at load
+        for part in ("weight_ih", "weight_hh", "bias_ih", "bias_hh"):
+            out[f"lstm.{l}.{part}"] = getattr(policy.lstm, f"{part}_l{l}").detach().float().numpy()
     if policy.post_lstm is not None:
         _linear("post_lstm", policy.post_lstm, out)
     if cfg.action_head == "gmm":

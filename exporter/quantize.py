@@ -8,20 +8,21 @@ projection and the waypoint normalization always stay f32. KIND_OPTIONS is
 the one table of which precisions each kind of group can take (the runtime
 picks its kernel per tensor dtype, runtime/net/program_builder.cc).
 
-f16: IEEE half. Linear/LSTM: the runtime widens it inside its GEMV. Convs
-(blocked like f32, [Cout/16, kh, kw, Cin*16]): f16 compute, the input rounded
-to half and the products summed in half in chunks (runtime/kernels/kernels.h);
+Every weight stays in its canonical layout (convs [Cout, Cin, kh, kw]); the
+runtime packs it for its kernels at load.
+
+f16: IEEE half. Linear/LSTM: the runtime widens it inside its GEMV. Convs:
+f16 compute, the input rounded to half and the products summed in half in
+chunks (runtime/kernels/kernels.h);
 fast only on aarch64 CPUs with FP16 arithmetic, elsewhere the runtime runs its
 reference kernel, so the gate offers it only where the runtime reports that
 CPU level (CPU_OPTIONS).
 
 int8: weights symmetric per output channel (row), zero point 0, scale =
 max|w_row| / 127. Activations are quantized per tensor at run time by the
-runtime (dynamic), so no calibration data is needed. int8 conv weights are
-stored output-channel-major with the input channel fastest, [Cout, kh, kw,
-Cin4], Cin4 = Cin rounded up to 4 with zero weights (the first conv's 3
-colours become 4), so groups of 4 depth bytes are 4 channels of one pixel (the
-runtime's VNNI im2col reads them as one word).
+runtime (dynamic), so no calibration data is needed. An LSTM layer's
+weight_ih and weight_hh share their row scales (the max over the joined row):
+the runtime runs one GEMV over [x; h].
 
 --dtype presets: f32 everywhere; f16 = f16 Linear/LSTM, f32 convs; int8 =
 int8 convs, f16 Linear/LSTM (int8 there adds error and saves little time:
@@ -32,8 +33,8 @@ import re
 
 import numpy as np
 
-from exporter.blob_format import Tensor, read_blob, write_blob
-from exporter.conv_layout import block_conv_weight, unblock_conv_weight
+from exporter.blob_format import Tensor, write_blob
+from exporter.legacy_layout import read_canonical
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
@@ -63,7 +64,7 @@ DTYPES = tuple(PRESETS)
 _GROUP_OF = [(re.compile(r"^encoder\d+\.trunk\.conv1\.weight$"), "stem"),
              (re.compile(r"^encoder\d+\.trunk\.(layer[1-4])\.\d+\.\w+\.weight$"), None),
              (re.compile(r"^encoder\d+\.feature\.weight$"), "feature"),
-             (re.compile(r"^(lstm|post_lstm|action|mode|sparse)\b.*\.weight$"), None)]
+             (re.compile(r"^(lstm|post_lstm|action|mode|sparse)\b.*\.weight(_ih|_hh)?$"), None)]
 
 
 def tensor_group(name):
@@ -109,28 +110,37 @@ def resolve_precision(tensors, dtype="f32", spec=""):
     return precision
 
 
-def quantize_per_row(array):
-    """float array [rows, ...] -> (int8 array, float32 scales [rows])."""
+def _row_peak(array):
+    return np.abs(array.reshape(array.shape[0], -1).astype(np.float64)).max(axis=1)
+
+
+def quantize_per_row(array, peak=None):
+    """float array [rows, ...] -> (int8 array, float32 scales [rows]); `peak`:
+    the rows' max |w| when it spans more than `array` (an LSTM's two halves)."""
     rows = array.reshape(array.shape[0], -1).astype(np.float64)
-    peak = np.abs(rows).max(axis=1)
+    peak = _row_peak(array) if peak is None else peak
     scales = np.where(peak > 0, peak / 127.0, 1.0)
     q = np.clip(np.rint(rows / scales[:, None]), -127, 127).astype(np.int8)
     return q.reshape(array.shape), scales.astype(np.float32)
 
 
-def _int8(name, arr):
-    if arr.ndim == 4:  # [Cout, Cin, kh, kw] -> [Cout, kh, kw, Cin4]
-        pad = -arr.shape[1] % 4
-        arr = np.ascontiguousarray(
-            np.pad(arr, ((0, 0), (0, pad), (0, 0), (0, 0))).transpose(0, 2, 3, 1))
-    q, scales = quantize_per_row(arr)
+def _lstm_partner(name):
+    """lstm.L.weight_ih <-> lstm.L.weight_hh; None for any other tensor."""
+    for a, b in (("_ih", "_hh"), ("_hh", "_ih")):
+        if name.startswith("lstm.") and name.endswith(".weight" + a):
+            return name[:-len(a)] + b
+    return None
+
+
+def _encode(name, arr, option, tensors):
+    if option == "f32":
+        return Tensor(name, arr)
+    if option == "f16":
+        return Tensor(name, arr.astype(np.float16))
+    partner = _lstm_partner(name)
+    peak = None if partner is None else np.maximum(_row_peak(arr), _row_peak(tensors[partner]))
+    q, scales = quantize_per_row(arr, peak)
     return Tensor(name, q, scales=scales, axis=0)
-
-
-ENCODE = {"f32": lambda name, arr: Tensor(name, block_conv_weight(arr) if arr.ndim == 4 else arr),
-          "f16": lambda name, arr: Tensor(
-              name, (block_conv_weight(arr) if arr.ndim == 4 else arr).astype(np.float16)),
-          "int8": _int8}
 
 
 def blob_tensors(tensors, precision):
@@ -139,14 +149,14 @@ def blob_tensors(tensors, precision):
     out = []
     for name, arr in tensors.items():
         group = tensor_group(name)
-        out.append(ENCODE[precision[group] if group else "f32"](name, arr))
+        out.append(_encode(name, arr, precision[group] if group else "f32", tensors))
     return out
 
 
 def quantize_blob(src, dst, dtype="int8", spec=""):
     """Rewrites an f32 blob with the `dtype` preset (+ spec) weights (same config and tensors)."""
-    config, tensors = read_blob(src)
-    if any(a.dtype != np.float32 for a in tensors.values()):
+    config, canonical, _ = read_canonical(src)
+    if any(t.array.dtype != np.float32 for t in canonical):
         raise ValueError(f"{src}: already quantized")
-    tensors = {k: unblock_conv_weight(v) if v.ndim == 4 else np.array(v) for k, v in tensors.items()}
+    tensors = {t.name: np.array(t.array) for t in canonical}
     return write_blob(dst, config, blob_tensors(tensors, resolve_precision(tensors, dtype, spec)))

@@ -65,7 +65,8 @@ add_library(hydra_rt_objects OBJECT
   kernels/reference/linear_int8_reference.cc
   kernels/reference/linear_f16_reference.cc
   ${HYDRA_FAST_KERNELS}
-  kernels/fast/cpu_features.cc
+  kernels/kernel_table.cc
+  kernels/packing/weight_packing.cc
   net/program_builder.cc
   net/op_evaluators.cc
   net/parallel_ops.cc

@@ -7,10 +7,12 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "arena/arena.h"
 #include "hydra/blob.h"
+#include "kernels/kernel_table.h"
 #include "net/op_evaluators.h"
 #include "net/program.h"
 #include "preprocess/frame_preprocess.h"
@@ -50,6 +52,11 @@ uint8_t* AlignedBytes(size_t bytes, std::unique_ptr<uint8_t[]>* owner) {
   return owner->get() + (kAlign - base % kAlign) % kAlign;
 }
 
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
 Status NonFinite(const char* what, int i) {
   return Status(StatusCode::kFailedPrecondition, std::string("policy output ") + what + "[" +
                                                      std::to_string(i) +
@@ -84,6 +91,9 @@ class Policy::Impl {
   std::vector<InputSpec> inputs_;
   Program program_;
   std::vector<Evaluator> evaluators_;  // one per op
+  CpuLevel cpu_level_ = CpuLevel::kBaseline;
+  std::vector<Policy::OpKernel> kernels_;  // what runs each op
+  double load_ms_ = 0;
   std::unique_ptr<WorkerPool> pool_;
   std::vector<size_t> offsets_;
   uint8_t* arena_ = nullptr;
@@ -103,13 +113,19 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
   if (options.threads < 1 || options.threads > 64)
     return Status(StatusCode::kInvalidArgument,
                   "threads must be in [1, 64], got " + std::to_string(options.threads));
+  HYDRA_RETURN_IF_ERROR(ResolveCpuLevel(std::getenv("HYDRA_CPU"), &cpu_level_));
+  const KernelTable& kernels = KernelsFor(cpu_level_);
   const bool reference = options.reference_kernels;
   const int workers = reference ? 1 : options.threads;  // the reference kernels run on one
   ProgramOptions program_options;
   program_options.workers = workers;
   program_options.fast_kernels = !reference;
+  program_options.kernels = &kernels;
   HYDRA_RETURN_IF_ERROR(BuildProgram(config_, *blob_, program_options, &program_));
-  for (const Op& op : program_.ops) evaluators_.push_back(ChooseEvaluator(op, reference));
+  for (const Op& op : program_.ops) {
+    evaluators_.push_back(ChooseEvaluator(op, reference));
+    kernels_.push_back({program_.stage_names[op.stage], KernelDescription(op, reference, kernels)});
+  }
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   if (options.pin_first_cpu >= cpus)
     return Status(StatusCode::kInvalidArgument,
@@ -137,6 +153,7 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
   c_.assign(h_.size(), 0.f);
   ctx_.config = &config_;
   ctx_.pool = pool_.get();
+  ctx_.kernels = &kernels;
   ctx_.arena = arena_;
   ctx_.offsets = offsets_.data();
   ctx_.h = h_.data();
@@ -155,14 +172,14 @@ Status Policy::Impl::LockMemory() const {
                   "lock_memory: mlock of " + what + " (" + std::to_string(bytes) + " bytes): " +
                       std::strerror(errno) + "; raise RLIMIT_MEMLOCK (ulimit -l) or do not lock");
   };
-  for (const TensorView& t : blob_->tensors()) {
-    HYDRA_RETURN_IF_ERROR(lock(t.data, t.bytes, "tensor '" + t.name + "'"));
-    HYDRA_RETURN_IF_ERROR(lock(t.scales, sizeof(float) * t.scale_count, "its scales"));
-  }
-  for (const std::vector<float>& u : program_.winograd)
-    HYDRA_RETURN_IF_ERROR(lock(u.data(), sizeof(float) * u.size(), "Winograd conv weights"));
-  for (const std::vector<int32_t>& sums : program_.row_sums)
-    HYDRA_RETURN_IF_ERROR(lock(sums.data(), sizeof(int32_t) * sums.size(), "int8 row sums"));
+  for (const TensorView* t : program_.in_place)
+    HYDRA_RETURN_IF_ERROR(lock(t->data, t->bytes, "tensor '" + t->name + "'"));
+  for (const TensorView& t : blob_->tensors())
+    HYDRA_RETURN_IF_ERROR(
+        lock(t.scales, sizeof(float) * t.scale_count, "the scales of '" + t.name + "'"));
+  for (const std::vector<uint8_t>& w : program_.legacy)
+    HYDRA_RETURN_IF_ERROR(lock(w.data(), w.size(), "format 1/2 weights made canonical"));
+  HYDRA_RETURN_IF_ERROR(lock(program_.packed.data, program_.packed.bytes, "the packed weights"));
   HYDRA_RETURN_IF_ERROR(lock(arena_, arena_bytes_, "the arena"));
   HYDRA_RETURN_IF_ERROR(lock(h_.data(), sizeof(float) * h_.size(), "the LSTM h state"));
   return lock(c_.data(), sizeof(float) * c_.size(), "the LSTM c state");
@@ -325,11 +342,13 @@ Policy::~Policy() = default;
 
 Status Policy::Load(const std::string& path, const PolicyOptions& options,
                     std::unique_ptr<Policy>* out) {
+  const auto start = std::chrono::steady_clock::now();
   std::unique_ptr<Blob> blob;
   HYDRA_RETURN_IF_ERROR(Blob::Open(path, &blob));
   auto impl = std::make_unique<Impl>();
   const Status s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), path + ": " + s.message());
+  impl->load_ms_ = MillisecondsSince(start);
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -338,6 +357,7 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
                               std::unique_ptr<Policy>* out) {
   if (data == nullptr && bytes > 0)
     return Status(StatusCode::kInvalidArgument, "blob in memory: null data");
+  const auto start = std::chrono::steady_clock::now();
   auto impl = std::make_unique<Impl>();
   uint8_t* aligned = AlignedBytes(bytes, &impl->blob_copy_);
   if (bytes > 0) std::memcpy(aligned, data, bytes);
@@ -345,6 +365,7 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
   Status s = Blob::FromMemory(aligned, bytes, &blob);
   if (s.ok()) s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), "blob in memory: " + s.message());
+  impl->load_ms_ = MillisecondsSince(start);
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -383,6 +404,9 @@ int64_t Policy::tick() const { return impl_->tick_; }
 size_t Policy::arena_bytes() const { return impl_->arena_bytes_; }
 size_t Policy::weight_bytes() const { return impl_->program_.weight_bytes; }
 const std::vector<std::string>& Policy::stage_names() const { return impl_->program_.stage_names; }
+const char* Policy::cpu_level() const { return CpuLevelName(impl_->cpu_level_); }
+const std::vector<Policy::OpKernel>& Policy::kernels() const { return impl_->kernels_; }
+double Policy::load_ms() const { return impl_->load_ms_; }
 const float* Policy::gmm_means() const { return impl_->gmm_means_; }
 const float* Policy::gmm_logits() const { return impl_->gmm_logits_; }
 

@@ -26,21 +26,15 @@ function(hydra_fixture_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES FIXTURES_REQUIRED blobs)
 endfunction()
 
+# Every kernel test runs once per CPU level of the architecture (a test
+# parameter; the levels this CPU lacks are skipped, saying so).
 hydra_test(kernels_test cpp/kernels_test.cc cpp/conv_winograd_test.cc)
 target_link_libraries(kernels_test PRIVATE hydra_rt_internal)
-# The same tests with the fast kernels capped at each lower instruction set
-# (an unrecognised cap means baseline).
-foreach(level baseline avx2 avx512 no-such-level)
-  gtest_discover_tests(kernels_test TEST_SUFFIX ".${level}" DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "HYDRA_CPU=${level}")
-endforeach()
 if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
-  # aarch64: the SDOT level alone, and a check that the emulated (qemu -cpu
-  # max) or real CPU really takes the FP16 path.
-  gtest_discover_tests(kernels_test TEST_SUFFIX ".dotprod" DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "HYDRA_CPU=dotprod")
-  gtest_discover_tests(kernels_test TEST_SUFFIX ".fp16" DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "HYDRA_CPU=fp16;HYDRA_EXPECT_CPU=fp16")
+  # The emulated (qemu -cpu max) or real CPU must be detected at the FP16 level.
+  gtest_discover_tests(kernels_test TEST_SUFFIX ".expect_fp16" DISCOVERY_TIMEOUT 60
+                       TEST_FILTER "CpuLevel.DetectsTheExpectedLevel"
+                       PROPERTIES ENVIRONMENT "HYDRA_EXPECT_CPU=fp16")
 endif()
 hydra_test(accuracy_table_test cpp/accuracy_table_test.cc)
 target_link_libraries(accuracy_table_test PRIVATE hydra_tools)

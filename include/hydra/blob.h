@@ -6,8 +6,10 @@
 // zero. Any failure is a Status naming the field or tensor;
 // nothing is read out of bounds. The same container carries policies
 // (config "format": "hydra-policy") and parity references ("hydra-reference").
-// Version 2 blobs may carry a metadata JSON document (the exporter's accuracy
-// table, tools/accuracy_table.h); the reader checks only where it lies.
+// Version 2 and later blobs may carry a metadata JSON document (the exporter's
+// accuracy table, tools/accuracy_table.h); the reader checks only where it
+// lies. Version 3 stores weights in canonical layouts, versions 1 and 2 in the
+// runtime's old kernel layouts (the program builder reads both).
 #pragma once
 
 #include <array>
@@ -65,10 +67,17 @@ class HYDRA_API Blob {
   uint32_t version() const { return version_; }
   // CRC-32 of every byte after the header (verified at open).
   uint32_t checksum() const { return crc32_; }
+  // Gives back the resident pages of an opened file that hold only `t`'s
+  // bytes (madvise MADV_DONTNEED), once they have been copied elsewhere; the
+  // view stays valid and reads them from the file again if touched. Nothing
+  // for FromMemory blobs (the memory is the caller's).
+  void ReleasePages(const TensorView& t) const;
 
  private:
   Blob() = default;
   Status Parse(const uint8_t* data, size_t size);
+  uint32_t ChecksumBody(const uint8_t* p, size_t size) const;
+  void ReleaseRange(const void* begin, size_t bytes) const;
 
   void* mapping_ = nullptr;  // owned mmap, or nullptr for FromMemory
   size_t size_ = 0;

@@ -9,7 +9,9 @@
 //   s = policy->Step(in, &out);
 //
 // Load() maps the blob, validates it (see blob.h), checks every tensor
-// against the config, builds the step program, plans one arena for all
+// against the config, picks the kernels for this CPU (capped by the
+// environment variable HYDRA_CPU; an unknown level is an error naming the
+// accepted ones), packs the weights for them, plans one arena for all
 // activations and starts the worker threads. Step() allocates no heap
 // memory, takes no lock and creates no thread. The LSTM state lives in the
 // Policy and is reset to zeros when tick() % config().reset_every == 0, as in
@@ -125,8 +127,19 @@ class HYDRA_API Policy {
   int LowDimIndex(std::string_view name) const;  // -1 when absent
   int64_t tick() const;
   size_t arena_bytes() const;
+  // Bytes of weights a step reads: packed at load plus read from the blob.
   size_t weight_bytes() const;
   const std::vector<std::string>& stage_names() const;
+  // The CPU level the fast kernels run at (e.g. "avx512vnni"), and what runs
+  // each op of a step, in order, e.g. {"encoder:agentview",
+  // "conv f32 winograd (avx512)"}.
+  const char* cpu_level() const;
+  struct OpKernel {
+    std::string stage, kernel;
+  };
+  const std::vector<OpKernel>& kernels() const;
+  // Wall time Load() took, in milliseconds.
+  double load_ms() const;
 
   // GMM heads: the last step's K component means (K x action_dim, after tanh)
   // and logits; nullptr for deterministic heads. Valid until the next Step.

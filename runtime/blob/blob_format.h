@@ -7,13 +7,17 @@
 namespace hydra::blob {
 
 constexpr char kMagic[8] = {'H', 'Y', 'D', 'R', 'A', 'R', 'T', 'B'};
-constexpr uint32_t kVersion = 2;     // adds the optional metadata section
-constexpr uint32_t kMinVersion = 1;  // no metadata section
+constexpr uint32_t kVersion = 3;                  // canonical weight layouts
+constexpr uint32_t kMinVersion = 1;               // no metadata section
+constexpr uint32_t kLastKernelLayoutVersion = 2;  // 1, 2: the old kernel layouts
 constexpr uint32_t kHeaderSize = 128;
 constexpr uint32_t kEntrySize = 128;
 constexpr uint32_t kAlignment = 64;
 constexpr uint32_t kEndianTag = 0x01020304;
 constexpr uint32_t kChecksumCrc32 = 1;
+// Set exactly in version 3 blobs (canonical layouts), so a flipped version
+// bit cannot pass for another version.
+constexpr uint32_t kFlagCanonical = 1;
 constexpr size_t kNameBytes = 64;
 constexpr uint32_t kMaxTensors = 1 << 16;
 constexpr uint64_t kMaxConfigBytes = 1 << 20;

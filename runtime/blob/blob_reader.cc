@@ -121,6 +121,30 @@ Status Blob::Open(const std::string& path, std::unique_ptr<Blob>* out) {
   return Status::Ok();
 }
 
+// CRC-32 of every byte after the header. A mapped file is summed in chunks
+// whose pages are given back as it goes, so checking a large blob does not
+// leave all of it resident (the runtime touches only what it uses).
+uint32_t Blob::ChecksumBody(const uint8_t* p, size_t size) const {
+  constexpr size_t kChunk = size_t{4} << 20;
+  uint32_t crc = 0;
+  for (size_t at = kHeaderSize; at < size; at += kChunk) {
+    const size_t n = std::min(kChunk, size - at);
+    crc = Crc32Update(crc, p + at, n);
+    ReleaseRange(p + at, n);
+  }
+  return crc;
+}
+
+void Blob::ReleaseRange(const void* begin, size_t bytes) const {
+  if (mapping_ == nullptr || bytes == 0) return;
+  const uintptr_t page = static_cast<uintptr_t>(sysconf(_SC_PAGESIZE));
+  const uintptr_t b = reinterpret_cast<uintptr_t>(begin), e = b + bytes;
+  const uintptr_t first = (b + page - 1) / page * page, last = e / page * page;
+  if (first < last) madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
+}
+
+void Blob::ReleasePages(const TensorView& t) const { ReleaseRange(t.data, t.bytes); }
+
 Status Blob::FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out) {
   std::unique_ptr<Blob> b(new Blob());
   b->size_ = size;
@@ -150,9 +174,12 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   if (file_size != size)
     return Corrupt("header file_size is " + U64(file_size) + " but the file has " + U64(size) +
                    " bytes (truncated or appended)");
-  if (Load<uint32_t>(p + kOffFlags) != 0)
-    return Status(StatusCode::kUnsupported,
-                  "blob: unknown flags " + U64(Load<uint32_t>(p + kOffFlags)));
+  const uint32_t flags = Load<uint32_t>(p + kOffFlags);
+  const uint32_t want_flags = version_ > kLastKernelLayoutVersion ? kFlagCanonical : 0;
+  if (flags != want_flags)
+    return Status(StatusCode::kUnsupported, "blob: flags " + U64(flags) + " with format version " +
+                                                U64(version_) + " (expected " + U64(want_flags) +
+                                                ")");
   if (Load<uint32_t>(p + kOffAlignment) != kAlignment)
     return Corrupt("alignment is " + U64(Load<uint32_t>(p + kOffAlignment)) + ", expected 64");
   if (Load<uint32_t>(p + kOffChecksumKind) != kChecksumCrc32)
@@ -206,7 +233,7 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
                    ") must be 64-aligned, follow the table and end at the file end (" + U64(size) +
                    ")");
 
-  const uint32_t crc = Crc32(p + kHeaderSize, size - kHeaderSize);
+  const uint32_t crc = ChecksumBody(p, size);
   if (crc != Load<uint32_t>(p + kOffChecksum))
     return Corrupt("checksum mismatch (stored " + U64(Load<uint32_t>(p + kOffChecksum)) +
                    ", computed " + U64(crc) + "): the file is damaged");

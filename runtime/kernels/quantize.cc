@@ -29,7 +29,9 @@ __attribute__((always_inline)) inline float MaxBody(size_t n, const float* x) {
 
 }  // namespace
 
-HYDRA_ISA_DISPATCH(float, MaxOf, MaxBody, (size_t n, const float* x), (n, x))
+// The maximum is the same whatever the vector width, so one portable
+// version serves every CPU level (reference and fast paths alike).
+float MaxOf(size_t n, const float* x) { return MaxBody(n, x); }
 
 float U8Scale(size_t n, const float* x) { return U8ScaleOfMax(MaxOf(n, x)); }
 

@@ -4,7 +4,13 @@
 #include <cstring>
 #include <type_traits>
 
-#include "kernels/kernels.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv2d_f16.h"
+#include "kernels/conv2d_int8.h"
+#include "kernels/elementwise.h"
+#include "kernels/linear.h"
+#include "kernels/maxpool2d.h"
+#include "kernels/spatial_softmax.h"
 #include "net/parallel_ops.h"
 #include "preprocess/frame_preprocess.h"
 
@@ -30,12 +36,16 @@ ConvEpilogue Epilogue(const ConvOp& p, const StepContext& ctx) {
   return e;
 }
 
-void ConvF32(const Op& op, const StepContext& ctx) {
+void ConvDirect(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
-  if (p.winograd)
-    return ParallelConvWinograd(ctx.pool, p.shape, ctx.Floats(p.in), p.winograd, Epilogue(p, ctx),
-                                ctx.Floats(p.scratch), ctx.Floats(p.out));
-  ParallelConv(ctx.pool, p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx), ctx.Floats(p.out));
+  ParallelConv(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.weight, Epilogue(p, ctx),
+               ctx.Floats(p.out));
+}
+
+void ConvWinograd(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvWinograd(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.weight,
+                       Epilogue(p, ctx), ctx.Floats(p.scratch), ctx.Floats(p.out));
 }
 
 void ConvF32Reference(const Op& op, const StepContext& ctx) {
@@ -45,7 +55,7 @@ void ConvF32Reference(const Op& op, const StepContext& ctx) {
 
 void ConvF16(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
-  ParallelConvF16(ctx.pool, p.shape, ctx.Floats(p.in), p.hweight, Epilogue(p, ctx),
+  ParallelConvF16(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.hweight, Epilogue(p, ctx),
                   reinterpret_cast<uint16_t*>(ctx.Bytes(p.scratch)), ctx.Floats(p.out));
 }
 
@@ -59,8 +69,8 @@ void ConvF16Reference(const Op& op, const StepContext& ctx) {
 
 void ConvInt8(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
-  ParallelConvInt8(ctx.pool, p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
-                   ctx.Bytes(p.scratch), ctx.Floats(p.out));
+  ParallelConvInt8(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.qweight, p.scale,
+                   Epilogue(p, ctx), ctx.Bytes(p.scratch), ctx.Floats(p.out));
 }
 
 void ConvInt8Reference(const Op& op, const StepContext& ctx) {
@@ -83,9 +93,9 @@ void MaxPoolReference(const Op& op, const StepContext& ctx) {
 
 void SpatialSoftmax(const Op& op, const StepContext& ctx) {
   const SpatialSoftmaxOp& p = Params<SpatialSoftmaxOp>(op);
-  fast::SpatialSoftmax(p.channels, p.height, p.width, p.keypoints, ctx.config->keypoint_temperature,
-                       ctx.Floats(p.in), p.weight, p.bias, ctx.Floats(p.scratch),
-                       ctx.Floats(p.out));
+  fast::SpatialSoftmax(*ctx.kernels, p.channels, p.height, p.width, p.keypoints,
+                       ctx.config->keypoint_temperature, ctx.Floats(p.in), p.weight, p.bias,
+                       ctx.Floats(p.scratch), ctx.Floats(p.out));
 }
 
 void SpatialSoftmaxReference(const Op& op, const StepContext& ctx) {
@@ -102,7 +112,7 @@ void LowDim(const Op& op, const StepContext& ctx) {
 // y = W x + b, one struct per weight precision and kernel family.
 struct MatVecF32 {
   static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
-    ParallelLinear(ctx.pool, m.rows, m.cols, m.f32, m.bias, x, y);
+    ParallelLinear(ctx.pool, *ctx.kernels, m.rows, m.cols, m.f32, m.bias, x, y);
   }
 };
 struct MatVecF32Reference {
@@ -112,7 +122,7 @@ struct MatVecF32Reference {
 };
 struct MatVecF16 {
   static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
-    ParallelLinearF16(ctx.pool, m.rows, m.cols, m.f16, m.bias, x, y);
+    ParallelLinearF16(ctx.pool, *ctx.kernels, m.rows, m.cols, m.f16, m.bias, x, y);
   }
 };
 struct MatVecF16Reference {
@@ -122,7 +132,7 @@ struct MatVecF16Reference {
 };
 struct MatVecInt8 {
   static void Run(const Matrix& m, const StepContext& ctx, const float* x, float* y) {
-    ParallelLinearInt8(ctx.pool, m.rows, m.cols, m.i8, m.scale, m.row_sums, m.bias, x,
+    ParallelLinearInt8(ctx.pool, *ctx.kernels, m.rows, m.cols, m.i8, m.scale, m.row_sums, m.bias, x,
                        m.unsigned_input, ctx.Bytes(m.quant_scratch), y);
   }
 };
@@ -190,18 +200,72 @@ void Waypoint(const Op& op, const StepContext& ctx) {
   for (int i = 3; i < 7; ++i) y[i] /= n;
 }
 
+Evaluator ForConv(ConvKernel kernel) {
+  switch (kernel) {
+    case ConvKernel::kReferenceF32:
+      return ConvF32Reference;
+    case ConvKernel::kDirectF32:
+      return ConvDirect;
+    case ConvKernel::kWinogradF32:
+      return ConvWinograd;
+    case ConvKernel::kReferenceF16:
+      return ConvF16Reference;
+    case ConvKernel::kFp16:
+      return ConvF16;
+    case ConvKernel::kReferenceInt8:
+      return ConvInt8Reference;
+    case ConvKernel::kGemmInt8:
+      return ConvInt8;
+  }
+  return ConvF32Reference;
+}
+
+// "f32 (avx512)": a matrix's precision and the variant of its fast GEMV.
+std::string MatrixKernel(const Matrix& m, bool reference, const KernelTable& k) {
+  const char* precision = m.i8 ? "int8" : m.f16 ? "f16" : "f32";
+  const char* isa = reference ? "reference"
+                    : m.i8    ? k.linear_int8_isa
+                    : m.f16   ? k.linear_f16_isa
+                              : k.linear_isa;
+  return std::string(precision) + " (" + isa + ")";
+}
+
 }  // namespace
+
+std::string KernelDescription(const Op& op, bool reference, const KernelTable& k) {
+  return std::visit(
+      [&](const auto& p) -> std::string {
+        using P = std::decay_t<decltype(p)>;
+        if constexpr (std::is_same_v<P, PreprocessOp>) return "preprocess (opencv)";
+        if constexpr (std::is_same_v<P, ConvOp>) {
+          const ConvKernel c = p.kernel;
+          const char* isa = c == ConvKernel::kGemmInt8 ? k.gemm_u8s8_isa
+                            : c == ConvKernel::kFp16   ? k.conv_f16_isa
+                            : c == ConvKernel::kDirectF32 || c == ConvKernel::kWinogradF32
+                                ? k.conv_isa
+                                : "reference";
+          return std::string(ConvKernelName(c)) + " (" + isa + ")";
+        }
+        if constexpr (std::is_same_v<P, MaxPoolOp>)
+          return reference ? "maxpool (reference)" : "maxpool 3x3/2 (portable)";
+        if constexpr (std::is_same_v<P, SpatialSoftmaxOp>)
+          return std::string("spatial softmax (") + (reference ? "reference" : k.linear_isa) + ")";
+        if constexpr (std::is_same_v<P, LowDimOp>) return "low-dim copy";
+        if constexpr (std::is_same_v<P, LstmOp>) return "lstm " + MatrixKernel(p.w, reference, k);
+        if constexpr (std::is_same_v<P, LinearOp>)
+          return "linear " + MatrixKernel(p.w, reference, k);
+        if constexpr (std::is_same_v<P, GmmSelectOp>) return "gmm select";
+        if constexpr (std::is_same_v<P, WaypointOp>) return "waypoint unnormalize";
+      },
+      op.params);
+}
 
 Evaluator ChooseEvaluator(const Op& op, bool reference) {
   return std::visit(
       [&](const auto& p) -> Evaluator {
         using P = std::decay_t<decltype(p)>;
         if constexpr (std::is_same_v<P, PreprocessOp>) return Preprocess;
-        if constexpr (std::is_same_v<P, ConvOp>) {
-          if (p.qweight != nullptr) return reference ? ConvInt8Reference : ConvInt8;
-          if (p.hweight != nullptr) return reference ? ConvF16Reference : ConvF16;
-          return reference ? ConvF32Reference : ConvF32;
-        }
+        if constexpr (std::is_same_v<P, ConvOp>) return ForConv(p.kernel);
         if constexpr (std::is_same_v<P, MaxPoolOp>) return reference ? MaxPoolReference : MaxPool;
         if constexpr (std::is_same_v<P, SpatialSoftmaxOp>)
           return reference ? SpatialSoftmaxReference : SpatialSoftmax;

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "hydra/model_config.h"
 #include "hydra/observation.h"
@@ -17,6 +18,7 @@ struct StepContext {
   const ModelConfig* config = nullptr;
   const Observation* obs = nullptr;
   WorkerPool* pool = nullptr;
+  const KernelTable* kernels = nullptr;  // the fast kernels' variants
   uint8_t* arena = nullptr;
   const size_t* offsets = nullptr;  // per arena buffer, bytes
   float* h = nullptr;               // LSTM state, layers x hidden
@@ -32,7 +34,10 @@ struct StepContext {
 using Evaluator = void (*)(const Op& op, const StepContext& ctx);
 
 // The evaluator for `op`: its kind, its weights' precision, and `reference`
-// (plain-loop kernels) or the fast kernels split over ctx.pool.
+// (plain-loop kernels) or the fast kernels split over ctx.pool (a conv's
+// kernel was chosen with its weights' layout, ConvOp::kernel).
 Evaluator ChooseEvaluator(const Op& op, bool reference);
+// What runs `op`, e.g. "conv f32 winograd (avx512)" or "lstm f16 (avx2)".
+std::string KernelDescription(const Op& op, bool reference, const KernelTable& k);
 
 }  // namespace hydra

@@ -7,13 +7,15 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include "hydra/blob.h"
 #include "hydra/model_config.h"
-#include "kernels/kernels.h"
+#include "kernels/conv_shape.h"
+#include "kernels/kernel_table.h"
 
 namespace hydra {
 
@@ -28,7 +30,8 @@ struct Slot {
 
 enum class Activation { kNone, kRelu, kTanh };
 
-// A rows x cols weight matrix in exactly one stored precision, and its bias.
+// A rows x cols weight matrix in exactly one stored precision, and its bias
+// (an LSTM layer's joined [W_ih | W_hh] and b_ih + b_hh, packed at load).
 struct Matrix {
   int rows = 0, cols = 0;
   const float* f32 = nullptr;
@@ -48,14 +51,25 @@ struct PreprocessOp {
   auto Slots() const { return std::array{out, scratch}; }
 };
 
-// conv + bias [+ residual] [+ ReLU]: one of f32 weights (blocked), f16 ones
-// (IEEE half, blocked the same way; f16 compute) or int8 ones (per row).
-// f32 convs the fast kernels run as Winograd also have their transformed
-// weights (fast::WinogradWeights, made at load).
+// Which kernel runs a conv, chosen at load; its weights are in that
+// kernel's layout (kernels/packing/weight_packing.h).
+enum class ConvKernel {
+  kReferenceF32,   // canonical OIHW
+  kDirectF32,      // blocked
+  kWinogradF32,    // transformed (fast::WinogradWeights)
+  kReferenceF16,   // canonical halves
+  kFp16,           // blocked halves, the table's conv_f16
+  kReferenceInt8,  // canonical int8
+  kGemmInt8,       // [Cout][k][k][Cin4] int8
+};
+const char* ConvKernelName(ConvKernel kernel);
+
+// conv + bias [+ residual] [+ ReLU] with f32, f16 (f16 compute) or int8
+// (per output channel `scale`) weights in `kernel`'s layout.
 struct ConvOp {
   ConvShape shape{};
+  ConvKernel kernel = ConvKernel::kReferenceF32;
   const float* weight = nullptr;
-  const float* winograd = nullptr;
   const uint16_t* hweight = nullptr;
   const int8_t* qweight = nullptr;
   const float* scale = nullptr;
@@ -129,15 +143,30 @@ struct Op {
       params;
 };
 
+// The weights the kernels read in another layout than the blob's, packed at
+// load into one 64-byte aligned buffer: blocked and Winograd-transformed
+// convs, int8 conv layouts and row sums, joined LSTM gates.
+struct PackedWeights {
+  std::unique_ptr<uint8_t[]> owner;
+  uint8_t* data = nullptr;
+  size_t bytes = 0;
+};
+
 struct Program {
   std::vector<Op> ops;
   std::vector<size_t> buffer_floats;  // size of each arena buffer
   std::vector<std::string> stage_names;
   Slot x;  // the step input x_t
   Slot action, mode_logits, waypoint, gmm_means, gmm_logits;
-  size_t weight_bytes = 0;
-  std::deque<std::vector<int32_t>> row_sums;  // storage for Matrix::row_sums
-  std::deque<std::vector<float>> winograd;    // storage for ConvOp::winograd
+  const KernelTable* kernels = nullptr;  // the fast kernels' variants
+  PackedWeights packed;
+  // The blob tensors a step reads in place (lock_memory locks them with
+  // `packed`); the others were packed and their pages given back.
+  std::vector<const TensorView*> in_place;
+  // A format 1/2 blob's weights turned canonical (kernels/packing), for
+  // the reference kernels that read them in place.
+  std::deque<std::vector<uint8_t>> legacy;
+  size_t weight_bytes = 0;  // in place + packed
 };
 
 // Calls f(slot) for every slot an op touches (valid or not).
@@ -153,10 +182,13 @@ void ForEachSlot(const Op& op, F&& f) {
 // Builds the program for `config`, taking weights from `blob`. Every tensor
 // the config needs must be present with the exact shape and finite; weight
 // matrices and conv weights may be f32, f16 or int8 (per-row scales),
-// everything else f32. A tensor the config does not use is an error too (naming it).
+// everything else f32. A tensor the config does not use is an error too
+// (naming it). Weights are packed for `kernels` and the blob's pages of the
+// packed ones given back.
 struct ProgramOptions {
-  int workers = 1;           // threads that run a step: per-worker scratch
-  bool fast_kernels = true;  // false: the reference kernels (no Winograd)
+  int workers = 1;                       // threads that run a step: per-worker scratch
+  bool fast_kernels = true;              // false: the reference kernels (no Winograd)
+  const KernelTable* kernels = nullptr;  // required
 };
 Status BuildProgram(const ModelConfig& config, const Blob& blob, const ProgramOptions& options,
                     Program* program);

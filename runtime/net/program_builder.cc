@@ -1,20 +1,49 @@
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <set>
 
+#include "blob/blob_format.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv2d_int8.h"
+#include "kernels/packing/weight_packing.h"
 #include "net/program.h"
 #include "util/status_macros.h"
 
 namespace hydra {
 namespace {
 
+// A weight in its canonical layout: the blob's own bytes (format 3), or a
+// format 1/2 blob's kernel layout turned canonical into Program::legacy.
+struct Canonical {
+  const TensorView* tensor = nullptr;
+  const void* data = nullptr;
+  bool copy = false;  // data is a legacy copy, already checked finite
+  DType dtype() const { return tensor->dtype; }
+  const float* scales() const { return tensor->scales; }
+};
+
+// One packed weight: its size, how to make it from canonical tensors (which
+// are checked finite first, then their pages given back), and which op field
+// points at it.
+struct PackJob {
+  size_t bytes = 0;
+  std::vector<Canonical> sources;
+  std::function<void(uint8_t*)> fill, bind;
+};
+
 class Builder {
  public:
   Builder(const ModelConfig& c, const Blob& blob, const ProgramOptions& o, Program* p)
-      : c_(c), blob_(blob), o_(o), p_(p) {}
+      : c_(c),
+        blob_(blob),
+        o_(o),
+        p_(p),
+        legacy_(blob.version() <= blob::kLastKernelLayoutVersion) {}
 
   Status Build() {
+    p_->kernels = o_.kernels;
     x_ = NewBuffer(c_.input_dim());
     p_->x = x_;
     HYDRA_RETURN_IF_ERROR(Encoders());
@@ -24,10 +53,47 @@ class Builder {
       if (!used_.count(t.name))
         return Status(StatusCode::kInvalidArgument,
                       "tensor '" + t.name + "' is in the blob but not used by its config");
-    return Status::Ok();
+    return Pack();
   }
 
  private:
+  // Lays the jobs out in one aligned buffer, checks and packs each, points
+  // its op at it and gives back the blob pages it was packed from.
+  Status Pack() {
+    constexpr size_t kAlign = 64;
+    std::vector<size_t> offsets;
+    size_t total = 0;
+    for (const PackJob& job : packs_) {
+      offsets.push_back(total);
+      total += (job.bytes + kAlign - 1) / kAlign * kAlign;
+    }
+    PackedWeights& w = p_->packed;
+    w.owner.reset(new uint8_t[total + kAlign]);
+    w.data =
+        w.owner.get() + (kAlign - reinterpret_cast<uintptr_t>(w.owner.get()) % kAlign) % kAlign;
+    w.bytes = total;
+    for (size_t i = 0; i < packs_.size(); ++i) {
+      for (const Canonical& c : packs_[i].sources) HYDRA_RETURN_IF_ERROR(CheckData(c));
+      packs_[i].fill(w.data + offsets[i]);
+      packs_[i].bind(w.data + offsets[i]);
+      for (const Canonical& c : packs_[i].sources)
+        if (!c.copy) blob_.ReleasePages(*c.tensor);
+    }
+    p_->weight_bytes += total;
+    return Status::Ok();
+  }
+
+  template <class P>
+  P& OpAt(size_t index) {
+    return *std::get_if<P>(&p_->ops[index].params);
+  }
+  size_t LastOp() const { return p_->ops.size() - 1; }
+
+  void AddPack(size_t bytes, std::vector<Canonical> sources, std::function<void(uint8_t*)> fill,
+               std::function<void(uint8_t*)> bind) {
+    packs_.push_back(PackJob{bytes, std::move(sources), std::move(fill), std::move(bind)});
+  }
+
   Slot NewBuffer(size_t floats) {
     p_->buffer_floats.push_back(floats);
     return Slot{static_cast<int>(p_->buffer_floats.size()) - 1, 0};
@@ -58,8 +124,27 @@ class Builder {
       return Status(
           StatusCode::kInvalidArgument,
           "tensor '" + name + "' has shape " + t->ShapeString() + ", the config needs " + want);
-    if (used_.insert(name).second) p_->weight_bytes += t->bytes + 4 * t->scale_count;
+    used_.insert(name);
     *out = t;
+    return Status::Ok();
+  }
+
+  // The step reads `t` from the mapping: checked finite, counted, locked by
+  // lock_memory.
+  Status InPlace(const TensorView* t) {
+    HYDRA_RETURN_IF_ERROR(CheckData(Canonical{t, t->data}));
+    p_->in_place.push_back(t);
+    p_->weight_bytes += t->bytes + sizeof(float) * t->scale_count;
+    return Status::Ok();
+  }
+
+  // f32 and f16 data is finite; int8 scales were checked at lookup.
+  static Status CheckData(const Canonical& c) {
+    if (c.copy) return Status::Ok();
+    const TensorView& t = *c.tensor;
+    if (t.dtype == DType::kF32) return CheckFinite(t.name, t.f32(), t.numel());
+    if (t.dtype == DType::kF16)
+      return CheckFiniteHalf(t.name, static_cast<const uint16_t*>(t.data), t.numel());
     return Status::Ok();
   }
 
@@ -83,10 +168,10 @@ class Builder {
   }
 
   // An int8 row scale must be finite, > 0 and small enough that the row's
-  // largest int32 accumulation (127 * 255 per column) times it stays a finite
-  // float: then an input with |x| <= 255 cannot overflow the output.
-  static Status CheckScales(const std::string& name, const TensorView& t) {
-    const int64_t cols = t.numel() / t.dims[0];
+  // largest int32 accumulation (127 * 255 per column of the GEMV's row) times
+  // it stays a finite float: then an input with |x| <= 255 cannot overflow
+  // the output.
+  static Status CheckScales(const std::string& name, const TensorView& t, int64_t cols) {
     const double bound = std::numeric_limits<float>::max() / (127.0 * 255.0 * cols);
     for (size_t i = 0; i < t.scale_count; ++i)
       if (!(t.scales[i] > 0.f) || !(t.scales[i] <= bound)) {
@@ -107,33 +192,46 @@ class Builder {
     if (t->dtype != DType::kF32)
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) + "; it must be f32");
-    HYDRA_RETURN_IF_ERROR(CheckFinite(name, t->f32(), t->numel()));
+    HYDRA_RETURN_IF_ERROR(InPlace(t));
     *out = t->f32();
     return Status::Ok();
   }
 
-  // A weight matrix (2-d) or blocked conv weight (4-d): f32 or f16, all
-  // finite, or int8 with one bounded positive scale per row.
-  Status Weights(const std::string& name, std::vector<int64_t> dims, Matrix* m) {
+  // A weight matrix (2-d) or conv weight (4-d) of exactly `dims`: f32, f16
+  // or int8 with one bounded positive scale per row. Its data is checked
+  // where it is used (InPlace, or packing).
+  // `gemv_columns`: the row length the kernel multiplies (an LSTM half's
+  // joined row); 0: the tensor's own.
+  Status WeightTensor(const std::string& name, std::vector<int64_t> dims, const TensorView** out,
+                      int64_t gemv_columns = 0) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
-    if (t->dtype == DType::kF32) {
-      HYDRA_RETURN_IF_ERROR(CheckFinite(name, t->f32(), t->numel()));
-      m->f32 = t->f32();
-      return Status::Ok();
-    }
-    if (t->dtype == DType::kF16) {
-      m->f16 = static_cast<const uint16_t*>(t->data);
-      HYDRA_RETURN_IF_ERROR(CheckFiniteHalf(name, m->f16, t->numel()));
-      return Status::Ok();
-    }
-    if (t->dtype != DType::kI8 || t->quant_axis != 0)
+    if (t->dtype == DType::kI8 && t->quant_axis == 0) {
+      HYDRA_RETURN_IF_ERROR(
+          CheckScales(name, *t, gemv_columns ? gemv_columns : t->numel() / t->dims[0]));
+    } else if (t->dtype != DType::kF32 && t->dtype != DType::kF16) {
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
                         "; weight matrices must be f32, f16 or int8 per row");
-    HYDRA_RETURN_IF_ERROR(CheckScales(name, *t));
-    m->i8 = static_cast<const int8_t*>(t->data);
-    m->scale = t->scales;
+    }
+    *out = t;
+    return Status::Ok();
+  }
+
+  // Points `m` at weights of `dtype` (and int8 scales).
+  static void SetWeights(DType dtype, const void* data, const float* scales, Matrix* m) {
+    m->f32 = dtype == DType::kF32 ? static_cast<const float*>(data) : nullptr;
+    m->f16 = dtype == DType::kF16 ? static_cast<const uint16_t*>(data) : nullptr;
+    m->i8 = dtype == DType::kI8 ? static_cast<const int8_t*>(data) : nullptr;
+    m->scale = dtype == DType::kI8 ? scales : nullptr;
+  }
+
+  // A weight matrix read in place.
+  Status Weights(const std::string& name, std::vector<int64_t> dims, Matrix* m) {
+    const TensorView* t = nullptr;
+    HYDRA_RETURN_IF_ERROR(WeightTensor(name, dims, &t));
+    HYDRA_RETURN_IF_ERROR(InPlace(t));
+    SetWeights(t->dtype, t->data, t->scales, m);
     return Status::Ok();
   }
 
@@ -145,67 +243,161 @@ class Builder {
     m->unsigned_input = relu_input;
     HYDRA_RETURN_IF_ERROR(Weights(name + ".weight", {rows, cols}, m));
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &m->bias));
-    if (m->i8) {
-      m->row_sums = RowSums(m->i8, rows, cols);
-      m->quant_scratch = NewBuffer(FloatsFor(cols));
+    if (m->i8) m->quant_scratch = NewBuffer(FloatsFor(cols));
+    return Status::Ok();
+  }
+
+  // The row sums of the last op's int8 matrix (the unsigned-activation trick
+  // of the int8 GEMV); `matrix` finds it in the op. Packed after the matrix
+  // itself, when it is packed too (an LSTM's).
+  void PackRowSums(Matrix* (*matrix)(Op&)) {
+    const size_t at = LastOp();
+    AddPack(
+        sizeof(int32_t) * matrix(p_->ops[at])->rows, {},
+        [=](uint8_t* d) {
+          const Matrix& m = *matrix(p_->ops[at]);
+          Int8RowSums(m.rows, m.cols, m.i8, Sums(d));
+        },
+        [=](uint8_t* d) { matrix(p_->ops[at])->row_sums = Sums(d); });
+  }
+  static int32_t* Sums(uint8_t* d) { return reinterpret_cast<int32_t*>(d); }
+
+  static size_t FloatsFor(size_t bytes) { return (bytes + 3) / 4; }
+
+  // The conv weight `name` in canonical OIHW: the blob's (format 3) or its
+  // old kernel layout turned canonical (format 1/2: f32 / f16 blocked
+  // [Cout / 16, k, k, Cin * 16], int8 [Cout, k, k, Cin4]).
+  Status ConvWeights(const std::string& name, const ConvShape& s, Canonical* w) {
+    if (!legacy_) {
+      HYDRA_RETURN_IF_ERROR(
+          WeightTensor(name, {s.out_channels, s.in_channels, s.kernel, s.kernel}, &w->tensor));
+      w->data = w->tensor->data;
+      return Status::Ok();
+    }
+    const TensorView* t = blob_.Find(name);
+    const bool int8 = t != nullptr && t->dtype == DType::kI8;
+    HYDRA_RETURN_IF_ERROR(WeightTensor(
+        name,
+        int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
+             : std::vector<int64_t>{s.out_channels / kConvBlock, s.kernel, s.kernel,
+                                    s.in_channels * kConvBlock},
+        &t));
+    HYDRA_RETURN_IF_ERROR(CheckData(Canonical{t, t->data}));
+    std::vector<uint8_t>& copy =
+        p_->legacy.emplace_back(DTypeSize(t->dtype) * s.out_channels * s.patch());
+    if (t->dtype == DType::kF32)
+      UnpackConvBlocked(s, t->f32(), reinterpret_cast<float*>(copy.data()));
+    else if (t->dtype == DType::kF16)
+      UnpackConvBlocked(s, static_cast<const uint16_t*>(t->data),
+                        reinterpret_cast<uint16_t*>(copy.data()));
+    else
+      UnpackConvInt8(s, static_cast<const int8_t*>(t->data),
+                     reinterpret_cast<int8_t*>(copy.data()));
+    blob_.ReleasePages(*t);
+    *w = Canonical{t, copy.data(), true};
+    return Status::Ok();
+  }
+
+  // The kernel for a conv with weights of `dtype`.
+  ConvKernel ChooseConvKernel(DType dtype, const ConvShape& s) const {
+    const bool fast = o_.fast_kernels;
+    if (dtype == DType::kI8) return fast ? ConvKernel::kGemmInt8 : ConvKernel::kReferenceInt8;
+    if (dtype == DType::kF16)
+      return fast && o_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
+    if (!fast) return ConvKernel::kReferenceF32;
+    return fast::WinogradSuits(s) ? ConvKernel::kWinogradF32 : ConvKernel::kDirectF32;
+  }
+
+  // Packs `w` for the emitted conv's kernel, or reads it in place (the
+  // reference kernels), and points the op at it.
+  Status BindConvWeights(const ConvShape& s, ConvKernel kernel, const Canonical& w) {
+    const size_t at = LastOp();
+    auto set = [this, at](const void* d) {
+      ConvOp& op = OpAt<ConvOp>(at);
+      if (op.weight) op.weight = static_cast<const float*>(d);
+      if (op.hweight) op.hweight = static_cast<const uint16_t*>(d);
+      if (op.qweight) op.qweight = static_cast<const int8_t*>(d);
+    };
+    const void* src = w.data;
+    const size_t values = static_cast<size_t>(s.out_channels) * s.patch();
+    switch (kernel) {
+      case ConvKernel::kReferenceF32:
+      case ConvKernel::kReferenceF16:
+      case ConvKernel::kReferenceInt8:
+        if (w.copy)
+          p_->weight_bytes += DTypeSize(w.dtype()) * values;
+        else
+          HYDRA_RETURN_IF_ERROR(InPlace(w.tensor));
+        set(src);
+        return Status::Ok();
+      case ConvKernel::kDirectF32:
+        AddPack(
+            sizeof(float) * values, {w},
+            [=](uint8_t* d) {
+              PackConvBlocked(s, static_cast<const float*>(src), reinterpret_cast<float*>(d));
+            },
+            set);
+        return Status::Ok();
+      case ConvKernel::kWinogradF32:
+        AddPack(
+            sizeof(float) * fast::WinogradWeightFloats(s), {w},
+            [=](uint8_t* d) {
+              fast::WinogradWeights(s, static_cast<const float*>(src), reinterpret_cast<float*>(d));
+            },
+            set);
+        return Status::Ok();
+      case ConvKernel::kFp16:
+        AddPack(
+            sizeof(uint16_t) * values, {w},
+            [=](uint8_t* d) {
+              PackConvBlocked(s, static_cast<const uint16_t*>(src), reinterpret_cast<uint16_t*>(d));
+            },
+            set);
+        return Status::Ok();
+      case ConvKernel::kGemmInt8:
+        AddPack(
+            PackedConvInt8Bytes(s), {w},
+            [=](uint8_t* d) {
+              PackConvInt8(s, static_cast<const int8_t*>(src), reinterpret_cast<int8_t*>(d));
+            },
+            set);
+        return Status::Ok();
     }
     return Status::Ok();
   }
 
-  // Row sums of an int8 matrix (for the unsigned-activation VNNI trick).
-  const int32_t* RowSums(const int8_t* w, int rows, int cols) {
-    std::vector<int32_t> sums(rows, 0);
-    for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j) sums[i] += w[static_cast<size_t>(i) * cols + j];
-    p_->row_sums.push_back(std::move(sums));
-    return p_->row_sums.back().data();
-  }
-
-  static size_t FloatsFor(size_t bytes) { return (bytes + 3) / 4; }
-
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
-    // f32 and f16 weights are blocked, [Cout / 16, k, k, Cin * 16]; int8 ones [Cout, k, k, Cin
-    // padded to 4] (kernels.h).
-    const TensorView* t = blob_.Find(name + ".weight");
-    const bool int8 = t != nullptr && t->dtype == DType::kI8;
-    if (!int8 &&
+    Canonical w;
+    HYDRA_RETURN_IF_ERROR(ConvWeights(name + ".weight", s, &w));
+    if (w.dtype() != DType::kI8 &&
         (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
       return Status(StatusCode::kUnsupported,
                     "conv '" + name + "': " + std::to_string(s.in_channels) + " -> " +
                         std::to_string(s.out_channels) + " channels, kernel " +
                         std::to_string(s.kernel) +
                         "; f32 and f16 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
-    Matrix m;
-    HYDRA_RETURN_IF_ERROR(
-        Weights(name + ".weight",
-                int8 ? std::vector<int64_t>{s.out_channels, s.kernel, s.kernel, s.int8_channels()}
-                     : std::vector<int64_t>{s.out_channels / kConvBlock, s.kernel, s.kernel,
-                                            s.in_channels * kConvBlock},
-                &m));
     ConvOp op;
     op.shape = s;
-    op.weight = m.f32;
-    op.hweight = m.f16;
-    op.qweight = m.i8;
-    op.scale = m.scale;
+    op.kernel = ChooseConvKernel(w.dtype(), s);
+    // Non-null marks the precision until the packed weights are bound.
+    op.weight = w.dtype() == DType::kF32 ? static_cast<const float*>(w.data) : nullptr;
+    op.hweight = w.dtype() == DType::kF16 ? static_cast<const uint16_t*>(w.data) : nullptr;
+    op.qweight = w.dtype() == DType::kI8 ? static_cast<const int8_t*>(w.data) : nullptr;
+    op.scale = w.dtype() == DType::kI8 ? w.scales() : nullptr;
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
     op.relu = relu;
     op.in = in;
     op.residual = residual;
     op.out = *out;
-    if (op.qweight) op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
+    if (op.kernel == ConvKernel::kGemmInt8)
+      op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
     if (op.hweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
-    if (op.weight && o_.fast_kernels && fast::WinogradSuits(s)) {
-      std::vector<float>& u = p_->winograd.emplace_back(fast::WinogradWeightFloats(s));
-      fast::WinogradWeights(s, op.weight, u.data());
-      p_->weight_bytes += sizeof(float) * u.size();
-      op.winograd = u.data();
+    if (op.kernel == ConvKernel::kWinogradF32)
       op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * o_.workers);
-    }
     Emit(op);
-    return Status::Ok();
+    return BindConvWeights(s, op.kernel, w);
   }
 
   // ResNet-18 trunk `trunk` run once over `cams` (a batch: the cameras of a
@@ -308,6 +500,7 @@ class Builder {
     op.out = out;
     op.act = act;
     Emit(op);
+    if (op.w.i8) PackRowSums([](Op& o) { return &std::get_if<LinearOp>(&o.params)->w; });
     return Status::Ok();
   }
 
@@ -369,14 +562,19 @@ class Builder {
       const int in_dim = l == 0 ? c_.input_dim() : hdim;
       const std::string p = "lstm." + std::to_string(l);
       LstmOp op;
-      HYDRA_RETURN_IF_ERROR(LinearWeights(p, 4 * hdim, in_dim + hdim, false, &op.w));
       op.layer = l;
       op.hidden = hdim;
       op.in = l == 0 ? x_ : Slot{Slot::kLstmH, (l - 1) * hdim};
       op.h = Slot{Slot::kLstmH, l * hdim};
       op.xh = NewBuffer(in_dim + hdim);
       op.gates = NewBuffer(4 * hdim);
-      Emit(op);
+      if (legacy_) {  // format 1/2: one joined matrix and one summed bias, as the GEMV reads them
+        HYDRA_RETURN_IF_ERROR(LinearWeights(p, 4 * hdim, in_dim + hdim, false, &op.w));
+        Emit(op);
+      } else {
+        HYDRA_RETURN_IF_ERROR(LstmWeights(p, in_dim, &op));
+      }
+      if (op.w.i8) PackRowSums([](Op& o) { return &std::get_if<LstmOp>(&o.params)->w; });
     }
     Slot e{Slot::kLstmH, (c_.lstm_layers - 1) * hdim};
     stage_ = Stage("heads");
@@ -424,6 +622,68 @@ class Builder {
     return Status::Ok();
   }
 
+  // An LSTM layer as PyTorch holds it (weight_ih [4H, in], weight_hh [4H, H]
+  // of one dtype, f32 bias_ih and bias_hh), emitted with the GEMV's joined
+  // [W_ih | W_hh] and b_ih + b_hh (summed in double, rounded once, as the
+  // format 1/2 exporter did) packed. int8 halves must share their row scales.
+  Status LstmWeights(const std::string& p, int in_dim, LstmOp* op) {
+    const int rows = 4 * op->hidden, hidden = op->hidden;
+    const TensorView *ih = nullptr, *hh = nullptr;
+    const float *b_ih = nullptr, *b_hh = nullptr;
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_ih", {rows, in_dim}, &ih, in_dim + hidden));
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_hh", {rows, hidden}, &hh, in_dim + hidden));
+    if (ih->dtype != hh->dtype)
+      return Status(StatusCode::kUnsupported, "LSTM '" + p + "': weight_ih is " +
+                                                  DTypeName(ih->dtype) + ", weight_hh " +
+                                                  DTypeName(hh->dtype) + "; they must match");
+    if (ih->dtype == DType::kI8)
+      for (int r = 0; r < rows; ++r)
+        if (ih->scales[r] != hh->scales[r])
+          return Status(StatusCode::kUnsupported,
+                        "LSTM '" + p + "': int8 weight_ih and weight_hh scales differ at row " +
+                            std::to_string(r) + "; the joined gate rows need one scale each");
+    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_ih", {rows}, &b_ih));
+    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_hh", {rows}, &b_hh));
+    Matrix& m = op->w;
+    m.rows = rows;
+    m.cols = in_dim + hidden;
+    SetWeights(ih->dtype, ih->data, ih->scales, &m);  // marks the precision until bound
+    if (m.i8) m.quant_scratch = NewBuffer(FloatsFor(m.cols));
+    Emit(*op);
+    const size_t at = LastOp();
+    const DType dtype = ih->dtype;
+    const size_t elem = DTypeSize(dtype);
+    AddPack(
+        elem * rows * m.cols, {Canonical{ih, ih->data}, Canonical{hh, hh->data}},
+        [=](uint8_t* d) { JoinGateRows(dtype, rows, in_dim, ih->data, hidden, hh->data, d); },
+        [=](uint8_t* d) {
+          Matrix& w = OpAt<LstmOp>(at).w;
+          SetWeights(dtype, d, w.scale, &w);
+        });
+    AddPack(
+        sizeof(float) * rows, {},
+        [=](uint8_t* d) {
+          float* b = reinterpret_cast<float*>(d);
+          for (int r = 0; r < rows; ++r)
+            b[r] = static_cast<float>(static_cast<double>(b_ih[r]) + static_cast<double>(b_hh[r]));
+        },
+        [=](uint8_t* d) { OpAt<LstmOp>(at).w.bias = reinterpret_cast<const float*>(d); });
+    return Status::Ok();
+  }
+
+  static void JoinGateRows(DType dtype, int rows, int a_cols, const void* a, int b_cols,
+                           const void* b, uint8_t* out) {
+    if (dtype == DType::kF32)
+      JoinRows(rows, a_cols, static_cast<const float*>(a), b_cols, static_cast<const float*>(b),
+               reinterpret_cast<float*>(out));
+    else if (dtype == DType::kF16)
+      JoinRows(rows, a_cols, static_cast<const uint16_t*>(a), b_cols,
+               static_cast<const uint16_t*>(b), reinterpret_cast<uint16_t*>(out));
+    else
+      JoinRows(rows, a_cols, static_cast<const int8_t*>(a), b_cols, static_cast<const int8_t*>(b),
+               reinterpret_cast<int8_t*>(out));
+  }
+
   Status SparseNet() {
     const int wd = c_.waypoint_dim();
     const Slot wn = NewBuffer(wd);
@@ -450,9 +710,31 @@ class Builder {
   Slot x_;
   int stage_ = 0;
   std::set<std::string> used_;
+  const bool legacy_;  // format 1/2: the old kernel layouts
+  std::vector<PackJob> packs_;
 };
 
 }  // namespace
+
+const char* ConvKernelName(ConvKernel kernel) {
+  switch (kernel) {
+    case ConvKernel::kReferenceF32:
+      return "conv f32 reference";
+    case ConvKernel::kDirectF32:
+      return "conv f32 direct";
+    case ConvKernel::kWinogradF32:
+      return "conv f32 winograd";
+    case ConvKernel::kReferenceF16:
+      return "conv f16 reference";
+    case ConvKernel::kFp16:
+      return "conv f16";
+    case ConvKernel::kReferenceInt8:
+      return "conv int8 reference";
+    case ConvKernel::kGemmInt8:
+      return "conv int8 gemm";
+  }
+  return "?";
+}
 
 Status BuildProgram(const ModelConfig& config, const Blob& blob, const ProgramOptions& options,
                     Program* program) {

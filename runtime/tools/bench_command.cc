@@ -8,14 +8,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "hydra/policy.h"
-#include "kernels/fast/cpu_features.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv2d_int8.h"
 #include "kernels/fast/fma_peak.h"
-#include "kernels/kernels.h"
+#include "kernels/kernel_table.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
 #include "tools/control_bench.h"
@@ -73,6 +75,13 @@ Status RunControl(bool json, std::string* json_object) {
 // and the int8 GEMM on a conv-like shape (the rooflines the per-stage
 // figures are held against).
 int KernelPeaks(bool json) {
+  CpuLevel level;
+  const Status cap = ResolveCpuLevel(std::getenv("HYDRA_CPU"), &level);
+  if (!cap.ok()) {
+    std::fprintf(stderr, "bench: %s\n", cap.message().c_str());
+    return 2;
+  }
+  const KernelTable& kt = KernelsFor(level);
   auto best = [](auto&& fn) {
     double s = 1e9;
     for (int i = 0; i < 50; ++i) {
@@ -82,23 +91,22 @@ int KernelPeaks(bool json) {
     }
     return s;
   };
-  const fast::FmaLoop fma = fast::SelectFmaLoop();
   constexpr long kIterations = 200000;
   volatile float sink = 0.f;
-  const double fma_flops =
-      fma.flops_per_iteration * kIterations / best([&] { sink = sink + fma.run(kIterations); });
+  const double fma_flops = FmaFlopsPerIteration(kt) * kIterations /
+                           best([&] { sink = sink + kt.fma_chains(kIterations); });
   const ConvShape s{64, 12, 12, 64, 3, 1, 1, 1};
   std::vector<float> in(s.in_pixels() * s.in_channels, 0.5f),
       w(size_t(s.out_channels) * s.patch(), 0.25f), out(size_t(s.out_columns()) * s.out_channels);
   const double conv_flops = 2.0 * s.out_channels * s.patch() * s.out_columns() /
-                            best([&] { fast::Conv2d(s, in.data(), w.data(), {}, out.data()); });
+                            best([&] { fast::Conv2d(kt, s, in.data(), w.data(), {}, out.data()); });
   const int m = 96, n = 256, k = 576;
   std::vector<float> c(size_t(m) * n), scale(m, 0.01f);
   std::vector<int8_t> a8(size_t(m) * k, 3);
   std::vector<uint8_t> b8(size_t(k) * fast::GemmPanels(n) * fast::kGemmPanel, 7);
   const double i8 = 2.0 * m * n * k / best([&] {
-                      fast::GemmU8S8Panels(0, m, 0, fast::GemmPanels(n), n, k, a8.data(), b8.data(),
-                                           scale.data(), 0.1f, {}, c.data());
+                      kt.gemm_u8s8(0, m, 0, fast::GemmPanels(n), n, k, a8.data(), b8.data(),
+                                   scale.data(), 0.1f, {}, c.data());
                     });
   if (json)
     std::printf(
@@ -189,11 +197,11 @@ int Bench(const BenchArgs& args) {
     std::printf(
         "{\"model\": \"%s\", \"cpu\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": "
         "%zu, "
-        "\"arena_bytes\": %zu, "
+        "\"arena_bytes\": %zu, \"load_ms\": %.2f, "
         "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
         "\"max\": %.4f}, \"stages\": {",
-        model.c_str(), fast::Cpu().name, options.threads, ticks, policy->weight_bytes(),
-        policy->arena_bytes(), rss, tick.median_ms, tick.p99_ms, tick.max_ms);
+        model.c_str(), policy->cpu_level(), options.threads, ticks, policy->weight_bytes(),
+        policy->arena_bytes(), policy->load_ms(), rss, tick.median_ms, tick.p99_ms, tick.max_ms);
     for (size_t k = 0; k < stages.size(); ++k) {
       const Summary st = Summarize(stage_s[k]);
       std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
@@ -207,7 +215,7 @@ int Bench(const BenchArgs& args) {
     return 0;
   }
   std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels (%s)\n",
-              model.c_str(), ticks, warmup, options.threads, fast::Cpu().name);
+              model.c_str(), ticks, warmup, options.threads, policy->cpu_level());
   std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
   for (size_t k = 0; k < stages.size(); ++k) {
     const Summary st = Summarize(stage_s[k]);
@@ -215,8 +223,11 @@ int Bench(const BenchArgs& args) {
                 st.max_ms);
   }
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
-  std::printf("weight bytes %zu, arena bytes %zu, peak RSS %.1f MiB\n", policy->weight_bytes(),
-              policy->arena_bytes(), rss / 1024.0);
+  std::printf("weight bytes %zu, arena bytes %zu, load %.1f ms, peak RSS %.1f MiB\n",
+              policy->weight_bytes(), policy->arena_bytes(), policy->load_ms(), rss / 1024.0);
+  std::printf("kernels:");
+  for (const auto& [stage, kernel] : policy->kernels()) std::printf(" %s;", kernel.c_str());
+  std::printf("\n");
   return args.control ? BenchControlOnly(json) : 0;
 }
 
@@ -245,7 +256,8 @@ void AddBenchCommand(CLI::App* app, int* exit_code) {
   cmd->add_flag("--json", args->json,
                 "print one JSON document (with the per-tick samples, tick_ms_samples)");
   cmd->footer(
-      "HYDRA_CPU=baseline|avx2|avx512|avx512vnni|dotprod caps the kernels' instruction set.\n"
+      "HYDRA_CPU=baseline|avx2|avx512|avx512vnni (x86-64) or baseline|dotprod|fp16 (aarch64) caps "
+      "the kernels' instruction set; any other value is refused.\n"
       "Exit codes: 0 success, 2 bad input or usage.");
   cmd->callback([args, exit_code] { *exit_code = Bench(*args); });
 }

@@ -100,8 +100,14 @@ int Inspect(const std::string& model) {
     std::fprintf(stderr, "inspect: the policy does not load: %s\n", s.message().c_str());
     return 2;
   }
-  std::printf("policy: weights %zu bytes, arena %zu bytes (one buffer for every activation)\n",
-              policy->weight_bytes(), policy->arena_bytes());
+  std::printf(
+      "policy: weights %zu bytes, arena %zu bytes (one buffer for every activation), "
+      "loaded in %.1f ms\n",
+      policy->weight_bytes(), policy->arena_bytes(), policy->load_ms());
+  std::printf("kernels at CPU level %s (HYDRA_CPU caps it):\n", policy->cpu_level());
+  const std::vector<Policy::OpKernel>& kernels = policy->kernels();
+  for (size_t i = 0; i < kernels.size(); ++i)
+    std::printf("  %3zu  %-32s %s\n", i, kernels[i].stage.c_str(), kernels[i].kernel.c_str());
   return 0;
 }
 
@@ -111,8 +117,8 @@ void AddInspectCommand(CLI::App* app, int* exit_code) {
   auto model = std::make_shared<std::string>();
   CLI::App* cmd = app->add_subcommand(
       "inspect",
-      "config, inputs and outputs, tensors (dtype, shape, bytes), checksum, arena bytes and the "
-      "accuracy table of a blob");
+      "config, inputs and outputs, tensors (dtype, shape, bytes), checksum, arena bytes, the "
+      "accuracy table, load time and the kernel each op runs");
   cmd->add_option("MODEL", *model, "policy blob (.hblob)")->required();
   cmd->footer("Exit codes: 0 success, 2 bad input or usage (a blob that does not load).");
   cmd->callback([model, exit_code] { *exit_code = Inspect(*model); });

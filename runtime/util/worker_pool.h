@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace hydra {
@@ -38,5 +39,15 @@ class WorkerPool {
   Task task_ = nullptr;
   void* context_ = nullptr;
 };
+
+// Calls fn(i, n) for every participant i of the n = pool->workers() (i = 0
+// on the caller) and returns when all are done. fn is any callable, passed
+// by reference: no allocation, no copy. Splits that depend only on (i, n)
+// keep outputs bitwise the same for any worker count.
+template <class Fn>
+void ParallelFor(WorkerPool* pool, const Fn& fn) {
+  pool->Run([](void* f, int i, int n) { (*static_cast<const Fn*>(f))(i, n); },
+            const_cast<void*>(static_cast<const void*>(&fn)));
+}
 
 }  // namespace hydra

@@ -30,8 +30,8 @@ std::string WriteTemp(const Bytes& b) {
   return path;
 }
 
-// `b` (a version 1 blob) as version 2 with `metadata` between its config
-// and its table; the table and data move by a multiple of 64 bytes.
+// `b` (a blob without metadata) with `metadata` between its config and its
+// table; the table and data move by a multiple of 64 bytes.
 Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
   const uint64_t config_end =
       Get<uint64_t>(b, blob::kOffConfigOffset) + Get<uint64_t>(b, blob::kOffConfigSize);
@@ -42,7 +42,6 @@ Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
   out.resize(table + shift, 0);
   out.insert(out.end(), b.begin() + table, b.end());
   std::memcpy(out.data() + meta_offset, metadata.data(), metadata.size());
-  Put<uint32_t>(out, blob::kOffVersion, 2);
   Put<uint64_t>(out, blob::kOffFileSize, out.size());
   Put<uint64_t>(out, blob::kOffTableOffset, table + shift);
   Put<uint64_t>(out, blob::kOffDataOffset, Get<uint64_t>(b, blob::kOffDataOffset) + shift);
@@ -137,7 +136,9 @@ TEST_F(BadBlob, WrongMagic) {
 TEST_F(BadBlob, UnknownVersion) {
   Bytes b = good_;
   Put<uint32_t>(b, blob::kOffVersion, 7);
-  EXPECT_HAS(BlobError(b), "format version 7 is not supported (this build reads versions 1..2)");
+  EXPECT_HAS(BlobError(b), "format version 7 is not supported (this build reads versions 1..3)");
+  Put<uint32_t>(b, blob::kOffVersion, 2);  // a kernel-layout version with the canonical flag
+  EXPECT_HAS(BlobError(b), "blob: flags 1 with format version 2 (expected 0)");
 }
 
 TEST_F(BadBlob, PaddingAroundTheMetadataMustBeZero) {
@@ -151,24 +152,24 @@ TEST_F(BadBlob, PaddingAroundTheMetadataMustBeZero) {
   EXPECT_HAS(BlobError(b), "padding byte " + std::to_string(meta_end) + " between sections");
 }
 
-TEST_F(BadBlob, VersionTwoMetadataIsExposedAndTheBlobLoads) {
+TEST_F(BadBlob, MetadataIsExposedAndTheBlobLoads) {
   const Bytes b = WithMetadata(good_, "{\"format\": \"hydra-accuracy\"}");
   std::unique_ptr<Blob> blob;
   ASSERT_TRUE(Blob::FromMemory(b.data(), b.size(), &blob).ok());
-  EXPECT_EQ(blob->version(), 2u);
+  EXPECT_EQ(blob->version(), 3u);
   EXPECT_EQ(blob->metadata_json(), "{\"format\": \"hydra-accuracy\"}");
   std::unique_ptr<Policy> p;
   const Status s = Policy::Load(WriteTemp(b), {}, &p);
   EXPECT_TRUE(s.ok()) << s.message();
-  std::unique_ptr<Blob> v1;
-  ASSERT_TRUE(Blob::FromMemory(good_.data(), good_.size(), &v1).ok());
-  EXPECT_EQ(v1->version(), 1u);
-  EXPECT_TRUE(v1->metadata_json().empty());
+  std::unique_ptr<Blob> none;
+  ASSERT_TRUE(Blob::FromMemory(good_.data(), good_.size(), &none).ok());
+  EXPECT_TRUE(none->metadata_json().empty());
 }
 
 TEST_F(BadBlob, VersionOneWithMetadataFieldsIsRejected) {
   Bytes b = WithMetadata(good_, "{}");
   Put<uint32_t>(b, blob::kOffVersion, 1);
+  Put<uint32_t>(b, blob::kOffFlags, 0);
   EXPECT_HAS(BlobError(b), "reserved header byte 92 is not zero");
 }
 
@@ -195,16 +196,16 @@ TEST_F(BadBlob, ChecksumMismatch) {
 
 TEST_F(BadBlob, TensorOutOfBounds) {
   Bytes b = good_;
-  const size_t e = EntryOffset(b, "lstm.0.weight");
+  const size_t e = EntryOffset(b, "lstm.0.weight_hh");
   Put<uint64_t>(b, e + blob::kEntDataOffset, Get<uint64_t>(b, blob::kOffDataSize));
   Reseal(b);
-  EXPECT_HAS(BlobError(b), "'lstm.0.weight': data");
+  EXPECT_HAS(BlobError(b), "'lstm.0.weight_hh': data");
   EXPECT_HAS(BlobError(b), "out of bounds");
 }
 
 TEST_F(BadBlob, HugeOffsetDoesNotOverflow) {
   Bytes b = good_;
-  const size_t e = EntryOffset(b, "lstm.0.bias");
+  const size_t e = EntryOffset(b, "lstm.0.bias_ih");
   Put<uint64_t>(b, e + blob::kEntDataOffset, ~uint64_t{63});
   Reseal(b);
   EXPECT_HAS(BlobError(b), "out of bounds");
@@ -212,7 +213,7 @@ TEST_F(BadBlob, HugeOffsetDoesNotOverflow) {
 
 TEST_F(BadBlob, OverlappingTensors) {
   Bytes b = good_;
-  const size_t a = EntryOffset(b, "lstm.0.bias"), c = EntryOffset(b, "lstm.1.bias");
+  const size_t a = EntryOffset(b, "lstm.0.bias_ih"), c = EntryOffset(b, "lstm.1.bias_ih");
   Put<uint64_t>(b, c + blob::kEntDataOffset, Get<uint64_t>(b, a + blob::kEntDataOffset));
   Reseal(b);
   EXPECT_HAS(BlobError(b), "overlap");
@@ -220,10 +221,10 @@ TEST_F(BadBlob, OverlappingTensors) {
 
 TEST_F(BadBlob, DuplicateName) {
   Bytes b = good_;
-  const size_t a = EntryOffset(b, "lstm.0.bias"), c = EntryOffset(b, "lstm.1.bias");
+  const size_t a = EntryOffset(b, "lstm.0.bias_ih"), c = EntryOffset(b, "lstm.1.bias_ih");
   std::memcpy(b.data() + c, b.data() + a, blob::kNameBytes);
   Reseal(b);
-  EXPECT_HAS(BlobError(b), "'lstm.0.bias' appears twice");
+  EXPECT_HAS(BlobError(b), "'lstm.0.bias_ih' appears twice");
 }
 
 TEST_F(BadBlob, ShapeDisagreesWithConfig) {
@@ -259,11 +260,11 @@ TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
   Reseal(nan);
   EXPECT_HAS(PolicyError(nan), "tensor 'action.1.weight' holds NaN at element 40");
   Bytes inf = f16;
-  Put<uint16_t>(inf, DataAt(inf, "lstm.1.weight") + 2 * 5, 0xFC00);  // -Inf
+  Put<uint16_t>(inf, DataAt(inf, "lstm.1.weight_hh") + 2 * 5, 0xFC00);  // -Inf
   Reseal(inf);
-  EXPECT_HAS(PolicyError(inf), "tensor 'lstm.1.weight' holds Inf at element 5");
+  EXPECT_HAS(PolicyError(inf), "tensor 'lstm.1.weight_hh' holds Inf at element 5");
   Bytes largest = f16;  // 65504, the largest finite half, loads
-  Put<uint16_t>(largest, DataAt(largest, "lstm.1.weight") + 2 * 5, 0x7BFF);
+  Put<uint16_t>(largest, DataAt(largest, "lstm.1.weight_hh") + 2 * 5, 0x7BFF);
   Reseal(largest);
   std::unique_ptr<Policy> p;
   const Status s = Policy::Load(WriteTemp(largest), {}, &p);
@@ -273,13 +274,14 @@ TEST_F(BadBlob, NonFiniteF16WeightsAreRejected) {
 TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
   const Bytes int8 = ReadBytes(testing::Fixture("small_two_camera_int8.hblob"));
   ASSERT_FALSE(int8.empty());
-  // lstm.0.weight is [148, 109]: scales up to FLT_MAX / (127 * 255 * 109) = 9.64e31.
+  // lstm.0.weight_ih joins weight_hh in rows of 109: scales up to
+  // FLT_MAX / (127 * 255 * 109) = 9.64e31.
   const struct {
     float scale;
     const char* error;
   } cases[] = {
       {3e38f,
-       "tensor 'lstm.0.weight' has scale 3e+38 at row 2; int8 scales must be in (0, "
+       "tensor 'lstm.0.weight_ih' has scale 3e+38 at row 2; int8 scales must be in (0, "
        "9.64e+31] (FLT_MAX / (127 * 255 * 109 columns))"},
       {1e32f, "has scale 1e+32 at row 2"},
       {0.f, "has scale 0 at row 2"},
@@ -289,14 +291,19 @@ TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
   };
   for (const auto& c : cases) {
     Bytes b = int8;
-    Put<float>(b, DataAt(b, "lstm.0.weight", true) + 4 * 2, c.scale);
+    Put<float>(b, DataAt(b, "lstm.0.weight_ih", true) + 4 * 2, c.scale);
     Reseal(b);
     EXPECT_HAS(PolicyError(b), c.error);
   }
-  Bytes conv = int8;  // a conv's columns are kernel * kernel * padded channels: 7 * 7 * 4
+  Bytes conv = int8;  // a conv's columns are channels * kernel * kernel: 3 * 7 * 7
   Put<float>(conv, DataAt(conv, "encoder0.trunk.conv1.weight", true), 3e38f);
   Reseal(conv);
-  EXPECT_HAS(PolicyError(conv), "(127 * 255 * 196 columns)");
+  EXPECT_HAS(PolicyError(conv), "(127 * 255 * 147 columns)");
+  Bytes halves = int8;  // the two halves of an int8 LSTM row share one scale
+  Put<float>(halves, DataAt(halves, "lstm.1.weight_hh", true) + 4 * 3, 0.5f);
+  Reseal(halves);
+  EXPECT_HAS(PolicyError(halves),
+             "LSTM 'lstm.1': int8 weight_ih and weight_hh scales differ at row 3");
 }
 
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {

@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
-#include "kernels/kernels.h"
+#include "cpu_levels.h"
+#include "kernels/conv2d.h"
 #include "random_floats.h"
 
 namespace hydra {
@@ -17,24 +20,26 @@ struct WinogradCase {
   bool residual, relu;
 };
 
-class WinogradTest : public ::testing::TestWithParam<WinogradCase> {};
+using LevelAndCase = std::tuple<CpuLevel, WinogradCase>;
+class WinogradTest : public ::testing::TestWithParam<LevelAndCase> {};
 
 std::vector<float> Abs(std::vector<float> v) {
   for (float& x : v) x = std::fabs(x);
   return v;
 }
 
-std::vector<float> Winograd(const ConvShape& s, const std::vector<float>& in,
+std::vector<float> Winograd(const KernelTable& k, const ConvShape& s, const std::vector<float>& in,
                             const std::vector<float>& u, const ConvEpilogue& e, int tile0,
                             int tile1, int block0, int block1, std::vector<float>* out) {
   std::vector<float> scratch(fast::WinogradScratchFloats(s), NAN);
-  fast::Conv2dWinogradRange(s, in.data(), u.data(), e, tile0, tile1, block0, block1, scratch.data(),
-                            out->data());
+  fast::Conv2dWinogradRange(k, s, in.data(), u.data(), e, tile0, tile1, block0, block1,
+                            scratch.data(), out->data());
   return *out;
 }
 
 TEST_P(WinogradTest, MatchesTheReferenceWithinRounding) {
-  const WinogradCase c = GetParam();
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  const WinogradCase c = std::get<1>(GetParam());
   const ConvShape& s = c.shape;
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
   const auto in = Random(size_t(s.in_channels) * s.in_pixels(), 11);
@@ -57,7 +62,7 @@ TEST_P(WinogradTest, MatchesTheReferenceWithinRounding) {
   abs_e.residual = c.residual ? abs_res.data() : nullptr;
   ref::Conv2d(s, Abs(in).data(), Abs(w).data(), abs_e, scale.data());
   const int tiles = fast::WinogradTiles(s), blocks = s.out_channels / kConvBlock;
-  Winograd(s, in, u, e, 0, tiles, 0, blocks, &got);
+  Winograd(kernels, s, in, u, e, 0, tiles, 0, blocks, &got);
   for (size_t i = 0; i < out_n; ++i)
     ASSERT_NEAR(got[i], want[i], 1e-5f * scale[i]) << "output " << i << " of " << out_n;
 
@@ -65,7 +70,7 @@ TEST_P(WinogradTest, MatchesTheReferenceWithinRounding) {
   std::vector<float> pieces(out_n, NAN);
   for (auto [t0, t1] : {std::pair{0, tiles / 3}, {tiles / 3, tiles}})
     for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      Winograd(s, in, u, e, t0, t1, b0, b1, &pieces);
+      Winograd(kernels, s, in, u, e, t0, t1, b0, b1, &pieces);
   EXPECT_EQ(pieces, got);
 }
 
@@ -76,7 +81,13 @@ const WinogradCase kWinogradCases[] = {
     WinogradCase{{64, 1, 1, 16, 3, 1, 1}, false, false},    // one pixel, all padding around it
     WinogradCase{{256, 6, 7, 32, 3, 1, 1, 2}, true, true},  // deep: sliced channel depth
     WinogradCase{{512, 3, 3, 32, 3, 1, 1}, false, true}};   // the deepest ResNet-18 input
-INSTANTIATE_TEST_SUITE_P(OddShapes, WinogradTest, ::testing::ValuesIn(kWinogradCases));
+std::string LevelAndCaseName(const ::testing::TestParamInfo<LevelAndCase>& p) {
+  return std::string(CpuLevelName(std::get<0>(p.param))) + "_" + std::to_string(p.index);
+}
+
+INSTANTIATE_TEST_SUITE_P(OddShapes, WinogradTest,
+                         ::testing::Combine(AllCpuLevels(), ::testing::ValuesIn(kWinogradCases)),
+                         LevelAndCaseName);
 
 TEST(Winograd, SuitsTheStagesWhoseTilesFitAndWeightsStaySmall) {
   auto suits = [](int c, int h, int w) { return fast::WinogradSuits({c, h, w, c, 3, 1, 1}); };

@@ -7,12 +7,20 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
-#include "kernels/fast/cpu_features.h"
+#include "cpu_levels.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv2d_f16.h"
+#include "kernels/conv2d_int8.h"
+#include "kernels/elementwise.h"
 #include "kernels/half.h"
-#include "kernels/kernels.h"
+#include "kernels/linear.h"
+#include "kernels/maxpool2d.h"
+#include "kernels/packing/weight_packing.h"
 #include "kernels/quantize.h"
+#include "kernels/spatial_softmax.h"
 #include "random_floats.h"
 
 namespace hydra {
@@ -24,29 +32,46 @@ void ExpectClose(const std::vector<float>& a, const std::vector<float>& b, float
     ASSERT_NEAR(a[i], b[i], tol * (1.f + std::fabs(b[i]))) << "element " << i;
 }
 
-// ctest runs this file once per HYDRA_CPU cap; the cap must hold.
-TEST(CpuFeatures, HonourTheHydraCpuCap) {
-  const fast::CpuFeatures& f = fast::Cpu();
-  EXPECT_TRUE(!f.avx512 || f.avx2_fma);
-  EXPECT_TRUE(!f.avx512_vnni || f.avx512);
-  const char* cap = std::getenv("HYDRA_CPU");
-  const std::string level = cap ? cap : "";
-  if (level == "baseline" || level == "no-such-level") {
-    EXPECT_FALSE(f.avx2_fma || f.avx512 || f.avx512_vnni || f.dotprod);
-    EXPECT_STREQ(f.name, "baseline");
+TEST(CpuLevel, HydraCpuCapsTheDetectedLevelAndRefusesUnknownNames) {
+  const CpuLevel best = DetectedCpuLevel();
+  EXPECT_TRUE(CpuRuns(best));
+  for (CpuLevel level : ArchLevels()) {
+    CpuLevel got;
+    ASSERT_TRUE(ResolveCpuLevel(CpuLevelName(level), &got).ok());
+    // A cap never enables what the CPU lacks.
+    EXPECT_EQ(got, CpuRuns(level) ? level : best) << CpuLevelName(level);
   }
-  if (level == "avx2") {
-    EXPECT_FALSE(f.avx512 || f.avx512_vnni);
-  }
-  if (level == "avx512") {
-    EXPECT_FALSE(f.avx512_vnni);
-  }
-  if (level == "dotprod") {
-    EXPECT_FALSE(f.fp16);
-  }
-  // The aarch64 build's qemu run (-cpu max) must take the FP16 and SDOT paths.
-  if (const char* want = std::getenv("HYDRA_EXPECT_CPU")) {
-    EXPECT_STREQ(f.name, want);
+  CpuLevel got;
+  ASSERT_TRUE(ResolveCpuLevel(nullptr, &got).ok());
+  EXPECT_EQ(got, best);
+  ASSERT_TRUE(ResolveCpuLevel("", &got).ok());
+  EXPECT_EQ(got, best);
+  const Status typo = ResolveCpuLevel("avx513", &got);
+  ASSERT_FALSE(typo.ok());
+  EXPECT_EQ(typo.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(typo.message().find("HYDRA_CPU='avx513'"), std::string::npos) << typo.message();
+  for (CpuLevel level : ArchLevels())
+    EXPECT_NE(typo.message().find(CpuLevelName(level)), std::string::npos) << typo.message();
+}
+
+// The aarch64 build's qemu run (-cpu max) must detect the FP16 and SDOT level.
+TEST(CpuLevel, DetectsTheExpectedLevel) {
+  const char* want = std::getenv("HYDRA_EXPECT_CPU");
+  if (want == nullptr) GTEST_SKIP() << "HYDRA_EXPECT_CPU not set";
+  EXPECT_STREQ(CpuLevelName(DetectedCpuLevel()), want);
+}
+
+TEST(KernelTable, EveryLevelFillsEveryMember) {
+  for (CpuLevel level : ArchLevels()) {
+    const KernelTable& k = KernelsFor(level);
+    EXPECT_EQ(k.level, level);
+    for (const void* fn :
+         {(const void*)k.conv_taps, (const void*)k.conv_rows, (const void*)k.winograd_input,
+          (const void*)k.winograd_output, (const void*)k.gemm_u8s8, (const void*)k.im2col_u8,
+          (const void*)k.quantize_pixels, (const void*)k.linear_f32, (const void*)k.linear_f16,
+          (const void*)k.linear_int8, (const void*)k.softmax_logits, (const void*)k.fma_chains})
+      EXPECT_NE(fn, nullptr) << CpuLevelName(level);
+    EXPECT_EQ(k.conv_f16 != nullptr, HasFp16(level)) << CpuLevelName(level);
   }
 }
 
@@ -55,10 +80,24 @@ struct ConvCase {
   bool residual, relu;
 };
 
-class ConvTest : public ::testing::TestWithParam<ConvCase> {};
+using LevelAndConv = std::tuple<CpuLevel, ConvCase>;
+
+std::string LevelAndConvName(const ::testing::TestParamInfo<LevelAndConv>& info) {
+  return std::string(CpuLevelName(std::get<0>(info.param))) + "_" + std::to_string(info.index);
+}
+
+// Canonical OIHW weights packed blocked, as the program builder packs them.
+std::vector<float> Blocked(const ConvShape& s, const std::vector<float>& oihw) {
+  std::vector<float> b(oihw.size());
+  PackConvBlocked(s, oihw.data(), b.data());
+  return b;
+}
+
+class ConvTest : public ::testing::TestWithParam<LevelAndConv> {};
 
 TEST_P(ConvTest, FastMatchesReference) {
-  const ConvCase c = GetParam();
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  const ConvCase c = std::get<1>(GetParam());
   const ConvShape& s = c.shape;
   const size_t in_n = size_t(s.in_channels) * s.in_pixels();
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
@@ -72,7 +111,8 @@ TEST_P(ConvTest, FastMatchesReference) {
   e.relu = c.relu;
   std::vector<float> want(out_n), got(out_n, NAN);
   ref::Conv2d(s, in.data(), w.data(), e, want.data());
-  fast::Conv2d(s, in.data(), w.data(), e, got.data());
+  const std::vector<float> packed = Blocked(s, w);
+  fast::Conv2d(kernels, s, in.data(), packed.data(), e, got.data());
   ExpectClose(got, want, 1e-4f);
   // Any split into pixel ranges x channel-block ranges gives bitwise the
   // same output.
@@ -80,8 +120,29 @@ TEST_P(ConvTest, FastMatchesReference) {
   std::vector<float> pieces(out_n, NAN);
   for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
     for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      fast::Conv2dRange(s, in.data(), w.data(), e, p0, p1, b0, b1, pieces.data());
+      fast::Conv2dRange(kernels, s, in.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
   EXPECT_EQ(pieces, got);
+}
+
+TEST(Conv, PackingRoundTripsEveryLayout) {
+  const ConvShape s{5, 4, 4, 32, 3, 1, 1};
+  const std::vector<float> w = Random(size_t(s.out_channels) * s.patch(), 5);
+  std::vector<float> back(w.size(), NAN);
+  UnpackConvBlocked(s, Blocked(s, w).data(), back.data());
+  EXPECT_EQ(back, w);
+  std::vector<int8_t> q(w.size()), q_back(w.size(), 99), packed(PackedConvInt8Bytes(s), 99);
+  for (size_t i = 0; i < q.size(); ++i) q[i] = static_cast<int8_t>(int(i % 255) - 127);
+  PackConvInt8(s, q.data(), packed.data());
+  UnpackConvInt8(s, packed.data(), q_back.data());
+  EXPECT_EQ(q_back, q);
+  // Cin 5 -> 8: three zero padding channels after each pixel's five.
+  EXPECT_EQ(packed[5], 0);
+  EXPECT_EQ(packed[7], 0);
+  EXPECT_EQ(packed[1], q[OihwIndex(s, 0, 1, 0, 0)]);
+  const int8_t a[] = {1, 2, 3, 4}, b[] = {5, 6};
+  int8_t joined[6];
+  JoinRows(2, 2, a, 1, b, joined);
+  EXPECT_EQ(std::vector<int>(joined, joined + 6), (std::vector<int>{1, 2, 5, 3, 4, 6}));
 }
 
 TEST(Conv, BlockedWeightIndexCoversTheTensorOnce) {
@@ -115,7 +176,9 @@ const ConvCase kOddConvCases[] = {
     // 5x5 windows: read row by row (like the stem), not tap by tap.
     ConvCase{{12, 10, 9, 16, 5, 2, 2, 2}, true, true},
     ConvCase{{20, 9, 7, 32, 5, 1, 2}, false, true}};
-INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest, ::testing::ValuesIn(kOddConvCases));
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvTest,
+                         ::testing::Combine(AllCpuLevels(), ::testing::ValuesIn(kOddConvCases)),
+                         LevelAndConvName);
 
 std::vector<uint16_t> Halves(const std::vector<float>& v) {
   std::vector<uint16_t> h(v.size());
@@ -123,13 +186,11 @@ std::vector<uint16_t> Halves(const std::vector<float>& v) {
   return h;
 }
 
-#if defined(__aarch64__)
 std::vector<uint32_t> Bits(const std::vector<float>& v) {
   std::vector<uint32_t> b(v.size());
   std::memcpy(b.data(), v.data(), sizeof(float) * v.size());
   return b;
 }
-#endif
 
 class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
  protected:
@@ -180,32 +241,38 @@ TEST_P(ConvF16Test, ReferenceIsWithinHalfPrecisionOfF32) {
 // The NEON kernel's fused half FMAs are the reference's FmaHalf steps in the
 // same order, so it must match bitwise, for any pixel x channel-block split.
 TEST_P(ConvF16Test, NeonMatchesReferenceBitwise) {
-  if (!fast::Cpu().fp16) GTEST_SKIP() << "no FP16 arithmetic (" << fast::Cpu().name << ")";
-#if defined(__aarch64__)
+  if (!CpuRuns(CpuLevel::kFp16))
+    GTEST_SKIP() << "no FP16 arithmetic (this CPU's best level: "
+                 << CpuLevelName(DetectedCpuLevel()) << ")";
+  const KernelTable& kernels = KernelsFor(CpuLevel::kFp16);
   const ConvShape& s = GetParam().shape;
   const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  std::vector<uint16_t> packed(w_h.size());
+  PackConvBlocked(s, w_h.data(), packed.data());
   std::vector<float> got(want.size(), NAN);
-  fast::Conv2dF16Range(s, in_h.data(), w_h.data(), e, 0, pixels, 0, blocks, got.data());
+  kernels.conv_f16(s, in_h.data(), packed.data(), e, 0, pixels, 0, blocks, got.data());
   EXPECT_EQ(Bits(got), Bits(want));
   std::vector<float> pieces(want.size(), NAN);
   for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
     for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      fast::Conv2dF16Range(s, in_h.data(), w_h.data(), e, p0, p1, b0, b1, pieces.data());
+      kernels.conv_f16(s, in_h.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
   EXPECT_EQ(Bits(pieces), Bits(want));
-#endif
 }
 
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvF16Test, ::testing::ValuesIn(kOddConvCases));
 
-TEST(Linear, FastMatchesReference) {
+class LevelTest : public ::testing::TestWithParam<CpuLevel> {};
+
+TEST_P(LevelTest, LinearMatchesReference) {
+  HYDRA_KERNELS_OR_SKIP(GetParam());
   for (int n : {1, 3, 4, 5, 13}) {
     for (int k : {1, 15, 16, 37, 100}) {
       const auto w = Random(size_t(n) * k, 7), x = Random(k, 8), b = Random(n, 9);
       std::vector<float> want(n), got(n);
       ref::Linear(n, k, w.data(), b.data(), x.data(), want.data());
-      fast::Linear(n, k, w.data(), b.data(), x.data(), got.data());
+      kernels.linear_f32(0, n, k, w.data(), b.data(), x.data(), got.data());
       ExpectClose(got, want, 1e-5f);
-      fast::Linear(n, k, w.data(), nullptr, x.data(), got.data());
+      kernels.linear_f32(0, n, k, w.data(), nullptr, x.data(), got.data());
       ref::Linear(n, k, w.data(), nullptr, x.data(), want.data());
       ExpectClose(got, want, 1e-5f);
     }
@@ -243,7 +310,8 @@ TEST(MaxPool, FastMatchesReferenceOnOddSizes) {
   }
 }
 
-TEST(SpatialSoftmax, FastMatchesReference) {
+TEST_P(LevelTest, SpatialSoftmaxMatchesReference) {
+  HYDRA_KERNELS_OR_SKIP(GetParam());
   for (auto [h, w] : {std::pair{1, 1}, {3, 3}, {3, 5}, {7, 9}}) {
     for (int channels : {19, 64}) {
       const int keypoints = 5;
@@ -252,7 +320,7 @@ TEST(SpatialSoftmax, FastMatchesReference) {
       std::vector<float> want(2 * keypoints), got(2 * keypoints, NAN), logits(keypoints * h * w);
       ref::SpatialSoftmax(channels, h, w, keypoints, 0.7f, in.data(), wt.data(), b.data(),
                           want.data());
-      fast::SpatialSoftmax(channels, h, w, keypoints, 0.7f, in.data(), wt.data(), b.data(),
+      fast::SpatialSoftmax(kernels, channels, h, w, keypoints, 0.7f, in.data(), wt.data(), b.data(),
                            logits.data(), got.data());
       ExpectClose(got, want, 1e-5f);
     }
@@ -270,16 +338,17 @@ TEST(LstmCell, MatchesClosedForm) {
 }
 
 // int8: the fast conv and GEMV hold the same integers as the reference ones.
-class ConvInt8Test : public ::testing::TestWithParam<ConvCase> {};
+class ConvInt8Test : public ::testing::TestWithParam<LevelAndConv> {};
 
 TEST_P(ConvInt8Test, FastMatchesReference) {
-  const ConvCase c = GetParam();
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  const ConvCase c = std::get<1>(GetParam());
   const ConvShape& s = c.shape;
   const size_t in_n = size_t(s.in_channels) * s.in_pixels();
   const size_t out_n = size_t(s.out_channels) * s.out_columns();
   auto in = Random(in_n, 11);
   for (auto& v : in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
-  std::vector<int8_t> w(size_t(s.out_channels) * s.int8_patch());
+  std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
   std::mt19937 rng(12);
   for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
   const auto scale = Random(s.out_channels, 13), bias = Random(s.out_channels, 14);
@@ -293,23 +362,30 @@ TEST_P(ConvInt8Test, FastMatchesReference) {
   std::vector<float> want(out_n), got(out_n, NAN);
   std::vector<uint8_t> scratch(fast::ConvInt8ScratchBytes(s), 0xAB);
   ref::Conv2dInt8(s, in.data(), w.data(), w_scale.data(), e, want.data());
-  fast::Conv2dInt8(s, in.data(), w.data(), w_scale.data(), e, scratch.data(), got.data());
+  std::vector<int8_t> packed(PackedConvInt8Bytes(s));
+  PackConvInt8(s, w.data(), packed.data());
+  fast::Conv2dInt8(kernels, s, in.data(), packed.data(), w_scale.data(), e, scratch.data(),
+                   got.data());
   ExpectClose(got, want, 1e-5f);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     OddShapes, ConvInt8Test,
-    ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
-                      ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
-                      ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
-                      ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
-                      ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},     // quantize tails
-                      ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},       // depth 1188, 24 cols
-                      ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true},        // 4 cols, depth 144
-                      ConvCase{{3, 21, 19, 8, 7, 2, 3, 2}, false, true},   // conv1: Cin 3 -> 4
-                      ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true}));      // 21 cols: 16 + 5
+    ::testing::Combine(
+        AllCpuLevels(),
+        ::testing::Values(ConvCase{{4, 9, 7, 10, 3, 1, 1}, true, true},
+                          ConvCase{{8, 11, 13, 37, 3, 2, 1, 2}, false, true},  // batch, stride 2
+                          ConvCase{{12, 5, 6, 7, 1, 2, 0}, false, false},      // downsample
+                          ConvCase{{64, 3, 3, 13, 3, 1, 1, 2}, true, false},   // 1 panel of 18
+                          ConvCase{{36, 7, 9, 9, 3, 1, 1, 2}, true, true},     // quantize tails
+                          ConvCase{{132, 4, 6, 6, 3, 1, 1}, true, true},      // depth 1188, 24 cols
+                          ConvCase{{16, 2, 2, 9, 3, 1, 1}, true, true},       // 4 cols, depth 144
+                          ConvCase{{3, 21, 19, 8, 7, 2, 3, 2}, false, true},  // conv1: Cin 3 -> 4
+                          ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true})),     // 21 cols: 16 + 5
+    LevelAndConvName);
 
-TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
+TEST_P(LevelTest, LinearInt8MatchesReferenceForSignedAndUnsignedInputs) {
+  HYDRA_KERNELS_OR_SKIP(GetParam());
   for (bool unsigned_input : {false, true}) {
     for (int n : {1, 4, 7, 13}) {
       for (int k : {1, 63, 64, 65, 200}) {
@@ -321,9 +397,8 @@ TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
         if (unsigned_input)
           for (auto& v : x) v = std::fabs(v);
         const auto b = Random(n, 17);
-        std::vector<int32_t> sums(n, 0);
-        for (int i = 0; i < n; ++i)
-          for (int j = 0; j < k; ++j) sums[i] += w[size_t(i) * k + j];
+        std::vector<int32_t> sums(n);
+        Int8RowSums(n, k, w.data(), sums.data());
         std::vector<float> want(n), got(n);
         ref::LinearInt8(n, k, w.data(), w_scale.data(), b.data(), x.data(), unsigned_input,
                         want.data());
@@ -336,8 +411,8 @@ TEST(LinearInt8, FastMatchesReferenceForSignedAndUnsignedInputs) {
           x_scale = S8Scale(k, x.data());
           QuantizeS8Biased(k, x.data(), x_scale, xq.data());
         }
-        fast::LinearInt8Rows(0, n, k, w.data(), w_scale.data(), sums.data(), xq.data(),
-                             unsigned_input ? 0 : 128, x_scale, b.data(), got.data());
+        kernels.linear_int8(0, n, k, w.data(), w_scale.data(), sums.data(), xq.data(),
+                            unsigned_input ? 0 : 128, x_scale, b.data(), got.data());
         ExpectClose(got, want, 1e-5f);
       }
     }
@@ -384,7 +459,8 @@ TEST(Half, FusedMultiplyAddRoundsOnce) {
   EXPECT_EQ(FmaHalf(FloatToHalf(256.f), FloatToHalf(256.f), 0), 0x7C00);  // 65536: Inf
 }
 
-TEST(LinearF16, FastMatchesReference) {
+TEST_P(LevelTest, LinearF16MatchesReference) {
+  HYDRA_KERNELS_OR_SKIP(GetParam());
   for (int n : {1, 4, 5, 13}) {
     for (int k : {1, 15, 16, 17, 100}) {
       std::vector<uint16_t> w(size_t(n) * k);
@@ -393,7 +469,7 @@ TEST(LinearF16, FastMatchesReference) {
       const auto x = Random(k, 18), b = Random(n, 19);
       std::vector<float> want(n), got(n);
       ref::LinearF16(n, k, w.data(), b.data(), x.data(), want.data());
-      fast::LinearF16Rows(0, n, k, w.data(), b.data(), x.data(), got.data());
+      kernels.linear_f16(0, n, k, w.data(), b.data(), x.data(), got.data());
       ExpectClose(got, want, 1e-5f);
     }
   }
@@ -422,6 +498,8 @@ TEST(Quantize, MaxOfFindsTheMaximumAnywhere) {
     EXPECT_EQ(MaxOf(n, std::vector<float>(n, -1.f).data()), 0.f);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(AllLevels, LevelTest, AllCpuLevels(), CpuLevelParamName);
 
 }  // namespace
 }  // namespace hydra

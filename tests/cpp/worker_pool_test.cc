@@ -6,7 +6,8 @@
 #include <cstring>
 #include <vector>
 
-#include "kernels/fast/cpu_features.h"
+#include "kernels/conv2d_f16.h"
+#include "kernels/packing/weight_packing.h"
 #include "net/parallel_ops.h"
 #include "util/worker_pool.h"
 
@@ -73,25 +74,33 @@ TEST(ParallelKernels, AnyWorkerCountGivesBitwiseIdenticalResults) {
     std::vector<float> f16_want(size_t(s.out_channels) * s.out_columns());
     ref::RoundToHalf(in.size(), in.data(), in_half.data());
     ref::Conv2dF16(s, in_half.data(), w_half.data(), e, f16_want.data());
+    const KernelTable& k = KernelsFor(DetectedCpuLevel());
+    std::vector<float> blocked(w.size());
+    std::vector<uint16_t> half_blocked(w.size());
+    PackConvBlocked(s, w.data(), blocked.data());
+    PackConvBlocked(s, w_half.data(), half_blocked.data());
     std::vector<std::vector<float>> outs, pool_outs, lin_outs;
     for (int workers : {1, 2, 3}) {
       WorkerPool pool(workers);
       std::vector<float> out(size_t(s.out_channels) * s.out_columns());
-      ParallelConv(&pool, s, in.data(), w.data(), e, out.data());
+      ParallelConv(&pool, k, s, in.data(), blocked.data(), e, out.data());
       outs.push_back(out);
-      // f16 compute: the NEON kernel where the CPU has FP16, else the reference.
-      std::fill(in_half.begin(), in_half.end(), 0);
-      std::vector<float> f16_out(out.size(), NAN);
-      ParallelConvF16(&pool, s, in.data(), w_half.data(), e, in_half.data(), f16_out.data());
-      EXPECT_EQ(0, std::memcmp(f16_out.data(), f16_want.data(), sizeof(float) * out.size()))
-          << workers << " workers, " << fast::Cpu().name;
+      // f16 compute: the FP16 kernel, where the CPU has one.
+      if (k.conv_f16 != nullptr) {
+        std::fill(in_half.begin(), in_half.end(), 0);
+        std::vector<float> f16_out(out.size(), NAN);
+        ParallelConvF16(&pool, k, s, in.data(), half_blocked.data(), e, in_half.data(),
+                        f16_out.data());
+        EXPECT_EQ(0, std::memcmp(f16_out.data(), f16_want.data(), sizeof(float) * out.size()))
+            << workers << " workers, " << CpuLevelName(k.level);
+      }
       std::vector<float> pooled(size_t(s.batch) * ((s.in_height - 1) / 2 + 1) *
                                 ((s.in_width - 1) / 2 + 1) * s.in_channels);
       ParallelMaxPool3x3s2(&pool, s.batch, s.in_height, s.in_width, s.in_channels, in.data(),
                            pooled.data());
       pool_outs.push_back(pooled);
       std::vector<float> y(11);  // 11 x 53 of w, x from `in`, bias from `bias`
-      ParallelLinear(&pool, 11, 53, w.data(), bias.data(), in.data(), y.data());
+      ParallelLinear(&pool, k, 11, 53, w.data(), bias.data(), in.data(), y.data());
       lin_outs.push_back(y);
     }
     for (int i : {1, 2}) {

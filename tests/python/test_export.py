@@ -41,10 +41,10 @@ def test_blob_roundtrip_keeps_config_tensors_and_alignment(tmp_path):
         np.testing.assert_array_equal(tensors[n], a)
     with pytest.raises(ValueError, match="duplicate"):
         write_blob(path, {}, [Tensor("a", arrays["a"]), Tensor("a", arrays["a"])])
-    assert read_blob_tensors(path)[2] is None and path.read_bytes()[8] == 1
+    assert read_blob_tensors(path)[2] is None and path.read_bytes()[8] == 3  # canonical layouts
     write_blob(path, {"k": 2}, [Tensor(n, a) for n, a in arrays.items()], metadata={"m": [1.5]})
     config, tensors, metadata = read_blob_tensors(path)
-    assert config == {"k": 2} and metadata == {"m": [1.5]} and path.read_bytes()[8] == 2
+    assert config == {"k": 2} and metadata == {"m": [1.5]} and path.read_bytes()[8] == 3
     np.testing.assert_array_equal(tensors[0].array, arrays["a"])
 
 
@@ -122,7 +122,7 @@ def test_quantized_blob_stays_within_the_documented_bounds(tmp_path, preset, dty
     policy = random_policy(ModelConfig.preset(preset), seed=11)
     export_policy(policy, blob, ref, ticks=24, seed=12, dtype=dtype)
     _, tensors = read_blob(blob)
-    assert tensors["lstm.0.weight"].dtype == np.float16  # int8 too: int8 convs, f16 LSTM
+    assert tensors["lstm.0.weight_hh"].dtype == np.float16  # int8 too: int8 convs, f16 LSTM
     if preset == "authors_84":
         conv = tensors["encoder0.trunk.layer2.0.conv1.weight"].dtype
         assert conv == {"f16": np.float32, "int8": np.int8}[dtype]

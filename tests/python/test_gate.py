@@ -62,7 +62,7 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
     assert "smallest reference margin" in r.stdout and "30/30 ticks" in r.stdout
     r = hydra_rt("inspect", blob)
     assert r.returncode == 0, r.stderr
-    assert "lstm.0.weight" in r.stdout and "kept on 30/30 ticks" in r.stdout
+    assert "lstm.0.weight_ih" in r.stdout and "kept on 30/30 ticks" in r.stdout
 
 
 def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys):

@@ -1,6 +1,7 @@
 """Precision per tensor group (exporter/quantize.py): the groups, the presets,
 the spec, its errors, and a mixed blob through the C++ runtime."""
 import os
+import re
 
 import numpy as np
 import pytest
@@ -26,13 +27,14 @@ def test_every_weight_has_its_group_and_the_rest_stays_f32():
     assert groups["encoder0.trunk.conv1.weight"] == "stem"
     assert groups["encoder0.trunk.layer3.0.downsample.weight"] == "layer3"
     assert groups["encoder0.trunk.layer4.1.conv2.weight"] == "layer4"
-    assert groups["lstm.1.weight"] == "lstm" and groups["post_lstm.weight"] == "post_lstm"
+    assert groups["lstm.1.weight_ih"] == "lstm" and groups["lstm.1.weight_hh"] == "lstm"
+    assert groups["post_lstm.weight"] == "post_lstm"
     assert groups["mode.2.weight"] == "mode" and groups["sparse.3.weight"] == "sparse"
-    for name in ("encoder0.keypoints.weight", "lstm.0.bias", "waypoint.std",
+    for name in ("encoder0.keypoints.weight", "lstm.0.bias_ih", "waypoint.std",
                  "encoder0.trunk.conv1.bias"):
         assert groups[name] is None
     assert all(g is not None for n, g in groups.items()
-               if n.endswith(".weight") and ".keypoints." not in n)
+               if re.search(r"\.weight(_ih|_hh)?$", n) and ".keypoints." not in n)
 
 
 def test_presets_and_spec_overrides():
@@ -90,7 +92,7 @@ def test_mixed_blob_loads_and_matches_within_its_loosest_bound(tmp_path):
     _, tensors = read_blob(blob)
     dtypes = {tensors[n].dtype for n in ("encoder0.trunk.conv1.weight",
                                          "encoder0.trunk.layer1.0.conv1.weight",
-                                         "lstm.0.weight")}
+                                         "lstm.0.weight_ih")}
     assert dtypes == {np.dtype(np.int8), np.dtype(np.float32), np.dtype(np.float16)}
     r = hydra_rt("check", blob, ref, "--atol", 5e-2)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -99,17 +101,17 @@ def test_mixed_blob_loads_and_matches_within_its_loosest_bound(tmp_path):
 
 @needs_hydra_rt
 def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
-    """conv=f16: half weights blocked like f32, f16 compute (on x86 the
-    runtime's reference kernel, bitwise the aarch64 NEON one). Measured on this
+    """conv=f16: canonical half weights, f16 compute (on x86 the runtime's
+    reference kernel, bitwise the aarch64 NEON one, which packs them at load). Measured on this
     fixture: action 3.1e-4, GMM means 3.2e-4; held here to 1e-3. check's default
     for f16 convs is the looser 2e-2 (authors_real's waypoint error is 1.8e-2)."""
     blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
     cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
     export_policy(random_policy(cfg, seed=5), blob, ref, ticks=4, seed=6, precision="conv=f16")
     _, tensors = read_blob(blob)
-    w = tensors["encoder1.trunk.layer2.0.conv1.weight"]  # [64 -> 128, 3x3]: [128/16, 3, 3, 64*16]
-    assert w.dtype == np.float16 and w.shape == (8, 3, 3, 1024)
-    assert tensors["lstm.0.weight"].dtype == np.float32
+    w = tensors["encoder1.trunk.layer2.0.conv1.weight"]  # [64 -> 128, 3x3], OIHW
+    assert w.dtype == np.float16 and w.shape == (128, 64, 3, 3)
+    assert tensors["lstm.0.weight_ih"].dtype == np.float32
     r = hydra_rt("check", blob, ref)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "tolerance 2.0e-02 (the documented bound of the blob's loosest precision, " \

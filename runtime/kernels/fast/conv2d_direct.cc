@@ -1,20 +1,19 @@
 // Direct fp32 convolution on NHWC activations and 16-channel-blocked weights
-// (kernels.h). A tile of R output pixels x NV vectors of output channels is
-// accumulated in registers: per input value, NV weight vectors are loaded
-// once and each pixel's value is broadcast against them. Windows, border rows
-// and pixel chunks are conv_window.h's (shared with the f16 conv): one loop
-// per kernel row of k * Cin contiguous floats against contiguous weights
-// (the stem and other shallow convs); deep 3x3 and 1x1 convs go tap by tap
-// in L1-sized depth slices (TapBody). Tiles (pixels x vectors): AVX-512 8 x 2
-// zmm, AVX2 6 x 2 ymm (rows: 3 x 4, the weights as FMA memory operands, 4-6%
-// faster on the stem), aarch64 5 x 4 q, x86 baseline 2 x 4 xmm.
+// (kernels/conv_shape.h, packed at load). A tile of R output pixels x NV vectors of output channels
+// is accumulated in registers: per input value, NV weight vectors are loaded once and each pixel's
+// value is broadcast against them. Windows, border rows and pixel chunks are conv_window.h's
+// (shared with the f16 conv): one loop per kernel row of k * Cin contiguous floats against
+// contiguous weights (the stem and other shallow convs); deep 3x3 and 1x1 convs go tap by tap in
+// L1-sized depth slices (TapBody). Tiles (pixels x vectors): AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm
+// (rows: 3 x 4, the weights as FMA memory operands, 4-6% faster on the stem), aarch64 5 x 4 q, x86
+// baseline 2 x 4 xmm.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 
+#include "kernels/conv2d.h"
 #include "kernels/fast/conv_window.h"
 #include "kernels/fast/simd.h"
-#include "kernels/kernels.h"
 
 namespace hydra::fast {
 namespace {
@@ -253,13 +252,10 @@ __attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const fl
   }
 }
 
-using ConvFn = void (*)(const ConvShape&, const float*, const float*, const ConvEpilogue&, int, int,
-                        int, int, float*);
-
 // One ISA's two loops, each its own function (inlined into one, GCC
 // spilled the tiles' accumulators), with tiles R x NV (taps), RR x RNV (rows).
 struct ConvLoops {
-  ConvFn taps, rows;
+  ConvRangeFn taps, rows;
 };
 
 #define HYDRA_CONV_LOOPS(name, attr, V, R, NV, RR, RNV)                                            \
@@ -284,27 +280,36 @@ HYDRA_CONV_LOOPS(kBaseline, , V4, 2, 4, 2, 4)
 #endif
 #undef HYDRA_CONV_LOOPS
 
-const ConvLoops& SelectConv() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return kAvx512;
-  if (Cpu().avx2_fma) return kAvx2;
-#endif
-  return kBaseline;
-}
-
 }  // namespace
 
-void Conv2dRange(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
-                 int p0, int p1, int block0, int block1, float* out) {
-  static const ConvLoops& loops = SelectConv();
-  const ConvFn impl =
-      s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps ? loops.taps : loops.rows;
+void Conv2dRange(const KernelTable& k, const ConvShape& s, const float* in, const float* weight,
+                 const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out) {
+  const ConvRangeFn impl = s.in_channels >= kTapMinChannels && s.kernel * s.kernel <= kMaxTaps
+                               ? k.conv_taps
+                               : k.conv_rows;
   impl(s, in, weight, e, p0, p1, block0, block1, out);
 }
 
-void Conv2d(const ConvShape& s, const float* in, const float* weight, const ConvEpilogue& e,
-            float* out) {
-  Conv2dRange(s, in, weight, e, 0, s.out_columns(), 0, s.out_channels / kConvBlock, out);
+void Conv2d(const KernelTable& k, const ConvShape& s, const float* in, const float* weight,
+            const ConvEpilogue& e, float* out) {
+  Conv2dRange(k, s, in, weight, e, 0, s.out_columns(), 0, s.out_channels / kConvBlock, out);
 }
 
 }  // namespace hydra::fast
+
+namespace hydra {
+
+void InitConvDirect(CpuLevel level, KernelTable* t) {
+  const fast::ConvLoops* loops = &fast::kBaseline;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (HasAvx512(level))
+    loops = &fast::kAvx512;
+  else if (HasAvx2(level))
+    loops = &fast::kAvx2;
+#endif
+  t->conv_taps = loops->taps;
+  t->conv_rows = loops->rows;
+  t->conv_isa = fast::IsaVariantName(level);
+}
+
+}  // namespace hydra

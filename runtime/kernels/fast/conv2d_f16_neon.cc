@@ -1,5 +1,5 @@
 // f16 compute conv on aarch64 with FP16 arithmetic (ARMv8.2 FMLA on half
-// vectors), bitwise ref::Conv2dF16 (kernels.h). A tile of 8 output pixels x
+// vectors), bitwise ref::Conv2dF16 (kernels/conv2d_f16.h). A tile of 8 output pixels x
 // one 16-channel block (two 8-half vectors per pixel) accumulates one chunk
 // of kF16ConvChunk input values in 16 half registers: per 8 input values one
 // vector load per pixel, then per value two weight vectors against each
@@ -7,7 +7,10 @@
 // is then widened and added into the tile's f32 sums. Windows, border rows
 // and pixel chunks are conv_window.h's, as in the fp32 direct conv. The
 // functions carry the FP16 target themselves, so the build runs on ARMv8.0;
-// they are called only when Cpu().fp16.
+// the kernel table holds them only at the fp16 level.
+#include "kernels/conv2d_f16.h"
+#include "kernels/kernel_table.h"
+
 #if defined(__aarch64__)
 #include <arm_neon.h>
 
@@ -15,7 +18,6 @@
 #include <cstring>
 
 #include "kernels/fast/conv_window.h"
-#include "kernels/kernels.h"
 
 #define HYDRA_FP16 __attribute__((target("arch=armv8.2-a+fp16"), always_inline)) inline
 
@@ -137,3 +139,18 @@ __attribute__((target("arch=armv8.2-a+fp16"))) void Conv2dF16Range(
 
 }  // namespace hydra::fast
 #endif  // __aarch64__
+
+namespace hydra {
+
+void InitConvF16(CpuLevel level, KernelTable* t) {
+#if defined(__aarch64__)
+  t->conv_f16 = HasFp16(level) ? fast::Conv2dF16Range : nullptr;
+  t->conv_f16_isa = HasFp16(level) ? "fp16 neon" : "reference";
+#else
+  (void)level;
+  t->conv_f16 = nullptr;
+  t->conv_f16_isa = "reference";
+#endif
+}
+
+}  // namespace hydra

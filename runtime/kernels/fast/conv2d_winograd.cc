@@ -7,9 +7,10 @@
 #include <algorithm>
 #include <cstddef>
 
+#include "kernels/conv2d.h"
 #include "kernels/fast/conv_window.h"
 #include "kernels/fast/simd.h"
-#include "kernels/kernels.h"
+#include "kernels/packing/weight_packing.h"
 
 namespace hydra::fast {
 namespace {
@@ -96,11 +97,6 @@ __attribute__((always_inline)) inline void OutputTransformBody(const ConvShape& 
   }
 }
 
-struct Transforms {
-  void (*input)(const ConvShape&, const float*, int, int, float*);
-  void (*output)(const ConvShape&, const float*, const ConvEpilogue&, int, int, int, int, float*);
-};
-
 #define HYDRA_WINOGRAD_TRANSFORMS(name, attr, V)                                            \
   attr void name##Input(const ConvShape& s, const float* in, int t0, int t1, float* v) {    \
     InputTransformBody<V>(s, in, t0, t1, v);                                                \
@@ -108,23 +104,14 @@ struct Transforms {
   attr void name##Output(const ConvShape& s, const float* m, const ConvEpilogue& e, int t0, \
                          int t1, int k0, int k1, float* out) {                              \
     OutputTransformBody<V>(s, m, e, t0, t1, k0, k1, out);                                   \
-  }                                                                                         \
-  constexpr Transforms name{name##Input, name##Output};
+  }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-HYDRA_WINOGRAD_TRANSFORMS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16)
-HYDRA_WINOGRAD_TRANSFORMS(kAvx2, __attribute__((target("avx2,fma"))), V8)
+HYDRA_WINOGRAD_TRANSFORMS(Avx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16)
+HYDRA_WINOGRAD_TRANSFORMS(Avx2, __attribute__((target("avx2,fma"))), V8)
 #endif
-HYDRA_WINOGRAD_TRANSFORMS(kBaseline, , V4)
+HYDRA_WINOGRAD_TRANSFORMS(Baseline, , V4)
 #undef HYDRA_WINOGRAD_TRANSFORMS
-
-const Transforms& SelectTransforms() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return kAvx512;
-  if (Cpu().avx2_fma) return kAvx2;
-#endif
-  return kBaseline;
-}
 
 }  // namespace
 
@@ -149,7 +136,7 @@ size_t WinogradScratchFloats(const ConvShape& s) {
   return static_cast<size_t>(kPositions) * kWinogradChunkTiles * (s.in_channels + s.out_channels);
 }
 
-void WinogradWeights(const ConvShape& s, const float* weight, float* u) {
+void WinogradWeights(const ConvShape& s, const float* oihw, float* u) {
   // U = G g G^T, G = [1 0 0; 1/2 1/2 1/2; 1/2 -1/2 1/2; 0 0 1], in double.
   static constexpr double kG[4][3] = {{1, 0, 0}, {.5, .5, .5}, {.5, -.5, .5}, {0, 0, 1}};
   const int cin = s.in_channels, cout = s.out_channels;
@@ -158,7 +145,7 @@ void WinogradWeights(const ConvShape& s, const float* weight, float* u) {
     for (int c = 0; c < cin; ++c) {
       double g[3][3];
       for (int ky = 0; ky < 3; ++ky)
-        for (int kx = 0; kx < 3; ++kx) g[ky][kx] = weight[ConvWeightIndex(s, o, c, ky, kx)];
+        for (int kx = 0; kx < 3; ++kx) g[ky][kx] = oihw[OihwIndex(s, o, c, ky, kx)];
       for (int i = 0; i < 4; ++i)
         for (int j = 0; j < 4; ++j) {
           double sum = 0;
@@ -170,22 +157,40 @@ void WinogradWeights(const ConvShape& s, const float* weight, float* u) {
     }
 }
 
-void Conv2dWinogradRange(const ConvShape& s, const float* in, const float* u, const ConvEpilogue& e,
-                         int tile0, int tile1, int block0, int block1, float* scratch, float* out) {
-  static const Transforms& transforms = SelectTransforms();
+void Conv2dWinogradRange(const KernelTable& k, const ConvShape& s, const float* in, const float* u,
+                         const ConvEpilogue& e, int tile0, int tile1, int block0, int block1,
+                         float* scratch, float* out) {
   const int cin = s.in_channels, cout = s.out_channels;
   float* v = scratch;
   float* m = scratch + static_cast<size_t>(kPositions) * kWinogradChunkTiles * cin;
   for (int t0 = tile0; t0 < tile1; t0 += kWinogradChunkTiles) {
     const int t1 = std::min(tile1, t0 + kWinogradChunkTiles), n = t1 - t0;
-    transforms.input(s, in, t0, t1, v);
+    k.winograd_input(s, in, t0, t1, v);
     const ConvShape gemm{cin, 1, n, cout, 1, 1, 0};  // the tiles as a row of n pixels
     for (int xi = 0; xi < kPositions; ++xi)
-      Conv2dRange(gemm, v + static_cast<size_t>(xi) * n * cin,
+      Conv2dRange(k, gemm, v + static_cast<size_t>(xi) * n * cin,
                   u + static_cast<size_t>(xi) * cout * cin, ConvEpilogue{}, 0, n, block0, block1,
                   m + static_cast<size_t>(xi) * n * cout);
-    transforms.output(s, m, e, t0, t1, block0 * kConvBlock, block1 * kConvBlock, out);
+    k.winograd_output(s, m, e, t0, t1, block0 * kConvBlock, block1 * kConvBlock, out);
   }
 }
 
 }  // namespace hydra::fast
+
+namespace hydra {
+
+void InitConvWinograd(CpuLevel level, KernelTable* t) {
+  t->winograd_input = fast::BaselineInput;
+  t->winograd_output = fast::BaselineOutput;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (HasAvx512(level)) {
+    t->winograd_input = fast::Avx512Input;
+    t->winograd_output = fast::Avx512Output;
+  } else if (HasAvx2(level)) {
+    t->winograd_input = fast::Avx2Input;
+    t->winograd_output = fast::Avx2Output;
+  }
+#endif
+}
+
+}  // namespace hydra

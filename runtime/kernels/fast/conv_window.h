@@ -8,7 +8,7 @@
 
 #include <cstddef>
 
-#include "kernels/kernels.h"
+#include "kernels/conv2d.h"
 
 namespace hydra::fast {
 

@@ -29,12 +29,24 @@ float ChainsBaseline(long n) { return Chains<V4>(n); }
 
 }  // namespace
 
-FmaLoop SelectFmaLoop() {
+}  // namespace hydra::fast
+
+namespace hydra {
+
+void InitFmaPeak(CpuLevel level, KernelTable* t) {
+  t->fma_chains = fast::ChainsBaseline;
+  t->fma_lanes = 4;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return {ChainsAvx512, 2.0 * kChains * 16};
-  if (Cpu().avx2_fma) return {ChainsAvx2, 2.0 * kChains * 8};
+  if (HasAvx512(level)) {
+    t->fma_chains = fast::ChainsAvx512;
+    t->fma_lanes = 16;
+  } else if (HasAvx2(level)) {
+    t->fma_chains = fast::ChainsAvx2;
+    t->fma_lanes = 8;
+  }
 #endif
-  return {ChainsBaseline, 2.0 * kChains * 4};
 }
 
-}  // namespace hydra::fast
+double FmaFlopsPerIteration(const KernelTable& t) { return 2.0 * fast::kChains * t.fma_lanes; }
+
+}  // namespace hydra

@@ -1,14 +1,13 @@
 // fp32 multiply-add throughput of one core on the widest vectors the
 // kernels use (`hydra-rt bench --peak`): the roofline the direct conv is
-// held against.
+// held against. The loop itself is the kernel table's fma_chains.
 #pragma once
 
-namespace hydra::fast {
+#include "kernels/kernel_table.h"
 
-struct FmaLoop {
-  float (*run)(long iterations);  // returns a value so the work is kept
-  double flops_per_iteration;
-};
-FmaLoop SelectFmaLoop();
+namespace hydra {
 
-}  // namespace hydra::fast
+// Floating-point operations of one iteration of t.fma_chains.
+double FmaFlopsPerIteration(const KernelTable& t);
+
+}  // namespace hydra

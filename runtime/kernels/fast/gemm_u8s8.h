@@ -1,19 +1,16 @@
-// The variants behind fast::GemmU8S8Panels (kernels.h), one per file, and the
-// float epilogue they share. Each is held to ref::Conv2dInt8 by the tests
-// (HYDRA_CPU picks which one runs).
+// The variants of the kernel table's gemm_u8s8, one per file, the other
+// int8 conv members' variant pickers, and the float epilogue the GEMMs share.
+// Each is held to ref::Conv2dInt8 by the tests at every level the CPU runs.
 #pragma once
 
 #include <cstdint>
 
-#include "kernels/kernels.h"
+#include "kernels/conv2d_int8.h"
+#include "kernels/kernel_table.h"
 
 namespace hydra::fast {
 
 constexpr int kU8Panel = 32;  // columns per packed panel (kernels.h layout)
-
-using GemmU8S8Fn = void (*)(int row0, int row1, int panel0, int panel1, int n, int k,
-                            const int8_t* a, const uint8_t* b_packed, const float* w_scale,
-                            float x_scale, const ConvEpilogue& e, float* c);
 
 void GemmU8S8Portable(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
                       const uint8_t* b_packed, const float* w_scale, float x_scale,
@@ -29,11 +26,14 @@ void GemmU8S8Avx2(int row0, int row1, int panel0, int panel1, int n, int k, cons
                   const ConvEpilogue& e, float* c);
 #endif
 #if defined(__aarch64__)
-// SDOT (dotprod); call only when Cpu().dotprod.
+// SDOT (dotprod); only on CPUs with the dotprod level.
 void GemmU8S8Dot(int row0, int row1, int panel0, int panel1, int n, int k, const int8_t* a,
                  const uint8_t* b_packed, const float* w_scale, float x_scale,
                  const ConvEpilogue& e, float* c);
 #endif
+
+Im2colU8Fn Im2colU8For(CpuLevel level);
+QuantizePixelsFn QuantizePixelsFor(CpuLevel level);
 
 // out[row, col + j] for j < cols from the int32 sums acc[j]: scale, bias,
 // residual, ReLU.

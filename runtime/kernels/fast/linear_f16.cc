@@ -1,10 +1,9 @@
 // f16-weight GEMV: halves the bytes streamed per tick; AVX-512 and AVX2
 // (F16C) widen 16 / 8 halves per instruction (vcvtph2ps), other targets use
 // the portable widening.
-#include "kernels/fast/cpu_features.h"
 #include "kernels/fast/simd.h"
 #include "kernels/half.h"
-#include "kernels/kernels.h"
+#include "kernels/kernel_table.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -67,22 +66,20 @@ __attribute__((target("avx2,fma,f16c"))) void RowsAvx2(int row0, int row1, int k
 }
 #endif
 
-using RowsFn = void (*)(int, int, int, const uint16_t*, const float*, const float*, float*);
-
-RowsFn Select() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) return RowsAvx512;
-  if (Cpu().avx2_fma) return RowsAvx2;
-#endif
-  return RowsPortable;
-}
-
 }  // namespace
+}  // namespace hydra::fast
 
-void LinearF16Rows(int row0, int row1, int k, const uint16_t* w, const float* b, const float* x,
-                   float* y) {
-  static const RowsFn impl = Select();
-  impl(row0, row1, k, w, b, x, y);
+namespace hydra {
+
+void InitLinearF16(CpuLevel level, KernelTable* t) {
+  t->linear_f16 = fast::RowsPortable;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (HasAvx512(level))
+    t->linear_f16 = fast::RowsAvx512;
+  else if (HasAvx2(level))
+    t->linear_f16 = fast::RowsAvx2;
+#endif
+  t->linear_f16_isa = fast::IsaVariantName(level);
 }
 
-}  // namespace hydra::fast
+}  // namespace hydra

@@ -1,7 +1,7 @@
 // GEMV that streams each weight row once: eight rows per pass, 16-wide
 // accumulators, a fixed reduction order (independent of threads or ISA width).
 #include "kernels/fast/simd.h"
-#include "kernels/kernels.h"
+#include "kernels/linear.h"
 
 namespace hydra::fast {
 namespace {
@@ -35,15 +35,20 @@ __attribute__((always_inline)) inline void LinearBody(int row0, int n, int k, co
   for (; i < n; ++i) RowBlock<1>(i, k, w, b, x, y);
 }
 
-}  // namespace
-
-HYDRA_ISA_DISPATCH(void, LinearRows, LinearBody,
+HYDRA_ISA_VARIANTS(void, Rows, LinearBody,
                    (int row0, int row1, int k, const float* w, const float* b, const float* x,
                     float* y),
                    (row0, row1, k, w, b, x, y))
 
-void Linear(int n, int k, const float* w, const float* b, const float* x, float* y) {
-  LinearRows(0, n, k, w, b, x, y);
-}
+}  // namespace
 
 }  // namespace hydra::fast
+
+namespace hydra {
+
+void InitLinear(CpuLevel level, KernelTable* t) {
+  t->linear_f32 = fast::RowsFor(level);
+  t->linear_isa = fast::IsaVariantName(level);
+}
+
+}  // namespace hydra

@@ -1,15 +1,11 @@
-// The variants behind fast::LinearInt8Rows (kernels.h), one per file, and the
-// dequantizing step they share. Each is held to ref::LinearInt8 by the tests
-// (HYDRA_CPU picks which one runs).
+// The variants of the kernel table's linear_int8 (kernels/kernel_table.h),
+// one per file, and the dequantizing step they share. Each is held to
+// ref::LinearInt8 by the tests, at every level the CPU runs.
 #pragma once
 
 #include <cstdint>
 
 namespace hydra::fast {
-
-using LinearInt8Fn = void (*)(int row0, int row1, int k, const int8_t* w, const float* w_scale,
-                              const int32_t* row_sums, const uint8_t* x_u8, int zero_point,
-                              float x_scale, const float* b, float* y);
 
 void LinearInt8RowsPortable(int row0, int row1, int k, const int8_t* w, const float* w_scale,
                             const int32_t* row_sums, const uint8_t* x_u8, int zero_point,
@@ -25,7 +21,7 @@ void LinearInt8RowsAvx2(int row0, int row1, int k, const int8_t* w, const float*
                         const float* b, float* y);
 #endif
 #if defined(__aarch64__)
-// SDOT (dotprod), four rows per pass; call only when Cpu().dotprod.
+// SDOT (dotprod), four rows per pass; only on CPUs with the dotprod level.
 void LinearInt8RowsDot(int row0, int row1, int k, const int8_t* w, const float* w_scale,
                        const int32_t* row_sums, const uint8_t* x_u8, int zero_point, float x_scale,
                        const float* b, float* y);

@@ -4,7 +4,7 @@
 // reference.
 #include <algorithm>
 
-#include "kernels/kernels.h"
+#include "kernels/maxpool2d.h"
 
 namespace hydra::fast {
 

@@ -3,7 +3,7 @@
 // sides are read and written a cache line at a time.
 #include <algorithm>
 
-#include "kernels/kernels.h"
+#include "kernels/conv2d_int8.h"
 
 namespace hydra::fast {
 

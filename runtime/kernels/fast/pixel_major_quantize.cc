@@ -1,9 +1,9 @@
-// fast::QuantizeToPixelMajor: NHWC floats -> uint8 with each pixel's
+// The kernel table's quantize_pixels: NHWC floats -> uint8 with each pixel's
 // channels padded to a multiple of 4 (zeros), rounded like QuantizeU8.
 #include <algorithm>
 
+#include "kernels/fast/gemm_u8s8.h"
 #include "kernels/fast/simd.h"
-#include "kernels/kernels.h"
 
 namespace hydra::fast {
 namespace {
@@ -20,16 +20,13 @@ __attribute__((always_inline)) inline void QuantizeBody(int channels, int c4, co
   }
 }
 
-HYDRA_ISA_DISPATCH(void, Quantize, QuantizeBody,
+HYDRA_ISA_VARIANTS(void, Quantize, QuantizeBody,
                    (int channels, int c4, const float* in, float inv, size_t p0, size_t p1,
                     uint8_t* in_q),
                    (channels, c4, in, inv, p0, p1, in_q))
 
 }  // namespace
 
-void QuantizeToPixelMajor(const ConvShape& s, const float* in, float x_scale, size_t p0, size_t p1,
-                          uint8_t* in_q) {
-  Quantize(s.in_channels, s.int8_channels(), in, 1.f / x_scale, p0, p1, in_q);
-}
+QuantizePixelsFn QuantizePixelsFor(CpuLevel level) { return QuantizeFor(level); }
 
 }  // namespace hydra::fast

@@ -1,12 +1,12 @@
 // Portable float vectors (GCC vector extensions) and their loads, stores and
 // sums: V16 is one zmm on AVX-512, two ymm on AVX2, four q registers on NEON;
-// V8 and V4 match a ymm / a q or xmm register. HYDRA_ISA_DISPATCH compiles a
-// kernel body once per x86 ISA level and calls the best one the CPU supports.
+// V8 and V4 match a ymm / a q or xmm register. HYDRA_ISA_VARIANTS compiles a
+// kernel body once per x86 ISA level for the kernel table.
 #pragma once
 
 #include <cstring>
 
-#include "kernels/fast/cpu_features.h"
+#include "kernels/kernel_table.h"
 
 namespace hydra::fast {
 
@@ -44,23 +44,34 @@ inline float SumVec(V v) {
 
 }  // namespace hydra::fast
 
-// Defines `ret name(params)` calling `body(args)` (an always_inline
-// function) compiled for AVX-512, AVX2+FMA or the baseline, chosen by CPU
-// features on first use (no allocation, no lock after the first call).
+// Compiles `body(args)` (an always_inline function) once per x86 ISA as
+// name##Avx512, name##Avx2 and name##Baseline, and defines
+// `name##For(level)`, the variant a KernelTable of that level holds.
 #if defined(__x86_64__) && defined(__GNUC__)
-#define HYDRA_ISA_DISPATCH(ret, name, body, params, args)                                   \
+#define HYDRA_ISA_VARIANTS(ret, name, body, params, args)                                   \
   __attribute__((target("avx512f,avx512bw,avx512vl,fma"))) static ret name##Avx512 params { \
     return body args;                                                                       \
   }                                                                                         \
   __attribute__((target("avx2,fma"))) static ret name##Avx2 params { return body args; }    \
   static ret name##Baseline params { return body args; }                                    \
-  ret name params {                                                                         \
-    static ret(*const impl) params = ::hydra::fast::Cpu().avx512     ? name##Avx512         \
-                                     : ::hydra::fast::Cpu().avx2_fma ? name##Avx2           \
-                                                                     : name##Baseline;      \
-    return impl args;                                                                       \
+  static auto name##For(::hydra::CpuLevel level) {                                          \
+    return ::hydra::HasAvx512(level) ? name##Avx512                                         \
+           : ::hydra::HasAvx2(level) ? name##Avx2                                           \
+                                     : name##Baseline;                                      \
   }
 #else
-#define HYDRA_ISA_DISPATCH(ret, name, body, params, args) \
-  ret name params { return body args; }
+#define HYDRA_ISA_VARIANTS(ret, name, body, params, args) \
+  static ret name##Baseline params { return body args; }  \
+  static auto name##For(::hydra::CpuLevel) { return name##Baseline; }
 #endif
+namespace hydra::fast {
+// The name of the variant name##For(level) picks.
+inline const char* IsaVariantName(CpuLevel level) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  return HasAvx512(level) ? "avx512" : HasAvx2(level) ? "avx2" : "portable";
+#else
+  (void)level;
+  return "portable";
+#endif
+}
+}  // namespace hydra::fast

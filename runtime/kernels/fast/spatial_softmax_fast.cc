@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "kernels/fast/simd.h"
-#include "kernels/kernels.h"
 #include "kernels/linspace.h"
+#include "kernels/spatial_softmax.h"
 
 namespace hydra::fast {
 namespace {
@@ -31,18 +31,18 @@ __attribute__((always_inline)) inline void LogitsBody(int channels, int pixels, 
           temperature;
 }
 
-HYDRA_ISA_DISPATCH(void, Logits, LogitsBody,
+HYDRA_ISA_VARIANTS(void, Logits, LogitsBody,
                    (int channels, int pixels, int keypoints, float temperature, const float* in,
                     const float* weight, const float* bias, float* logits),
                    (channels, pixels, keypoints, temperature, in, weight, bias, logits))
 
 }  // namespace
 
-void SpatialSoftmax(int channels, int height, int width, int keypoints, float temperature,
-                    const float* in, const float* weight, const float* bias, float* logits,
-                    float* out) {
+void SpatialSoftmax(const KernelTable& t, int channels, int height, int width, int keypoints,
+                    float temperature, const float* in, const float* weight, const float* bias,
+                    float* logits, float* out) {
   const int hw = height * width;
-  Logits(channels, hw, keypoints, temperature, in, weight, bias, logits);
+  t.softmax_logits(channels, hw, keypoints, temperature, in, weight, bias, logits);
   for (int k = 0; k < keypoints; ++k) {
     const float* l = logits + static_cast<size_t>(k) * hw;
     float max_logit = -INFINITY;
@@ -60,3 +60,11 @@ void SpatialSoftmax(int channels, int height, int width, int keypoints, float te
 }
 
 }  // namespace hydra::fast
+
+namespace hydra {
+
+void InitSpatialSoftmax(CpuLevel level, KernelTable* t) {
+  t->softmax_logits = fast::LogitsFor(level);
+}
+
+}  // namespace hydra

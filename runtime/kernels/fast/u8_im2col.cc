@@ -1,11 +1,10 @@
-// fast::Im2colU8Columns: pixel-major uint8 input -> VNNI-ordered panels.
+// The kernel table's im2col_u8: pixel-major uint8 input -> VNNI-ordered panels.
 // With AVX-512, 16 columns at a time: each column's 4-byte channel groups are
 // one row of a 16x16 dword matrix, transposed in registers into 16 panel
 // rows. Plain loops elsewhere and for unaligned head / tail columns.
 #include <algorithm>
 #include <cstring>
 
-#include "kernels/fast/cpu_features.h"
 #include "kernels/fast/gemm_u8s8.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -143,25 +142,34 @@ __attribute__((target("avx512f"))) void Block16RowsAvx512(const ConvShape& s, co
 }
 #endif
 
+void Im2colPortable(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed) {
+  ColumnsPortable(s, Geometry(s), in_q, j0, j1, packed);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// Whole 16-column blocks in registers, the unaligned head and tail plainly.
+void Im2colAvx512(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed) {
+  const Geometry g(s);
+  const int a0 = std::min(j1, (j0 + 15) / 16 * 16), a1 = std::max(a0, j1 / 16 * 16);
+  ColumnsPortable(s, g, in_q, j0, a0, packed);
+  for (int j = a0; j < a1; j += 16) {
+    if (g.k * g.c4 <= 16)
+      Block16RowsAvx512(s, g, in_q, j, packed);
+    else
+      Block16Avx512(s, g, in_q, j, packed);
+  }
+  ColumnsPortable(s, g, in_q, a1, j1, packed);
+}
+#endif
+
 }  // namespace
 
-void Im2colU8Columns(const ConvShape& s, const uint8_t* in_q, int j0, int j1, uint8_t* packed) {
-  const Geometry g(s);
+Im2colU8Fn Im2colU8For(CpuLevel level) {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (Cpu().avx512) {
-    const int a0 = std::min(j1, (j0 + 15) / 16 * 16), a1 = std::max(a0, j1 / 16 * 16);
-    ColumnsPortable(s, g, in_q, j0, a0, packed);
-    for (int j = a0; j < a1; j += 16) {
-      if (g.k * g.c4 <= 16)
-        Block16RowsAvx512(s, g, in_q, j, packed);
-      else
-        Block16Avx512(s, g, in_q, j, packed);
-    }
-    ColumnsPortable(s, g, in_q, a1, j1, packed);
-    return;
-  }
+  if (HasAvx512(level)) return Im2colAvx512;
 #endif
-  ColumnsPortable(s, g, in_q, j0, j1, packed);
+  (void)level;
+  return Im2colPortable;
 }
 
 }  // namespace hydra::fast

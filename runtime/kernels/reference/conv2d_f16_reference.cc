@@ -1,8 +1,9 @@
 // The f16 compute conv's arithmetic (kernels.h), emulated exactly with
 // portable scalar code: half rounding of every fused step (FmaHalf), padding
 // taps as zero values, chunks of kF16ConvChunk values per kernel row.
+#include "kernels/conv2d_f16.h"
 #include "kernels/half.h"
-#include "kernels/kernels.h"
+#include "kernels/packing/weight_packing.h"
 
 namespace hydra::ref {
 
@@ -31,7 +32,7 @@ void Conv2dF16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                       : nullptr;  // padding: zeros
               for (int ci = 0; ci < cin; ++ci) {
                 const uint16_t v = pixel ? pixel[ci] : uint16_t{0};
-                chunk = FmaHalf(weight[ConvWeightIndex(s, co, ci, ky, kx)], v, chunk);
+                chunk = FmaHalf(weight[OihwIndex(s, co, ci, ky, kx)], v, chunk);
                 if (++n == kF16ConvChunk) {
                   acc += HalfToFloat(chunk);
                   chunk = 0;

@@ -1,6 +1,7 @@
 #include <vector>
 
-#include "kernels/kernels.h"
+#include "kernels/conv2d_int8.h"
+#include "kernels/packing/weight_packing.h"
 #include "kernels/quantize.h"
 
 namespace hydra::ref {
@@ -12,7 +13,6 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
   const float x_scale = U8Scale(in_n, in);
   QuantizeU8(in_n, in, x_scale, q.data());
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel;
-  const int c4 = s.int8_channels();  // the weights' channel stride
   for (int b = 0; b < s.batch; ++b) {
     for (int y = 0; y < oh; ++y) {
       for (int x = 0; x < ow; ++x) {
@@ -29,7 +29,7 @@ void Conv2dInt8(const ConvShape& s, const float* in, const int8_t* weight, const
                   q.data() +
                   ((static_cast<size_t>(b) * s.in_height + iy) * s.in_width + ix) * s.in_channels;
               for (int ci = 0; ci < s.in_channels; ++ci)
-                acc += int32_t{weight[((co * k + ky) * k + kx) * c4 + ci]} * int32_t{pixel[ci]};
+                acc += int32_t{weight[OihwIndex(s, co, ci, ky, kx)]} * int32_t{pixel[ci]};
             }
           }
           float v = static_cast<float>(acc) * (w_scale[co] * x_scale) + (e.bias ? e.bias[co] : 0.f);

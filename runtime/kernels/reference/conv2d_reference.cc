@@ -1,4 +1,5 @@
-#include "kernels/kernels.h"
+#include "kernels/conv2d.h"
+#include "kernels/packing/weight_packing.h"
 
 namespace hydra::ref {
 
@@ -21,7 +22,7 @@ void Conv2d(const ConvShape& s, const float* in, const float* weight, const Conv
                   in +
                   ((static_cast<size_t>(b) * s.in_height + iy) * s.in_width + ix) * s.in_channels;
               for (int ci = 0; ci < s.in_channels; ++ci)
-                acc += weight[ConvWeightIndex(s, co, ci, ky, kx)] * pixel[ci];
+                acc += weight[OihwIndex(s, co, ci, ky, kx)] * pixel[ci];
             }
           }
           if (e.bias) acc += e.bias[co];

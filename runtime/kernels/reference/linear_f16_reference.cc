@@ -1,5 +1,5 @@
 #include "kernels/half.h"
-#include "kernels/kernels.h"
+#include "kernels/linear.h"
 
 namespace hydra::ref {
 

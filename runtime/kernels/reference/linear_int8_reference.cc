@@ -1,6 +1,6 @@
 #include <vector>
 
-#include "kernels/kernels.h"
+#include "kernels/linear.h"
 #include "kernels/quantize.h"
 
 namespace hydra::ref {

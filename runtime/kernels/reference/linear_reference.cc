@@ -1,4 +1,4 @@
-#include "kernels/kernels.h"
+#include "kernels/linear.h"
 
 namespace hydra::ref {
 

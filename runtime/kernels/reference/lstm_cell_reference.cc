@@ -1,6 +1,6 @@
 #include <cmath>
 
-#include "kernels/kernels.h"
+#include "kernels/elementwise.h"
 
 namespace hydra::ref {
 namespace {

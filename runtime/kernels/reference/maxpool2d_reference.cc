@@ -1,6 +1,6 @@
 #include <limits>
 
-#include "kernels/kernels.h"
+#include "kernels/maxpool2d.h"
 
 namespace hydra::ref {
 

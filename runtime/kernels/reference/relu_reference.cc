@@ -1,4 +1,4 @@
-#include "kernels/kernels.h"
+#include "kernels/elementwise.h"
 
 namespace hydra::ref {
 

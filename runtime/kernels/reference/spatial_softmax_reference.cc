@@ -1,7 +1,7 @@
 #include <cmath>
 
-#include "kernels/kernels.h"
 #include "kernels/linspace.h"
+#include "kernels/spatial_softmax.h"
 
 namespace hydra::ref {
 

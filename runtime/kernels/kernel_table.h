@@ -1,0 +1,113 @@
+// The fast kernels' variants for one CPU level, one function pointer per
+// kernel family member, resolved once at load: the policy picks the level
+// from the CPU's features capped by HYDRA_CPU (an unknown value is an
+// error), and every fast kernel takes the table it runs from. Each family's
+// variants (one per instruction set) are compiled side by side and listed by
+// its Init function (kernels/fast/*.cc); tests run every level the CPU has.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hydra/status.h"
+#include "kernels/conv_shape.h"
+
+namespace hydra {
+
+// x86-64: baseline < avx2 (AVX2 + FMA + F16C) < avx512 (F/BW/VL) < avx512vnni.
+// aarch64: baseline < dotprod (SDOT/UDOT) < fp16 (FP16 arithmetic).
+enum class CpuLevel { kBaseline, kAvx2, kAvx512, kAvx512Vnni, kDotprod, kFp16 };
+
+const char* CpuLevelName(CpuLevel level);
+// The levels of this architecture, lowest first.
+const std::vector<CpuLevel>& ArchLevels();
+// The best level this CPU runs (detected once).
+CpuLevel DetectedCpuLevel();
+// The CPU runs every instruction `level` uses.
+bool CpuRuns(CpuLevel level);
+// `cap` (the HYDRA_CPU value; null or empty: no cap) applied to the detected
+// level. An unknown value is an error naming it and the accepted ones.
+Status ResolveCpuLevel(const char* cap, CpuLevel* level);
+
+// What a level offers (false on the other architecture's levels).
+bool HasAvx2(CpuLevel level);
+bool HasAvx512(CpuLevel level);
+bool HasAvx512Vnni(CpuLevel level);
+bool HasDotprod(CpuLevel level);
+bool HasFp16(CpuLevel level);
+
+using ConvRangeFn = void (*)(const ConvShape& s, const float* in, const float* weight,
+                             const ConvEpilogue& e, int p0, int p1, int block0, int block1,
+                             float* out);
+using ConvF16RangeFn = void (*)(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                                const ConvEpilogue& e, int p0, int p1, int block0, int block1,
+                                float* out);
+using WinogradInputFn = void (*)(const ConvShape& s, const float* in, int tile0, int tile1,
+                                 float* v);
+using WinogradOutputFn = void (*)(const ConvShape& s, const float* m, const ConvEpilogue& e,
+                                  int tile0, int tile1, int k0, int k1, float* out);
+using GemmU8S8Fn = void (*)(int row0, int row1, int panel0, int panel1, int n, int k,
+                            const int8_t* a, const uint8_t* b_packed, const float* w_scale,
+                            float x_scale, const ConvEpilogue& e, float* c);
+using Im2colU8Fn = void (*)(const ConvShape& s, const uint8_t* in_q, int j0, int j1,
+                            uint8_t* packed);
+using QuantizePixelsFn = void (*)(int channels, int c4, const float* in, float inv, size_t p0,
+                                  size_t p1, uint8_t* in_q);
+using LinearRowsFn = void (*)(int row0, int row1, int k, const float* w, const float* b,
+                              const float* x, float* y);
+using LinearF16RowsFn = void (*)(int row0, int row1, int k, const uint16_t* w, const float* b,
+                                 const float* x, float* y);
+using LinearInt8RowsFn = void (*)(int row0, int row1, int k, const int8_t* w, const float* w_scale,
+                                  const int32_t* row_sums, const uint8_t* x_u8, int zero_point,
+                                  float x_scale, const float* b, float* y);
+using SoftmaxLogitsFn = void (*)(int channels, int pixels, int keypoints, float temperature,
+                                 const float* in, const float* weight, const float* bias,
+                                 float* logits);
+using FmaChainsFn = float (*)(long iterations);
+
+struct KernelTable {
+  CpuLevel level = CpuLevel::kBaseline;
+  // f32 direct conv: tap by tap over L1 weight slices (deep convs) or row
+  // by row (the stem); same arithmetic per output.
+  ConvRangeFn conv_taps = nullptr, conv_rows = nullptr;
+  WinogradInputFn winograd_input = nullptr;
+  WinogradOutputFn winograd_output = nullptr;
+  // f16 compute conv; nullptr where the CPU has no FP16 arithmetic (the
+  // reference kernel runs instead).
+  ConvF16RangeFn conv_f16 = nullptr;
+  GemmU8S8Fn gemm_u8s8 = nullptr;
+  Im2colU8Fn im2col_u8 = nullptr;
+  QuantizePixelsFn quantize_pixels = nullptr;
+  LinearRowsFn linear_f32 = nullptr;
+  LinearF16RowsFn linear_f16 = nullptr;
+  LinearInt8RowsFn linear_int8 = nullptr;
+  SoftmaxLogitsFn softmax_logits = nullptr;
+  FmaChainsFn fma_chains = nullptr;  // the FMA peak loop (bench --peak)
+  int fma_lanes = 4;                 // floats per FMA of fma_chains
+  // Each member's variant, e.g. "avx512" or "portable", for inspect.
+  const char* conv_isa = "";
+  const char* gemm_u8s8_isa = "";
+  const char* linear_isa = "";
+  const char* linear_int8_isa = "";
+  const char* linear_f16_isa = "";
+  const char* conv_f16_isa = "";
+};
+
+// The table of `level` (built once per level; `level` must be one the CPU runs).
+const KernelTable& KernelsFor(CpuLevel level);
+
+// Each family fills its members for `level` (kernels/fast/*.cc).
+void InitConvDirect(CpuLevel level, KernelTable* t);
+void InitConvWinograd(CpuLevel level, KernelTable* t);
+void InitConvF16(CpuLevel level, KernelTable* t);
+void InitConvInt8(CpuLevel level, KernelTable* t);
+void InitLinear(CpuLevel level, KernelTable* t);
+void InitLinearF16(CpuLevel level, KernelTable* t);
+void InitLinearInt8(CpuLevel level, KernelTable* t);
+void InitSpatialSoftmax(CpuLevel level, KernelTable* t);
+void InitFmaPeak(CpuLevel level, KernelTable* t);
+
+}  // namespace hydra

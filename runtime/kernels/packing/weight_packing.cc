@@ -1,0 +1,80 @@
+#include "kernels/packing/weight_packing.h"
+
+#include <cstring>
+
+namespace hydra {
+
+template <class T>
+void PackConvBlocked(const ConvShape& s, const T* oihw, T* blocked) {
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int i = 0; i < s.in_channels; ++i)
+      for (int ky = 0; ky < s.kernel; ++ky)
+        for (int kx = 0; kx < s.kernel; ++kx)
+          blocked[ConvWeightIndex(s, o, i, ky, kx)] = oihw[OihwIndex(s, o, i, ky, kx)];
+}
+
+template <class T>
+void UnpackConvBlocked(const ConvShape& s, const T* blocked, T* oihw) {
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int i = 0; i < s.in_channels; ++i)
+      for (int ky = 0; ky < s.kernel; ++ky)
+        for (int kx = 0; kx < s.kernel; ++kx)
+          oihw[OihwIndex(s, o, i, ky, kx)] = blocked[ConvWeightIndex(s, o, i, ky, kx)];
+}
+
+template void PackConvBlocked(const ConvShape&, const float*, float*);
+template void PackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
+template void UnpackConvBlocked(const ConvShape&, const float*, float*);
+template void UnpackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
+
+namespace {
+
+size_t Int8Index(const ConvShape& s, int o, int i, int ky, int kx) {
+  return ((static_cast<size_t>(o) * s.kernel + ky) * s.kernel + kx) * s.int8_channels() + i;
+}
+
+}  // namespace
+
+size_t PackedConvInt8Bytes(const ConvShape& s) {
+  return static_cast<size_t>(s.out_channels) * s.int8_patch();
+}
+
+void PackConvInt8(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
+  std::memset(packed, 0, PackedConvInt8Bytes(s));
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int i = 0; i < s.in_channels; ++i)
+      for (int ky = 0; ky < s.kernel; ++ky)
+        for (int kx = 0; kx < s.kernel; ++kx)
+          packed[Int8Index(s, o, i, ky, kx)] = oihw[OihwIndex(s, o, i, ky, kx)];
+}
+
+void UnpackConvInt8(const ConvShape& s, const int8_t* packed, int8_t* oihw) {
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int i = 0; i < s.in_channels; ++i)
+      for (int ky = 0; ky < s.kernel; ++ky)
+        for (int kx = 0; kx < s.kernel; ++kx)
+          oihw[OihwIndex(s, o, i, ky, kx)] = packed[Int8Index(s, o, i, ky, kx)];
+}
+
+template <class T>
+void JoinRows(int rows, int a_cols, const T* a, int b_cols, const T* b, T* out) {
+  for (int r = 0; r < rows; ++r) {
+    T* row = out + static_cast<size_t>(r) * (a_cols + b_cols);
+    std::memcpy(row, a + static_cast<size_t>(r) * a_cols, sizeof(T) * a_cols);
+    std::memcpy(row + a_cols, b + static_cast<size_t>(r) * b_cols, sizeof(T) * b_cols);
+  }
+}
+
+template void JoinRows(int, int, const float*, int, const float*, float*);
+template void JoinRows(int, int, const uint16_t*, int, const uint16_t*, uint16_t*);
+template void JoinRows(int, int, const int8_t*, int, const int8_t*, int8_t*);
+
+void Int8RowSums(int rows, int cols, const int8_t* w, int32_t* sums) {
+  for (int r = 0; r < rows; ++r) {
+    int32_t sum = 0;
+    for (int c = 0; c < cols; ++c) sum += w[static_cast<size_t>(r) * cols + c];
+    sums[r] = sum;
+  }
+}
+
+}  // namespace hydra
