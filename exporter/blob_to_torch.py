@@ -72,5 +72,6 @@ def load_blob_policy(path):
         _mlp(policy.mode_net, t, "mode")
     if policy.sparse_net is not None:
         _mlp(policy.sparse_net, t, "sparse")
-        policy.set_waypoint_normalization(t["waypoint.mean"], t["waypoint.std"])
+        if "waypoint.mean" in t:  # blobs written before the config held the waypoint's map
+            policy.set_normalization(waypoint=(t["waypoint.mean"], t["waypoint.std"]))
     return policy.eval()

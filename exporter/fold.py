@@ -1,4 +1,6 @@
-"""Policy modules -> the blob's named fp32 tensors (BatchNorm folded into convs)."""
+"""Policy modules -> the blob's named fp32 tensors (BatchNorm folded into convs).
+
+The normalization maps are not tensors: they are in the config (models/config.py)."""
 import numpy as np
 import torch.nn as nn
 
@@ -74,6 +76,4 @@ def policy_tensors(policy: HydraPolicy):
         _mlp("mode", policy.mode_net, out)
     if policy.sparse_net is not None:
         _mlp("sparse", policy.sparse_net, out)
-        out["waypoint.mean"] = policy.waypoint_mean.detach().float().numpy()
-        out["waypoint.std"] = policy.waypoint_std.detach().float().numpy()
     return out

@@ -153,5 +153,5 @@ def import_muse(path, facts_path, trust=False):
     # the dense action are not normalized); only the waypoint is unnormalized.
     mean = torch.cat([state[f"torch_means.{n}"] for n in WAYPOINT_NAMES])
     std = torch.cat([state[f"torch_stds.{n}"] for n in WAYPOINT_NAMES])
-    policy.set_waypoint_normalization(mean.numpy(), std.numpy())
+    policy.set_normalization(waypoint=(mean.numpy(), std.numpy()))
     return policy.eval()

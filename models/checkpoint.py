@@ -129,7 +129,11 @@ def read_policy_checkpoint(path, trust=False):
                               "(a hydra-rt training checkpoint)")
     try:
         policy = HydraPolicy(ModelConfig.from_dict(ckpt["config"]))
-        policy.load_state_dict(ckpt["state_dict"])
+        state = dict(ckpt["state_dict"])
+        if "waypoint_mean" in state:  # written before the config held the waypoint's map
+            policy.set_normalization(waypoint=(state.pop("waypoint_mean").numpy(),
+                                               state.pop("waypoint_std").numpy()))
+        policy.load_state_dict(state)
     except (KeyError, TypeError, RuntimeError) as e:
         detail = str(e).strip().splitlines()[0]
         raise CheckpointError(f"checkpoint {path}: config and weights do not fit "

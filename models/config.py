@@ -3,11 +3,22 @@
 The same document is stored inside the blob and read by the C++ runtime
 (runtime/config/model_config.cc), so every field here has a C++ twin and a
 validation rule there. Quaternions are xyzw; mode index 1 = dense.
+
+Normalization (robomimic's convention), each map {"offset": [..], "scale": [..]}
+per element: a low-dim input enters the network as (x - offset) / scale
+(input_normalization, by input name); the action, every GMM mean and the
+waypoint leave it as scale * y + offset (action_normalization,
+waypoint_normalization), so outputs are in robot units. None or absent: the
+identity. The values are float32 (the runtime's precision) and written to
+JSON exactly.
 """
 import dataclasses
 import json
+import math
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import Dict, List, Optional
+
+import numpy as np
 
 FORMAT = "hydra-policy"
 CHANNEL_ORDERS = ("rgb", "bgr")
@@ -37,6 +48,28 @@ class LowDimSpec:
     dim: int
 
 
+def affine_map(offset, scale):
+    """A normalization map {"offset", "scale"} of float32 values (as Python floats)."""
+    as_list = lambda v: [float(x) for x in np.asarray(v, dtype=np.float32).reshape(-1)]
+    return {"offset": as_list(offset), "scale": as_list(scale)}
+
+
+def check_affine_map(m, dim, what):
+    """ValueError naming `what` unless m is {"offset", "scale"} of `dim` finite values, scale > 0."""
+    if not isinstance(m, dict) or sorted(m) != ["offset", "scale"]:
+        raise ValueError(f"{what}: must be {{'offset': [...], 'scale': [...]}}, got {m!r}")
+    for key in ("offset", "scale"):
+        v = m[key]
+        if not isinstance(v, (list, tuple)) or len(v) != dim:
+            raise ValueError(f"{what}.{key}: must be a list of {dim} numbers, got {v!r}")
+        for i, x in enumerate(v):
+            with np.errstate(over="ignore"):  # a value past float32 becomes inf, refused below
+                f = float(np.float32(x)) if isinstance(x, (int, float)) else math.nan
+            if not math.isfinite(f) or (key == "scale" and not f > 0):
+                rule = "finite and > 0" if key == "scale" else "finite"
+                raise ValueError(f"{what}.{key}[{i}] is {x!r}; every {key} must be {rule}")
+
+
 @dataclass
 class ModelConfig:
     cameras: List[CameraSpec] = field(default_factory=list)
@@ -60,6 +93,10 @@ class ModelConfig:
     waypoint_gripper: bool = False   # SparseNet also predicts a gripper value
     reset_every: int = 10            # LSTM state -> zeros when tick % reset_every == 0
     train_random_crop: bool = True   # training-time crop augmentation (eval: center)
+    # Normalization maps (see the module docstring): {low-dim name: map}; map or None.
+    input_normalization: Dict[str, Dict[str, List[float]]] = field(default_factory=dict)
+    action_normalization: Optional[Dict[str, List[float]]] = None
+    waypoint_normalization: Optional[Dict[str, List[float]]] = None
 
     # ----- derived sizes -----
     @property
@@ -102,11 +139,28 @@ class ModelConfig:
             raise ValueError("input, LSTM layers and hidden size must be positive")
         if self.reset_every <= 0:
             raise ValueError("reset_every must be positive")
+        dims = {d.name: d.dim for d in self.low_dim}
+        for name, m in self.input_normalization.items():
+            if name not in dims:
+                raise ValueError(f"input_normalization names {name!r}, not a low-dim input "
+                                 f"(inputs: {sorted(dims)})")
+            check_affine_map(m, dims[name], f"input_normalization.{name}")
+        if self.action_normalization is not None:
+            check_affine_map(self.action_normalization, self.action_dim, "action_normalization")
+        if self.waypoint_normalization is not None:
+            if self.sparse_hidden is None:
+                raise ValueError("waypoint_normalization is set but the model has no SparseNet")
+            check_affine_map(self.waypoint_normalization, self.waypoint_dim,
+                             "waypoint_normalization")
         return self
 
     # ----- JSON -----
     def to_dict(self):
+        """The JSON document; unset normalization fields are left out (as before they existed)."""
         d = dataclasses.asdict(self)
+        for key in ("input_normalization", "action_normalization", "waypoint_normalization"):
+            if not d[key]:
+                del d[key]
         d["format"] = FORMAT
         return d
 

@@ -1,16 +1,21 @@
 """PyTorch reference HYDRA policy (eval semantics the C++ runtime must match).
 
 x_t = concat(per camera: ResNet-18 trunk -> SpatialSoftmax [-> Linear+ReLU],
-             low-dim inputs) in config.feature_order
+             low-dim inputs, each normalized (x - offset) / scale) in config.feature_order
 DenseNet:  LSTM -> [Linear] = e_t -> action head (tanh, or GMM) and mode head
-SparseNet: MLP on x_t -> z-scored waypoint -> unnormalized, quaternion renormalized
+SparseNet: MLP on x_t -> normalized waypoint
+Outputs leave in robot units (scale * y + offset: the action, every GMM mean,
+the waypoint, whose quaternion is then renormalized); the *_normalized outputs
+are the same before that map, what the loss compares with normalized targets.
 """
+import copy
+
 import numpy as np
 import torch
 import torch.nn as nn
 import torchvision
 
-from models.config import ModelConfig
+from models.config import ModelConfig, affine_map
 
 
 def mlp(in_dim, hidden, out_dim):
@@ -100,7 +105,7 @@ def preprocess_frames(frames, cam, scale, training, random_crop):
 class HydraPolicy(nn.Module):
     def __init__(self, cfg: ModelConfig):
         super().__init__()
-        self.cfg = cfg.validate()
+        self.cfg = copy.deepcopy(cfg).validate()  # set_normalization edits it
         self.encoders = nn.ModuleList()
         for cam in cfg.cameras[:cfg.num_trunks]:
             self.encoders.append(CameraEncoder(cfg, cam.crop_height, cam.crop_width))
@@ -123,12 +128,38 @@ class HydraPolicy(nn.Module):
         self.sparse_net = None
         if cfg.sparse_hidden is not None:
             self.sparse_net = mlp(cfg.input_dim, cfg.sparse_hidden, cfg.waypoint_dim)
-            self.register_buffer("waypoint_mean", torch.zeros(cfg.waypoint_dim))
-            self.register_buffer("waypoint_std", torch.ones(cfg.waypoint_dim))
+        self._register_normalization()
 
-    def set_waypoint_normalization(self, mean, std):
-        self.waypoint_mean.copy_(torch.tensor(np.array(mean, dtype=np.float32)))
-        self.waypoint_std.copy_(torch.tensor(np.array(std, dtype=np.float32)))
+    def _register_normalization(self):
+        """The config's maps as (offset, scale) buffer pairs (None: identity), not in the
+        state_dict: the config is where they are stored."""
+        cfg = self.cfg
+        maps = {f"input_{i}": cfg.input_normalization.get(d.name)
+                for i, d in enumerate(cfg.low_dim)}
+        maps.update(action=cfg.action_normalization, waypoint=cfg.waypoint_normalization)
+        for name, m in maps.items():
+            for key in ("offset", "scale"):
+                value = None if m is None else torch.tensor(m[key], dtype=torch.float32)
+                self.register_buffer(f"{name}_{key}", value, persistent=False)
+
+    def set_normalization(self, inputs=None, action=None, waypoint=None):
+        """Sets maps in the config (each an (offset, scale) pair; inputs by low-dim name);
+        the ones not given stay as they are."""
+        cfg = self.cfg
+        for name, (offset, scale) in (inputs or {}).items():
+            cfg.input_normalization[name] = affine_map(offset, scale)
+        if action is not None:
+            cfg.action_normalization = affine_map(*action)
+        if waypoint is not None:
+            cfg.waypoint_normalization = affine_map(*waypoint)
+        cfg.validate()
+        device = next(self.parameters()).device
+        self._register_normalization()
+        self.to(device)
+
+    def _unnormalize(self, y, name):
+        offset, scale = getattr(self, name + "_offset"), getattr(self, name + "_scale")
+        return y if offset is None else y * scale + offset
 
     def encode(self, obs):
         """obs: dict of [B,T,...] tensors -> x_t [B,T,input_dim]."""
@@ -142,11 +173,12 @@ class HydraPolicy(nn.Module):
                                   self.training, cfg.train_random_crop)
             enc = self.encoders[0 if cfg.shared_trunk else i]
             feats[cam.name] = enc(x).reshape(b, t, -1)
-        for d in cfg.low_dim:
+        for i, d in enumerate(cfg.low_dim):
             v = obs[d.name].float()
             if v.shape[-1] != d.dim:
                 raise ValueError(f"low-dim {d.name}: last dim {v.shape[-1]}, config says {d.dim}")
-            feats[d.name] = v
+            offset = getattr(self, f"input_{i}_offset")
+            feats[d.name] = v if offset is None else (v - offset) / getattr(self, f"input_{i}_scale")
         return torch.cat([feats[n] for n in cfg.feature_order], dim=-1)
 
     def forward(self, obs, state=None):
@@ -166,20 +198,24 @@ class HydraPolicy(nn.Module):
             k, a = cfg.gmm_modes, cfg.action_dim
             means = torch.tanh(self.gmm_mean(z)).reshape(*z.shape[:-1], k, a)
             logits = self.gmm_logits(z)
-            out["gmm_means"] = means
+            out["gmm_means_normalized"] = means
+            out["gmm_means"] = self._unnormalize(means, "action")
             out["gmm_scales"] = nn.functional.softplus(self.gmm_scale(z)).reshape_as(means) + 1e-4
             out["gmm_logits"] = logits
             best = logits.argmax(dim=-1)  # deterministic: mean of the highest-logit component
-            out["action"] = torch.gather(
-                means, -2, best[..., None, None].expand(*best.shape, 1, a)).squeeze(-2)
+            pick = lambda m: torch.gather(
+                m, -2, best[..., None, None].expand(*best.shape, 1, a)).squeeze(-2)
+            out["action_normalized"] = pick(means)
+            out["action"] = pick(out["gmm_means"])
         else:
-            out["action"] = torch.tanh(self.action_net(e))
+            out["action_normalized"] = torch.tanh(self.action_net(e))
+            out["action"] = self._unnormalize(out["action_normalized"], "action")
         if self.mode_net is not None:
             out["mode_logits"] = self.mode_net(e)
         if self.sparse_net is not None:
             wn = self.sparse_net(x)
             out["waypoint_normalized"] = wn
-            w = wn * self.waypoint_std + self.waypoint_mean
+            w = self._unnormalize(wn, "waypoint")
             q = w[..., 3:7]
             q = q / (q.norm(dim=-1, keepdim=True) + 1e-8)
             out["waypoint"] = torch.cat([w[..., :3], q, w[..., 7:]], dim=-1)
@@ -256,5 +292,5 @@ def random_policy(cfg: ModelConfig, seed=0):
         g = torch.Generator().manual_seed(seed + 1)
         mean = torch.randn(cfg.waypoint_dim, generator=g) * 0.3
         std = torch.rand(cfg.waypoint_dim, generator=g) * 0.2 + 0.05
-        policy.set_waypoint_normalization(mean, std)
+        policy.set_normalization(waypoint=(mean.numpy(), std.numpy()))
     return calibrate_batchnorm(policy, seed=seed)

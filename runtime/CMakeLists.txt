@@ -52,6 +52,7 @@ set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTION
 add_library(hydra_rt_objects OBJECT
   blob/blob_reader.cc
   config/model_config.cc
+  config/affine_map.cc
   arena/arena_planner.cc
   kernels/reference/conv2d_reference.cc
   kernels/reference/conv2d_f16_reference.cc

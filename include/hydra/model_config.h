@@ -1,7 +1,7 @@
 // ModelConfig: the policy layout stored as JSON in every blob (twin of
 // models/config.py). The runtime knows the HYDRA architecture; this struct
 // picks its variant: cameras, trunk sharing, image scale, keypoints, LSTM,
-// heads.
+// heads, and the normalization that keeps its inputs and outputs in robot units.
 #pragma once
 
 #include <string>
@@ -25,9 +25,19 @@ struct CameraConfig {
   int crop_left() const { return (width - crop_width) / 2; }
 };
 
+// An elementwise affine map between robot units and the network's normalized
+// units, robomimic's convention: normalized = (raw - offset) / scale, raw =
+// scale * normalized + offset. Every scale is finite and > 0, every offset
+// finite. Empty: the identity.
+struct AffineMap {
+  std::vector<float> offset, scale;
+  bool empty() const { return offset.empty(); }
+};
+
 struct LowDimConfig {
   std::string name;
   int dim = 0;
+  AffineMap normalization;  // the step normalizes the input before x_t
 };
 
 struct HYDRA_API ModelConfig {
@@ -52,6 +62,12 @@ struct HYDRA_API ModelConfig {
   std::vector<int> sparse_hidden;
   bool waypoint_gripper = false;
   int reset_every = 10;
+  // Unnormalization of the outputs (action_dim and waypoint_dim values).
+  // action_normalization applies to the action and to every GMM mean; an
+  // empty waypoint_normalization is read from the tensors waypoint.mean /
+  // waypoint.std in blobs written before the config held it.
+  AffineMap action_normalization;
+  AffineMap waypoint_normalization;
 
   int camera_feature_dim() const {
     return keypoint_feature_dim > 0 ? keypoint_feature_dim : 2 * num_keypoints;

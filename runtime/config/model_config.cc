@@ -2,6 +2,7 @@
 
 #include <set>
 
+#include "config/affine_map.h"
 #include "util/json.h"
 #include "util/json_fields.h"
 #include "util/status_macros.h"
@@ -39,6 +40,31 @@ Status ParseLowDim(const json::Value& v, const std::string& where, LowDimConfig*
   HYDRA_RETURN_IF_ERROR(f.String("name", &d->name));
   HYDRA_RETURN_IF_ERROR(f.Int("dim", 1, 4096, &d->dim));
   return f.NoUnknown();
+}
+
+// "input_normalization": {low-dim name: map}, absent or {} for none.
+Status ParseInputNormalization(const json::Value* v, ModelConfig* c) {
+  if (v == nullptr) return Status::Ok();
+  if (!v->is_object())
+    return FieldError("input_normalization", "must be an object {low-dim input: {offset, scale}}");
+  for (const auto& [name, map] : v->members()) {
+    const std::string where = "input_normalization." + name;
+    LowDimConfig* d = nullptr;
+    for (LowDimConfig& x : c->low_dim)
+      if (x.name == name) d = &x;
+    if (d == nullptr) return FieldError(where, "names no low-dim input");
+    HYDRA_RETURN_IF_ERROR(ParseAffineMap(map, where, d->dim, &d->normalization));
+  }
+  return Status::Ok();
+}
+
+// An output's map `key` of `dim` values: absent or null for none; `present`: the output exists.
+Status ParseOutputNormalization(Fields& f, const std::string& key, int dim, bool present,
+                                AffineMap* out) {
+  const json::Value* v = f.Get(key);
+  if (v == nullptr || v->is_null()) return Status::Ok();
+  if (!present) return FieldError(key, "is set but the model has no SparseNet");
+  return ParseAffineMap(*v, key, dim, out);
 }
 
 }  // namespace
@@ -115,6 +141,11 @@ Status ModelConfig::FromJson(std::string_view text, ModelConfig* out) {
   HYDRA_RETURN_IF_ERROR(f.Int("reset_every", 1, 1000000, &c.reset_every));
   bool train_random_crop = false;  // training-only; read so that it is validated
   HYDRA_RETURN_IF_ERROR(f.Bool("train_random_crop", &train_random_crop));
+  HYDRA_RETURN_IF_ERROR(ParseInputNormalization(f.Get("input_normalization"), &c));
+  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "action_normalization", c.action_dim, true,
+                                                 &c.action_normalization));
+  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "waypoint_normalization", c.waypoint_dim(),
+                                                 c.has_sparse_head, &c.waypoint_normalization));
   HYDRA_RETURN_IF_ERROR(f.NoUnknown());
 
   if (c.shared_trunk)

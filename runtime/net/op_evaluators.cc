@@ -96,7 +96,13 @@ void SpatialSoftmaxReference(const Op& op, const StepContext& ctx) {
 
 void LowDim(const Op& op, const StepContext& ctx) {
   const LowDimOp& p = Params<LowDimOp>(op);
-  std::memcpy(ctx.Floats(p.out), ctx.obs->low_dim[p.input], sizeof(float) * p.dim);
+  const float* x = ctx.obs->low_dim[p.input];
+  float* y = ctx.Floats(p.out);
+  if (p.offset == nullptr) {
+    std::memcpy(y, x, sizeof(float) * p.dim);
+    return;
+  }
+  for (int i = 0; i < p.dim; ++i) y[i] = (x[i] - p.offset[i]) / p.scale[i];
 }
 
 // y = W x + b, one struct per weight precision and kernel family.
@@ -181,11 +187,18 @@ void GmmSelect(const Op& op, const StepContext& ctx) {
               sizeof(float) * p.action_dim);
 }
 
-void Waypoint(const Op& op, const StepContext& ctx) {
-  const WaypointOp& p = Params<WaypointOp>(op);
+void Affine(const Op& op, const StepContext& ctx) {
+  const AffineOp& p = Params<AffineOp>(op);
   const float* x = ctx.Floats(p.in);
   float* y = ctx.Floats(p.out);
-  for (int i = 0; i < p.dim; ++i) y[i] = x[i] * p.std[i] + p.mean[i];
+  for (int r = 0; r < p.repeat; ++r, x += p.dim, y += p.dim)
+    for (int i = 0; i < p.dim; ++i) y[i] = x[i] * p.scale[i] + p.offset[i];
+}
+
+void Waypoint(const Op& op, const StepContext& ctx) {
+  const WaypointOp& p = Params<WaypointOp>(op);
+  float* y = ctx.Floats(p.out);
+  std::memcpy(y, ctx.Floats(p.in), sizeof(float) * p.dim);
   const float n = std::sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]) + 1e-8f;
   for (int i = 3; i < 7; ++i) y[i] /= n;
 }
@@ -209,6 +222,7 @@ Evaluator ChooseEvaluator(const Op& op, bool reference) {
         if constexpr (std::is_same_v<P, LstmOp>) return ForMatrix<LstmEval>(p.w, reference);
         if constexpr (std::is_same_v<P, LinearOp>) return ForMatrix<LinearEval>(p.w, reference);
         if constexpr (std::is_same_v<P, GmmSelectOp>) return GmmSelect;
+        if constexpr (std::is_same_v<P, AffineOp>) return Affine;
         if constexpr (std::is_same_v<P, WaypointOp>) return Waypoint;
       },
       op.params);

@@ -83,9 +83,12 @@ struct SpatialSoftmaxOp {
   auto Slots() const { return std::array{in, out, scratch}; }
 };
 
-// Copies a low-dim input (already checked finite) into x_t.
+// Copies a low-dim input (already checked finite) into x_t, normalized as
+// (x - offset) / scale when it has a map (offset, scale: nullptr for none).
 struct LowDimOp {
   int input = 0, dim = 0;
+  const float* offset = nullptr;
+  const float* scale = nullptr;
   Slot out;
   auto Slots() const { return std::array{out}; }
 };
@@ -113,11 +116,19 @@ struct GmmSelectOp {
   auto Slots() const { return std::array{means, logits, out}; }
 };
 
-// Unnormalizes the waypoint and renormalizes its quaternion.
+// An output into robot units: out = scale * in + offset, per element of a
+// `dim` vector, over `repeat` consecutive vectors (the GMM means).
+struct AffineOp {
+  int dim = 0, repeat = 1;
+  const float* offset = nullptr;
+  const float* scale = nullptr;
+  Slot in, out;
+  auto Slots() const { return std::array{in, out}; }
+};
+
+// Copies the waypoint and renormalizes its quaternion (dims 3..6).
 struct WaypointOp {
   int dim = 0;
-  const float* mean = nullptr;
-  const float* std = nullptr;
   Slot in, out;
   auto Slots() const { return std::array{in, out}; }
 };
@@ -125,7 +136,7 @@ struct WaypointOp {
 struct Op {
   int stage = 0;  // index into Program::stage_names
   std::variant<PreprocessOp, ConvOp, MaxPoolOp, SpatialSoftmaxOp, LowDimOp, LstmOp, LinearOp,
-               GmmSelectOp, WaypointOp>
+               GmmSelectOp, AffineOp, WaypointOp>
       params;
 };
 

@@ -357,6 +357,11 @@ class Builder {
       op.input = static_cast<int>(i);
       op.out = Slot{x_.buffer, low_offset[i]};
       op.dim = c_.low_dim[i].dim;
+      const AffineMap& m = c_.low_dim[i].normalization;
+      if (!m.empty()) {
+        op.offset = m.offset.data();
+        op.scale = m.scale.data();
+      }
       Emit(op);
     }
     return Status::Ok();
@@ -386,6 +391,7 @@ class Builder {
       e = pe;
     }
     const int ed = c_.embed_dim(), a = c_.action_dim;
+    const AffineMap& am = c_.action_normalization;
     p_->action = NewBuffer(a);
     if (c_.gmm) {
       Slot z = e;
@@ -401,8 +407,9 @@ class Builder {
       p_->gmm_means = NewBuffer(static_cast<size_t>(k) * a);
       p_->gmm_logits = NewBuffer(k);
       const bool relu_z = !c_.action_hidden.empty();
-      HYDRA_RETURN_IF_ERROR(
-          Linear("action.mean", k * a, zd, z, p_->gmm_means, Activation::kTanh, relu_z));
+      const Slot means = am.empty() ? p_->gmm_means : NewBuffer(static_cast<size_t>(k) * a);
+      HYDRA_RETURN_IF_ERROR(Linear("action.mean", k * a, zd, z, means, Activation::kTanh, relu_z));
+      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, k, means, p_->gmm_means);
       HYDRA_RETURN_IF_ERROR(
           Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
       GmmSelectOp op;
@@ -413,8 +420,9 @@ class Builder {
       op.action_dim = a;
       Emit(op);
     } else {
-      HYDRA_RETURN_IF_ERROR(
-          Mlp("action", ed, c_.action_hidden, a, e, p_->action, Activation::kTanh));
+      const Slot action = am.empty() ? p_->action : NewBuffer(a);
+      HYDRA_RETURN_IF_ERROR(Mlp("action", ed, c_.action_hidden, a, e, action, Activation::kTanh));
+      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, 1, action, p_->action);
     }
     if (c_.has_mode_head) {
       p_->mode_logits = NewBuffer(2);
@@ -429,18 +437,48 @@ class Builder {
     const Slot wn = NewBuffer(wd);
     HYDRA_RETURN_IF_ERROR(
         Mlp("sparse", c_.input_dim(), c_.sparse_hidden, wd, x_, wn, Activation::kNone));
-    const float *mean = nullptr, *std = nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, &mean));
-    HYDRA_RETURN_IF_ERROR(Weight("waypoint.std", {wd}, &std));
+    const float *offset = nullptr, *scale = nullptr;
+    HYDRA_RETURN_IF_ERROR(WaypointMap(wd, &offset, &scale));
+    Slot w = wn;
+    if (offset != nullptr) {
+      w = NewBuffer(wd);
+      Affine(offset, scale, wd, 1, wn, w);
+    }
     p_->waypoint = NewBuffer(wd);
     WaypointOp op;
-    op.mean = mean;
-    op.std = std;
-    op.in = wn;
+    op.in = w;
     op.out = p_->waypoint;
     op.dim = wd;
     Emit(op);
     return Status::Ok();
+  }
+
+  // The waypoint's unnormalization: the config's map; in blobs written before
+  // the config held it, the tensors waypoint.mean (offset) and waypoint.std
+  // (scale); none when neither is there.
+  Status WaypointMap(int wd, const float** offset, const float** scale) {
+    const AffineMap& m = c_.waypoint_normalization;
+    if (!m.empty()) {
+      *offset = m.offset.data();
+      *scale = m.scale.data();
+      return Status::Ok();
+    }
+    if (blob_.Find("waypoint.mean") == nullptr && blob_.Find("waypoint.std") == nullptr)
+      return Status::Ok();
+    HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, offset));
+    return Weight("waypoint.std", {wd}, scale);
+  }
+
+  // An output into robot units (AffineOp).
+  void Affine(const float* offset, const float* scale, int dim, int repeat, Slot in, Slot out) {
+    AffineOp op;
+    op.offset = offset;
+    op.scale = scale;
+    op.dim = dim;
+    op.repeat = repeat;
+    op.in = in;
+    op.out = out;
+    Emit(op);
   }
 
   const ModelConfig& c_;

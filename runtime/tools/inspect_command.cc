@@ -3,7 +3,8 @@
 // What a blob holds: its config in brief, the inputs a step needs (names,
 // shapes) and the outputs it gives, every tensor with its dtype, shape and
 // bytes, the bytes per dtype, the checksum, the arena a loaded policy plans,
-// and the accuracy table when it has one.
+// the normalization statistics of its inputs and outputs, and the accuracy
+// table when it has one.
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -23,6 +24,50 @@ std::string Widths(const std::vector<int>& w) {
   std::string s = "[";
   for (size_t i = 0; i < w.size(); ++i) s += (i ? ", " : "") + std::to_string(w[i]);
   return s + "]";
+}
+
+std::string Values(const float* v, int n) {
+  std::string s = "[";
+  char text[32];
+  for (int i = 0; i < n; ++i) {
+    std::snprintf(text, sizeof text, "%s%.6g", i ? ", " : "", v[i]);
+    s += text;
+  }
+  return s + "]";
+}
+
+std::string MapLine(const std::string& what, const float* offset, const float* scale, int n,
+                    const std::string& note = "") {
+  return "  " + what + ": offset " + Values(offset, n) + ", scale " + Values(scale, n) + note +
+         "\n";
+}
+
+// The normalization statistics (model_config.h AffineMap), the waypoint's
+// from the tensors waypoint.mean / waypoint.std in blobs that carry it there.
+std::string NormalizationSummary(const ModelConfig& c, const Blob& blob) {
+  std::string s;
+  for (const LowDimConfig& d : c.low_dim)
+    if (!d.normalization.empty())
+      s += MapLine("input " + d.name, d.normalization.offset.data(), d.normalization.scale.data(),
+                   d.dim);
+  const AffineMap& a = c.action_normalization;
+  if (!a.empty())
+    s += MapLine("output action", a.offset.data(), a.scale.data(), c.action_dim,
+                 c.gmm ? " (and every GMM mean)" : "");
+  const AffineMap& w = c.waypoint_normalization;
+  const TensorView* mean = blob.Find("waypoint.mean");
+  const TensorView* std = blob.Find("waypoint.std");
+  if (!w.empty())
+    s += MapLine("output waypoint", w.offset.data(), w.scale.data(), c.waypoint_dim());
+  else if (mean != nullptr && std != nullptr && mean->dtype == DType::kF32 &&
+           std->dtype == DType::kF32 && mean->numel() == c.waypoint_dim() &&
+           std->numel() == c.waypoint_dim())
+    s += MapLine("output waypoint", mean->f32(), std->f32(), c.waypoint_dim(),
+                 " (tensors waypoint.mean, waypoint.std)");
+  if (s.empty()) return "normalization: none (inputs and outputs in robot units as they are)\n";
+  return "normalization (normalized = (raw - offset) / scale, raw = scale * normalized + "
+         "offset):\n" +
+         s;
 }
 
 std::string ConfigSummary(const ModelConfig& c) {
@@ -78,6 +123,7 @@ int Inspect(const std::string& model) {
   if (config.has_sparse_head)
     std::printf("  %-24s float [%d]  (position, quaternion xyzw%s)\n", "waypoint",
                 config.waypoint_dim(), config.waypoint_gripper ? ", gripper" : "");
+  std::printf("%s", NormalizationSummary(config, *blob).c_str());
   std::printf("tensors (%zu):\n  %-48s %-5s %-22s %12s\n", blob->tensors().size(), "name", "dtype",
               "shape", "bytes");
   std::map<std::string, std::pair<int, size_t>> per_dtype;

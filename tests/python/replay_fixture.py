@@ -46,7 +46,7 @@ def sparse_policy():
         last.weight.zero_()
         last.bias.copy_(torch.tensor([4.0, -4.0]))  # [sparse, dense]: always sparse
     mean = [*WAYPOINT, 0, 0, 0, 1, 0]
-    policy.set_waypoint_normalization(mean, [1e-4] * len(mean))
+    policy.set_normalization(waypoint=(mean, [1e-4] * len(mean)))
     return policy
 
 

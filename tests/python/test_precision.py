@@ -28,8 +28,7 @@ def test_every_weight_has_its_group_and_the_rest_stays_f32():
     assert groups["encoder0.trunk.layer4.1.conv2.weight"] == "layer4"
     assert groups["lstm.1.weight"] == "lstm" and groups["post_lstm.weight"] == "post_lstm"
     assert groups["mode.2.weight"] == "mode" and groups["sparse.3.weight"] == "sparse"
-    for name in ("encoder0.keypoints.weight", "lstm.0.bias", "waypoint.std",
-                 "encoder0.trunk.conv1.bias"):
+    for name in ("encoder0.keypoints.weight", "lstm.0.bias", "encoder0.trunk.conv1.bias"):
         assert groups[name] is None
     assert all(g is not None for n, g in groups.items()
                if n.endswith(".weight") and ".keypoints." not in n)
