@@ -6,7 +6,15 @@
 
 l_action is the squared error averaged over action dims (deterministic head)
 or the GMM negative log-likelihood; l_waypoint is the squared error of the
-z-scored waypoint. Means run over the valid (mask = 1) steps of the B x H batch.
+z-scored waypoint. Both compare normalized values (models/datasets/sequences.py:
+actions min-max to [-1, 1] per dim, waypoints z-scored, with statistics of the
+training split), so no dim outweighs another by its units: on raw actions the
+0/1 gripper carried over 99% of the action variance and dpos (mm) almost none.
+Means run over the valid (mask = 1) steps of the B x H batch.
+
+The weights are the paper's (Sec. 4.2, App. C hyperparameter table), kept as
+they are: gamma = 0.5 (mode-agnostic, "consistently the best" in its ablation)
+and beta = 0.01 (0.1 on ToolHang); models/train.py's defaults.
 A policy without mode and waypoint heads (BC-RNN) trains on L = mean(l_action).
 The authors' code applies cross-entropy to softmax probabilities; this uses
 the logits (a proper log-likelihood; the argmax it learns is the same).
@@ -16,12 +24,12 @@ import torch.distributions as D
 
 
 def action_nll(out, actions):
-    """Per-step action loss [B, T]."""
+    """Per-step action loss [B, T] of normalized actions."""
     if "gmm_logits" in out:
-        comp = D.Independent(D.Normal(out["gmm_means"], out["gmm_scales"]), 1)
+        comp = D.Independent(D.Normal(out["gmm_means_normalized"], out["gmm_scales"]), 1)
         mix = D.MixtureSameFamily(D.Categorical(logits=out["gmm_logits"]), comp)
         return -mix.log_prob(actions)
-    return ((out["action"] - actions) ** 2).mean(dim=-1)
+    return ((out["action_normalized"] - actions) ** 2).mean(dim=-1)
 
 
 def masked_mean(x, mask):
@@ -29,12 +37,12 @@ def masked_mean(x, mask):
 
 
 def hydra_loss(out, batch, gamma=0.5, beta=0.01):
-    """out: the policy's outputs; batch: 'actions' [B,T,A], 'modes' [B,T] (0/1),
+    """out: the policy's outputs; batch: 'actions_normalized' [B,T,A], 'modes' [B,T] (0/1),
     'mode_targets' [B,T], 'waypoints_normalized' [B,T,W], 'mask' [B,T].
 
     Returns (loss, parts) where parts holds the unweighted mean terms."""
     mask = batch["mask"]
-    l_action = action_nll(out, batch["actions"])
+    l_action = action_nll(out, batch["actions_normalized"])
     parts = {"action": masked_mean(l_action, mask)}
     if "waypoint_normalized" not in out and "mode_logits" not in out:
         parts["total"] = parts["action"]

@@ -6,7 +6,11 @@
         (data-parallel; models.torchrun is torchrun with the fix Debian's torch needs)
 
 Pipeline: read demos -> relabel (modes, waypoints, sparse actions via the
-waypoint controller) -> B x H sequence batches -> Adam on L = L_a + beta L_m
+waypoint controller) -> normalization statistics of the training split
+(actions min-max per dim as robomimic, --action-normalization; waypoints
+z-scored), stored in the policy's config and so in the blob, whose outputs
+are in robot units -> B x H sequence batches of normalized targets -> Adam on
+L = L_a + beta L_m (the paper's gamma = 0.5, beta = 0.01 by default)
 -> checkpoints, losses.csv and loss.png (with the validation loss on the held-out
 demos, evaluated at each checkpoint) -> exporter (out/policy.hblob + out/policy.href).
 
@@ -33,7 +37,8 @@ from models.config import ModelConfig
 from models.datasets.convert import read_dataset
 from models.datasets.episode import DatasetError
 from models.errors import error_message
-from models.datasets.sequences import SequenceSampler, waypoint_stats
+from models.datasets.sequences import (ACTION_NORMALIZATIONS, SequenceSampler, action_stats,
+                                       waypoint_stats)
 from models.loss import hydra_loss
 from models.policy import HydraPolicy
 from models.progress import ProgressBar
@@ -49,8 +54,9 @@ class TrainOptions:
     batch_size: int = 8          # B (paper, real robot: 8)
     horizon: int = 10            # H
     lr: float = 1e-4
-    gamma: float = 0.5
-    beta: float = 0.01
+    gamma: float = 0.5           # the paper's mode weighting (Sec. 4.2)
+    beta: float = 0.01           # the paper's mode-loss weight
+    action_normalization: str = "min_max"  # or "none" (models/datasets/sequences.py)
     seed: int = 0
     device: str = ""             # "" -> cuda when available, else cpu
     mode_smoothing: int = 1      # box kernel size n (1 = hard labels)
@@ -227,14 +233,16 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions, valid_episodes=None):
         torch.backends.cudnn.benchmark = False
     labeled = label_episodes(episodes, cfg, opts)
     mean, std = waypoint_stats(labeled)
+    action_map = action_stats(labeled, opts.action_normalization)
     sampler = SequenceSampler(labeled, opts.horizon, opts.batch_size, mean, std, opts.seed,
-                              dist.rank, opts.sparse_noise)
+                              dist.rank, opts.sparse_noise, action_map=action_map)
     valid = SequenceSampler(label_episodes(valid_episodes, cfg, opts), opts.horizon,
-                            opts.batch_size, mean, std) if valid_episodes and dist.main else None
+                            opts.batch_size, mean, std, action_map=action_map) \
+        if valid_episodes and dist.main else None
     torch.manual_seed(opts.seed)
     policy = HydraPolicy(cfg)
-    if policy.sparse_net is not None:
-        policy.set_waypoint_normalization(mean, std)
+    policy.set_normalization(action=action_map,
+                             waypoint=(mean, std) if policy.sparse_net is not None else None)
     optimizer = torch.optim.Adam(policy.parameters(), lr=opts.lr)
     start = 0
     if opts.resume:
@@ -306,6 +314,10 @@ def parse_args(argv=None):
     p.add_argument("--lr", type=float, default=d.lr)
     p.add_argument("--gamma", type=float, default=d.gamma)
     p.add_argument("--beta", type=float, default=d.beta)
+    p.add_argument("--action-normalization", choices=ACTION_NORMALIZATIONS,
+                   default=d.action_normalization,
+                   help="per-dim action normalization on the training split: min_max to [-1, 1] "
+                   "as robomimic (default), or none (raw actions)")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--device", default=d.device, help="cpu, cuda (default: cuda when available)")
     p.add_argument("--mode-smoothing", type=int, default=d.mode_smoothing, help="box kernel size (odd)")
@@ -347,7 +359,7 @@ def run(a):
     valid_episodes = read(a.valid_key) if a.valid_key else None
     opts = TrainOptions(
         steps=a.steps, batch_size=a.batch_size, horizon=a.horizon, lr=a.lr, gamma=a.gamma,
-        beta=a.beta, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
+        beta=a.beta, action_normalization=a.action_normalization, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
         sparse_noise=parse_noise(a.sparse_noise), controller=a.controller,
         proprio=proprio,
         out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume, trust_checkpoint=a.trust_checkpoint,

@@ -11,7 +11,7 @@ torch.set_num_threads(1)
 
 def batch(modes, mask=None, mode_targets=None):
     modes = torch.tensor([modes], dtype=torch.float32)
-    return {"actions": torch.tensor([[[1.0, 0.0], [1.0, 3.0]]]),
+    return {"actions_normalized": torch.tensor([[[1.0, 0.0], [1.0, 3.0]]]),
             "waypoints_normalized": torch.tensor([[[2.0], [5.0]]]),
             "modes": modes,
             "mode_targets": modes if mode_targets is None else torch.tensor([mode_targets]),
@@ -19,7 +19,8 @@ def batch(modes, mask=None, mode_targets=None):
 
 
 def outputs(mode_logits=None):
-    return {"action": torch.tensor([[[0.0, 0.0], [1.0, 1.0]]], requires_grad=True),  # l_a = 0.5, 2
+    return {"action_normalized": torch.tensor([[[0.0, 0.0], [1.0, 1.0]]],  # l_a = 0.5, 2
+                                              requires_grad=True),
             "waypoint_normalized": torch.tensor([[[0.0], [5.0]]], requires_grad=True),  # l_w = 4, 0
             "mode_logits": torch.zeros(1, 2, 2) if mode_logits is None else mode_logits}
 
@@ -38,7 +39,8 @@ def test_gamma_zero_trains_only_the_current_mode():
     out = outputs()
     loss, _ = hydra_loss(out, batch([0, 1]), gamma=0.0, beta=0.0)
     loss.backward()
-    assert out["action"].grad[0, 0].abs().sum() == 0 and out["action"].grad[0, 1].abs().sum() > 0
+    grad = out["action_normalized"].grad
+    assert grad[0, 0].abs().sum() == 0 and grad[0, 1].abs().sum() > 0
     assert out["waypoint_normalized"].grad[0, 0].abs().sum() > 0
     assert loss.item() == pytest.approx((4.0 + 2.0) / 2)
 
@@ -53,11 +55,12 @@ def test_mask_and_smoothed_mode_targets():
 
 
 def test_bc_rnn_trains_on_actions_only():
-    out = {"action": outputs()["action"]}
+    out = {"action_normalized": outputs()["action_normalized"]}
     loss, parts = hydra_loss(out, batch([1, 1]))
     assert loss.item() == pytest.approx(1.25) and set(parts) == {"action", "total"}
     with pytest.raises(ValueError, match="both the mode head and SparseNet"):
-        hydra_loss({"action": out["action"], "mode_logits": torch.zeros(1, 2, 2)}, batch([1, 1]))
+        hydra_loss({"action_normalized": out["action_normalized"],
+                    "mode_logits": torch.zeros(1, 2, 2)}, batch([1, 1]))
 
 
 def test_gmm_negative_log_likelihood():
@@ -65,8 +68,9 @@ def test_gmm_negative_log_likelihood():
     scales = torch.tensor([[[[1.0, 1.0], [0.5, 0.5]]]])
     logits = torch.tensor([[[0.0, math.log(3.0)]]])       # weights 0.25, 0.75
     a = torch.tensor([[[1.0, 0.0]]])
-    out = {"action": means[:, :, 1], "gmm_means": means, "gmm_scales": scales, "gmm_logits": logits}
-    b = {"actions": a, "mask": torch.ones(1, 1)}
+    out = {"action_normalized": means[:, :, 1], "gmm_means_normalized": means,
+           "gmm_scales": scales, "gmm_logits": logits}
+    b = {"actions_normalized": a, "mask": torch.ones(1, 1)}
 
     def normal_pdf(x, mu, s):
         return math.exp(-0.5 * ((x - mu) / s) ** 2) / (s * math.sqrt(2 * math.pi))

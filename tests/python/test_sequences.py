@@ -22,19 +22,19 @@ def test_windows_masks_and_streams():
     s = SequenceSampler(eps, horizon=5, batch_size=64, waypoint_mean=mean, waypoint_std=std, seed=1)
     assert len(s.windows) == (12 - 5 + 1) + 1
     b = s.sample(step=0)
-    assert b["obs"]["pos"].shape == (64, 5, 3) and b["actions"].shape == (64, 5, 7)
+    assert b["obs"]["pos"].shape == (64, 5, 3) and b["actions_normalized"].shape == (64, 5, 7)
     for i in range(64):
-        x = b["actions"][i, :, 0]
+        x = b["actions_normalized"][i, :, 0]
         if x[0] >= 100:  # the short demo: 3 real steps, then its last step repeated under mask 0
             assert x.tolist() == [100, 101, 102, 102, 102] and b["mask"][i].tolist() == [1, 1, 1, 0, 0]
         else:
             assert np.all(np.diff(x) == 1) and b["mask"][i].min() == 1
-    np.testing.assert_allclose(b["waypoints_normalized"] * std + mean, b["actions"], rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(b["waypoints_normalized"] * std + mean, b["actions_normalized"], rtol=1e-5, atol=1e-4)
     again = s.sample(step=0)
-    np.testing.assert_array_equal(again["actions"], b["actions"])
+    np.testing.assert_array_equal(again["actions_normalized"], b["actions_normalized"])
     other_rank = SequenceSampler(eps, 5, 64, mean, std, seed=1, rank=1).sample(step=0)
-    assert not np.array_equal(other_rank["actions"], b["actions"])
-    assert not np.array_equal(s.sample(step=1)["actions"], b["actions"])
+    assert not np.array_equal(other_rank["actions_normalized"], b["actions_normalized"])
+    assert not np.array_equal(s.sample(step=1)["actions_normalized"], b["actions_normalized"])
 
 
 def test_waypoint_stats():

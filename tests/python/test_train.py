@@ -183,14 +183,16 @@ def test_validation_loss_is_the_loss_over_every_held_out_step(tiny_run, demos):
     _, policy, _ = tiny_run
     opts = quiet(horizon=10)
     labeled = label_episodes(demos[:2], policy.cfg, opts)
-    mean, std = policy.waypoint_mean.numpy(), policy.waypoint_std.numpy()
-    sampler = SequenceSampler(labeled, opts.horizon, 4, mean, std)
+    w, a = policy.cfg.waypoint_normalization, policy.cfg.action_normalization
+    mean, std = np.float32(w["offset"]), np.float32(w["scale"])
+    action_map = np.float32(a["offset"]), np.float32(a["scale"])
+    sampler = SequenceSampler(labeled, opts.horizon, 4, mean, std, action_map=action_map)
     steps = sum(len(ep) for ep in labeled)
     batches = list(sampler.sweep())
     assert sum(float(b["mask"].sum()) for b in batches) == steps  # every step once
     got = validation_loss(policy, sampler, torch.device("cpu"), opts)
     # Batches of 4 windows weigh like one batch of them all (the loss terms are masked means).
-    one = SequenceSampler(labeled, opts.horizon, len(batches) * 4, mean, std)
+    one = SequenceSampler(labeled, opts.horizon, len(batches) * 4, mean, std, action_map=action_map)
     want = validation_loss(policy, one, torch.device("cpu"), opts)
     assert got.keys() == want.keys() and got["total"] > 0
     for k in got:
