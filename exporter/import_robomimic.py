@@ -6,15 +6,25 @@ Eval semantics reproduced: frames / 255, center crop, one ResNet-18 +
 SpatialSoftmax + Linear + ReLU per camera, features in sorted key order,
 LSTM reset every rnn.horizon ticks, tanh head or 5-mode GMM (the runtime
 returns the mean of the highest-logit component; robomimic samples).
+
+Normalization as robomimic's RolloutPolicy applies it (algo/algo.py), into the
+config's maps: obs_normalization_stats {key: {offset, scale} of shape [1, D]}
+normalizes each low-dim observation (x - offset) / scale; action_normalization_stats
+{action key: {offset, scale}} unnormalizes the action, split by train.action_keys
+in order, raw = scale * a + offset. Refused: observation statistics of a model
+with image inputs (robomimic's rollout fails on them at its current revision:
+its statistics are CHW, the frames it normalizes HWC) and rot_6d action keys
+(converted after unnormalizing: not an affine map).
 """
 import json
 
+import numpy as np
 import torch
 
 from exporter.import_common import (check_keys, check_position_grid, cpu_state, load_module,
                                     prefixed_shapes, spatial_softmax_shapes, temperature)
 from models.checkpoint import read_checkpoint
-from models.config import CameraSpec, LowDimSpec, ModelConfig
+from models.config import CameraSpec, LowDimSpec, ModelConfig, affine_map
 from models.policy import HydraPolicy
 
 ENCODER = "nets.encoder.nets.obs.obs_nets."
@@ -46,9 +56,6 @@ def config_from_checkpoint(ckpt):
     cfg = ckpt["config"]
     cfg = json.loads(cfg) if isinstance(cfg, str) else cfg
     meta = ckpt["shape_metadata"]
-    for k in ("obs_normalization_stats", "action_normalization_stats"):
-        _require(ckpt.get(k) is None, f"{k} is set; normalized observations/actions "
-                 "are not supported")
     algo, obs = cfg["algo"], cfg["observation"]
     rnn = algo["rnn"]
     _require(rnn.get("enabled") and rnn.get("rnn_type", "LSTM") == "LSTM"
@@ -89,6 +96,8 @@ def config_from_checkpoint(ckpt):
         cameras.append(CameraSpec(name, h, w, ch, cw, "rgb", "rgb"))
     low_dim = [LowDimSpec(n, int(torch.Size(shapes[n]).numel())) for n in low]
     gmm = algo.get("gmm", {})
+    inputs = _obs_normalization(ckpt, cfg, rgb, low_dim)
+    action = _action_normalization(ckpt, cfg, meta["ac_dim"])
     return ModelConfig(
         cameras=cameras, low_dim=low_dim, feature_order=sorted(rgb + low),
         shared_trunk=False, image_scale=1.0 / 255.0,
@@ -98,7 +107,64 @@ def config_from_checkpoint(ckpt):
         action_dim=meta["ac_dim"], action_hidden=[],
         action_head="gmm" if gmm.get("enabled") else "deterministic",
         gmm_modes=gmm.get("num_modes", 5), mode_hidden=None, sparse_hidden=None,
-        reset_every=rnn["horizon"], train_random_crop=crop is not None).validate()
+        reset_every=rnn["horizon"], train_random_crop=crop is not None,
+        input_normalization=inputs, action_normalization=action).validate()
+
+
+def _stat(stats, key, dim, what):
+    """(offset, scale) float32 [dim] of stats[key] (robomimic stores [1, ...] lists)."""
+    _require(isinstance(stats.get(key), dict) and {"offset", "scale"} <= set(stats[key]),
+             f"{what} has no offset/scale for '{key}'")
+    out = []
+    for part in ("offset", "scale"):
+        v = np.asarray(stats[key][part], dtype=np.float32).reshape(-1)
+        _require(v.size == dim, f"{what}['{key}']['{part}'] has {v.size} values, "
+                 f"the model's '{key}' {dim}")
+        out.append(v)
+    return tuple(out)
+
+
+def _obs_normalization(ckpt, cfg, rgb, low_dim):
+    """{low-dim name: map} from obs_normalization_stats ({} without them)."""
+    stats = ckpt.get("obs_normalization_stats")
+    if stats is None:
+        return {}
+    _require(not rgb, f"obs_normalization_stats with image observations ({', '.join(rgb)}): "
+             "robomimic's own rollout fails on them at its current revision (its statistics "
+             "are CHW, the frames it normalizes HWC: a shape mismatch), so there is no "
+             "behaviour to reproduce")
+    _require(cfg.get("train", {}).get("hdf5_normalize_obs", False),
+             "obs_normalization_stats is set but train.hdf5_normalize_obs is false "
+             "(robomimic refuses to load it)")
+    return {d.name: affine_map(*_stat(stats, d.name, d.dim, "obs_normalization_stats"))
+            for d in low_dim}
+
+
+def _action_normalization(ckpt, cfg, ac_dim):
+    """The action's map from action_normalization_stats (None without them, or when identity)."""
+    stats = ckpt.get("action_normalization_stats")
+    if stats is None:
+        return None
+    train = cfg.get("train", {})
+    keys = train.get("action_keys", ["actions"])
+    action_config = train.get("action_config", {})
+    offsets, scales = [], []
+    for key in keys:
+        fmt = action_config.get(key, {}).get("format")
+        _require(fmt != "rot_6d", f"action key '{key}' has format rot_6d: robomimic converts it "
+                 "to another rotation after unnormalizing, not an affine map")
+        _require(isinstance(stats.get(key), dict) and "offset" in stats[key],
+                 f"action_normalization_stats has no offset/scale for action key '{key}'")
+        dim = int(np.asarray(stats[key]["offset"]).size)
+        offset, scale = _stat(stats, key, dim, "action_normalization_stats")
+        offsets.append(offset)
+        scales.append(scale)
+    offset, scale = np.concatenate(offsets), np.concatenate(scales)
+    _require(offset.size == ac_dim, f"action_normalization_stats over train.action_keys {keys} "
+             f"has {offset.size} dims, shape_metadata.ac_dim is {ac_dim}")
+    if not offset.any() and np.all(scale == 1):
+        return None  # robomimic's "normalization": None writes the identity
+    return affine_map(offset, scale)
 
 
 def _head_modules(policy):

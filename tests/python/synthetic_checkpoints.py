@@ -88,9 +88,29 @@ def calibrate_trunk(state, prefix, frames_to_input, frames):
         state[prefix + k] = v.clone()
 
 
-def robomimic_checkpoint(path, gmm, seed=0, temperature=1.0):
-    """A robomimic BC-RNN .pth with the key list's names and shapes (84x84, crop 76)."""
+def _without_images(spec):
+    """The key list of the same policy with its low-dim observations only: no visual
+    encoders (robomimic gives low-dim keys no network), the LSTM input narrowed."""
+    low = [k for k in spec["obs_key_concat_order"] if not k.endswith("_image")]
+    width = sum(spec["obs_feature_dims"][k] for k in low)
+    entries = [[k, [s[0], width] if k == "nets.rnn.nets.weight_ih_l0" else s, d]
+               for k, s, d in spec["state_dict"] if ".obs_nets." not in k]
+    return dict(spec, obs_key_concat_order=low, state_dict=entries,
+                aliased_state_dict_entries=[a for a in spec["aliased_state_dict_entries"]
+                                            if ".obs_nets." not in a[0]])
+
+
+def robomimic_checkpoint(path, gmm, seed=0, temperature=1.0, images=True, obs_stats=None,
+                         action_stats=None, action_config=None):
+    """A robomimic BC-RNN .pth with the key list's names and shapes (84x84, crop 76).
+
+    images=False: the low-dim observations only. obs_stats / action_stats: {key:
+    (offset, scale)} saved as robomimic's TrainUtils.save_model does (nested lists of
+    shape [1, D]), with train.hdf5_normalize_obs and train.action_keys / action_config
+    ({action key: {"normalization": ..., "format": ...}}, default one key "actions")."""
     spec = key_list("robomimic_bc_rnn_gmm_keys" if gmm else "robomimic_bc_rnn_keys")
+    if not images:
+        spec = _without_images(spec)
     native, crop = 84, 76
     state = random_state(spec["state_dict"], seed, position_grid(crop, crop), temperature)
     rgb = [k for k in spec["obs_key_concat_order"] if k.endswith("_image")]
@@ -104,9 +124,11 @@ def robomimic_checkpoint(path, gmm, seed=0, temperature=1.0):
                                                                        off:off + crop], frames)
     for first, second in spec["aliased_state_dict_entries"]:
         state[second] = state[first]  # one tensor under two names, as in robomimic
+    action_config = action_config or {"actions": {"normalization": None}}
     config = {
         "algo_name": "bc",
-        "train": {"seq_length": 10, "hdf5_normalize_obs": False},
+        "train": {"seq_length": 10, "hdf5_normalize_obs": obs_stats is not None,
+                  "action_keys": list(action_config), "action_config": action_config},
         "algo": {"actor_layer_dims": [],
                  "gmm": dict(enabled=gmm, num_modes=5, min_std=0.0001,
                              std_activation="softplus", low_noise_eval=True),
@@ -135,8 +157,15 @@ def robomimic_checkpoint(path, gmm, seed=0, temperature=1.0):
             "config": json.dumps(config), "algo_name": "bc",
             "env_metadata": {"env_name": "Lift", "type": 1, "env_kwargs": {}},
             "shape_metadata": {"ac_dim": 7, "all_shapes": shapes,
-                               "all_obs_keys": sorted(shapes), "use_images": True},
+                               "all_obs_keys": sorted(shapes), "use_images": bool(rgb)},
             "variable_state": {"epoch": 600}}
+    as_lists = lambda stats: {k: {"offset": np.asarray(o, np.float32).reshape(1, -1).tolist(),
+                                  "scale": np.asarray(s, np.float32).reshape(1, -1).tolist()}
+                              for k, (o, s) in stats.items()}
+    if obs_stats is not None:
+        ckpt["obs_normalization_stats"] = as_lists(obs_stats)
+    if action_stats is not None:
+        ckpt["action_normalization_stats"] = as_lists(action_stats)
     torch.save(ckpt, path)
     return ckpt
 
