@@ -109,12 +109,14 @@ Status ClosedLoop::RunEpisode(uint64_t seed, const Perturbation& perturbation, E
   EpisodeResult r;
   r.seed = seed;
   env_->Reset(seed, perturbation);
+  r.unstable = !env_->instability().empty();  // already while the scene settled
+  r.instability = env_->instability();
   policy_->Reset();
   machine_->Reset();
   clock_.Set(0.0);
   PolicyOutput output;
   TickResult tick;
-  for (int t = 0; t < env_->step_limit() && !r.success; ++t) {
+  for (int t = 0; t < env_->step_limit() && !r.success && !r.unstable; ++t) {
     const Observation obs = env_->Observe();
     const auto start = Clock::now();
     Bind(obs);
@@ -136,6 +138,11 @@ Status ClosedLoop::RunEpisode(uint64_t seed, const Perturbation& perturbation, E
     s = env_->Step(SimAction(tick.command, obs));
     r.sim_seconds += Seconds(Clock::now() - sim_start);
     if (!s.ok()) return Status(s.code(), "tick " + std::to_string(t) + ": sim: " + s.message());
+    if (!env_->instability().empty()) {
+      r.unstable = true;
+      r.instability = env_->instability();
+      break;
+    }
     r.success = env_->Success();
   }
   *out = r;

@@ -9,7 +9,9 @@
 //      hold);
 //   4. the sim steps with the command (a hold sends a zero delta and keeps
 //      the gripper where it is).
-// The episode ends on success or at the task's step limit.
+// The episode ends on success or at the task's step limit, or fails at once
+// when the physics turns unstable (TaskEnv::instability()): MuJoCo has reset
+// its state, so nothing after that tick is the task.
 //
 // Error contract: nothing throws. Create() fails naming any policy input the
 // sim cannot give (cameras; unknown or mis-sized low-dim inputs). A policy
@@ -19,6 +21,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
@@ -36,6 +39,8 @@ struct ClosedLoopOptions {
 struct EpisodeResult {
   uint64_t seed = 0;
   bool success = false;
+  bool unstable = false;  // ended by a physics instability (never a success)
+  std::string instability;
   int ticks = 0;
   int dense_ticks = 0, waypoint_ticks = 0, hold_ticks = 0;
   int latches = 0;

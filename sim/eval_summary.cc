@@ -22,6 +22,7 @@ EvalSummary Summarize(const std::vector<EpisodeResult>& episodes) {
   double ticks = 0, success_ticks = 0, waypoint = 0, hold = 0, control = 0, sim = 0;
   for (const EpisodeResult& e : episodes) {
     s.successes += e.success;
+    s.unstable_episodes += e.unstable;
     ticks += e.ticks;
     success_ticks += e.success ? e.ticks : 0;
     waypoint += e.waypoint_ticks;
@@ -52,16 +53,17 @@ EvalSummary Summarize(const std::vector<EpisodeResult>& episodes) {
 std::string SummaryJson(const EvalSummary& s) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "{\"episodes\": %d, \"successes\": %d, \"success_rate\": %.4f, "
+                "{\"episodes\": %d, \"successes\": %d, \"unstable_episodes\": %d, "
+                "\"success_rate\": %.4f, "
                 "\"success_95\": [%.4f, %.4f], \"mean_ticks\": %.2f, \"mean_success_ticks\": %.2f, "
                 "\"waypoint_share\": %.4f, \"hold_share\": %.4f, \"latches\": %.3f, "
                 "\"reached\": %.3f, \"timeouts\": %.3f, \"unsafe_releases\": %.3f, "
                 "\"unsafe_rejections\": %.3f, \"control_ms_mean\": %.4f, \"control_ms_max\": %.4f, "
                 "\"sim_ms_mean\": %.4f}",
-                s.episodes, s.successes, s.success_rate, s.success_95.low, s.success_95.high,
-                s.mean_ticks, s.mean_success_ticks, s.waypoint_share, s.hold_share, s.latches,
-                s.reached, s.timeouts, s.unsafe_releases, s.unsafe_rejections, s.control_ms_mean,
-                s.control_ms_max, s.sim_ms_mean);
+                s.episodes, s.successes, s.unstable_episodes, s.success_rate, s.success_95.low,
+                s.success_95.high, s.mean_ticks, s.mean_success_ticks, s.waypoint_share,
+                s.hold_share, s.latches, s.reached, s.timeouts, s.unsafe_releases,
+                s.unsafe_rejections, s.control_ms_mean, s.control_ms_max, s.sim_ms_mean);
   return buf;
 }
 

@@ -20,6 +20,7 @@ Interval WilsonInterval(int successes, int n);
 struct EvalSummary {
   int episodes = 0;
   int successes = 0;
+  int unstable_episodes = 0;  // ended by a physics instability (failures)
   double success_rate = 0.0;
   Interval success_95;
   double mean_ticks = 0.0;          // over all episodes

@@ -40,6 +40,17 @@ std::array<double, 4> DownQuat(double yaw) {
 // MUJOCO_LOG.TXT in the working directory.
 void WarnOnStderr(const char* message) { std::fprintf(stderr, "MuJoCo warning: %s\n", message); }
 
+// The warnings after which MuJoCo resets the state (mj_checkPos / Vel / Acc:
+// a NaN or a value beyond mjMAXVAL). mj_resetData clears the counters and
+// those checks count their warning again after their own reset, so a
+// non-zero count since our Reset is an instability.
+constexpr struct {
+  mjtWarning warning;
+  const char* name;
+} kStateResets[] = {{mjWARN_BADQPOS, "mjWARN_BADQPOS (bad qpos)"},
+                    {mjWARN_BADQVEL, "mjWARN_BADQVEL (bad qvel)"},
+                    {mjWARN_BADQACC, "mjWARN_BADQACC (bad qacc)"}};
+
 }  // namespace
 
 void PlaceGripperStart(Rng* rng, Placement* p) {
@@ -167,7 +178,9 @@ void GripperEnv::Reset(uint64_t seed, const Perturbation& perturbation) {
     if (b != hand_body_ && model_->body_parentid[b] != hand_body_) continue;
     data_->xfrc_applied[6 * b + 2] = -model_->opt.gravity[2] * model_->body_mass[b];
   }
+  instability_.clear();
   for (int i = 0; i < kSettleSteps; ++i) mj_step(model_, data_);
+  CheckStability();
   data_->time = 0.0;
 
   scene_ = Scene{};
@@ -255,9 +268,21 @@ Status GripperEnv::Step(const std::array<double, kActionDim>& action) {
     for (int i = 0; i < 3; ++i) p[i] = from_pos[i] + t * (target_pos_[i] - from_pos[i]);
     SetMocap(target_body_, p, quat::Slerp(from_quat, target_quat_, t));
     mj_step(model_, data_);
+    CheckStability();
   }
   ++tick_;
   return Status::Ok();
+}
+
+void GripperEnv::CheckStability() {
+  if (!instability_.empty()) return;
+  for (const auto& w : kStateResets) {
+    const mjWarningStat& stat = data_->warning[w.warning];
+    if (stat.number == 0) continue;
+    instability_ = std::string("MuJoCo ") + w.name + " at index " + std::to_string(stat.lastinfo) +
+                   " on tick " + std::to_string(tick_) + ": the physics reset its state";
+    return;
+  }
 }
 
 }  // namespace hydra::sim

@@ -94,6 +94,7 @@ class GripperEnv final : public TaskEnv {
   Status Step(const std::array<double, kActionDim>& action) override;
   bool Success() const override;
   int tick() const override { return tick_; }
+  const std::string& instability() const override { return instability_; }
   const Scene& scene() const override { return scene_; }
 
  private:
@@ -101,6 +102,7 @@ class GripperEnv final : public TaskEnv {
   std::string ModelXml() const;
   TaskState State() const;
   void SetMocap(int body, const std::array<double, 3>& pos, const std::array<double, 4>& quat_xyzw);
+  void CheckStability();
 
   TaskSpec spec_;
   mjModel* model_ = nullptr;
@@ -115,6 +117,7 @@ class GripperEnv final : public TaskEnv {
   std::array<double, 4> target_quat_{0, 0, 0, 1};  // xyzw
   double fixture_yaw_ = 0.0;
   int tick_ = 0;
+  std::string instability_;
 };
 
 }  // namespace hydra::sim

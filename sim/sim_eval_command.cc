@@ -6,7 +6,8 @@
 // Closed-loop evaluation (sim/closed_loop.h): every blob runs the same seeded
 // episodes (seeds S .. S+N-1) of the task, and one table row per blob gives
 // the success rate with its 95% interval, episode lengths, waypoint latches
-// and how they ended, and the control loop's per-tick time. --events writes
+// and how they ended, episodes voided by a physics instability (failures,
+// each named on a line of its own), and the control loop's per-tick time. --events writes
 // the first blob's first episode, one tools/event_json.h line per tick with
 // the object's position, for `hydra-rt plot`.
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <mujoco/mujoco.h>
 #include <CLI/CLI.hpp>
 
 #include "hydra/policy.h"
@@ -64,20 +66,20 @@ std::string PerturbationText(const Perturbation& p) {
 }
 
 void PrintHeader() {
-  std::printf("%-28s %5s %8s %15s %7s %7s %6s %6s %6s %6s %9s %8s %8s\n", "blob", "eps", "success",
-              "95% interval", "ticks", "latch", "reach", "tmout", "unsRel", "unsRej", "ctrl ms",
-              "max ms", "sim ms");
+  std::printf("%-28s %5s %8s %15s %6s %7s %7s %6s %6s %6s %6s %9s %8s %8s\n", "blob", "eps",
+              "success", "95% interval", "unstab", "ticks", "latch", "reach", "tmout", "unsRel",
+              "unsRej", "ctrl ms", "max ms", "sim ms");
 }
 
 void PrintRow(const std::string& blob, const EvalSummary& s) {
   std::string name = blob.substr(blob.find_last_of('/') + 1);
   if (name.size() > 28) name = "..." + name.substr(name.size() - 25);
   std::printf(
-      "%-28s %5d %7.1f%% [%5.1f%%, %5.1f%%] %7.1f %7.2f %6.2f %6.2f %6.2f %6.2f %9.3f %8.3f "
+      "%-28s %5d %7.1f%% [%5.1f%%, %5.1f%%] %6d %7.1f %7.2f %6.2f %6.2f %6.2f %6.2f %9.3f %8.3f "
       "%8.3f\n",
       name.c_str(), s.episodes, 100 * s.success_rate, 100 * s.success_95.low,
-      100 * s.success_95.high, s.mean_ticks, s.latches, s.reached, s.timeouts, s.unsafe_releases,
-      s.unsafe_rejections, s.control_ms_mean, s.control_ms_max, s.sim_ms_mean);
+      100 * s.success_95.high, s.unstable_episodes, s.mean_ticks, s.latches, s.reached, s.timeouts,
+      s.unsafe_releases, s.unsafe_rejections, s.control_ms_mean, s.control_ms_max, s.sim_ms_mean);
   std::fflush(stdout);
 }
 
@@ -135,13 +137,19 @@ int Eval(const EvalArgs& args) {
     }
     const EvalSummary summary = Summarize(results);
     PrintRow(blob, summary);
+    for (const EpisodeResult& r : results)
+      if (r.unstable)
+        std::printf("  unstable: seed %llu: %s\n", static_cast<unsigned long long>(r.seed),
+                    r.instability.c_str());
     if (json) {
       std::string line = SummaryJson(summary);
       line.pop_back();
       line += ", \"task\": " + tools::JsonString(env->name()) +
               ", \"blob\": " + tools::JsonString(blob) +
               ", \"perturbation\": " + tools::JsonString(PerturbationText(args.perturbation)) +
-              ", \"first_seed\": " + std::to_string(args.seed) + ", \"success_seeds\": [";
+              ", \"first_seed\": " + std::to_string(args.seed) +
+              ", \"mujoco_version\": " + tools::JsonString(mj_versionString()) +
+              ", \"success_seeds\": [";
       bool first = true;
       for (const EpisodeResult& r : results) {
         if (!r.success) continue;
@@ -203,7 +211,8 @@ void AddSimEvalCommand(CLI::App* sim, int* exit_code) {
   cmd->footer(
       "Columns: success rate and its 95% Wilson interval; mean ticks per episode; per episode, "
       "waypoints latched, released reached / on timeout / as unsafe, and latches refused as "
-      "unsafe by the segment check; mean and max ms per tick of Policy::Step + "
+      "unsafe by the segment check; episodes ended by a physics instability (MuJoCo reset its "
+      "state: counted as failures); mean and max ms per tick of Policy::Step + "
       "ModeMachine::Tick; ms per sim step.\n"
       "Exit codes: 0 success (whatever the success rate), 2 bad input or usage.");
 }

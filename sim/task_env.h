@@ -13,7 +13,10 @@
 //   closed), object (task-specific, ObjectDim()).
 //
 // Error contract: nothing throws. Step() refuses a non-finite action
-// (kInvalidArgument naming the dim) and leaves the state untouched.
+// (kInvalidArgument naming the dim) and leaves the state untouched. A
+// physics instability (MuJoCo found a bad qpos / qvel / qacc and reset its
+// state, mjWARN_BADQPOS and the like) is not an error of the call: instability()
+// names it from then until the next Reset, and the episode is void.
 #pragma once
 
 #include <array>
@@ -67,6 +70,8 @@ class TaskEnv {
   virtual Status Step(const std::array<double, kActionDim>& action) = 0;
   virtual bool Success() const = 0;
   virtual int tick() const = 0;  // ticks since Reset
+  // Empty while the physics is sound; else what went wrong and on which tick.
+  virtual const std::string& instability() const = 0;
 
   // The task's static geometry (table, bin walls, post, ...) and the gripper,
   // for a SegmentChecker: the same shapes the physics collides with.

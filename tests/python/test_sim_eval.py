@@ -97,6 +97,17 @@ def test_a_perturbation_is_reported_and_changes_the_episode(blobs):
     assert pushed_obj[0] == obj[0] and pushed_obj[5][1] > obj[5][1] + 0.005
 
 
+def test_an_unstable_episode_fails_and_is_counted(blobs):
+    """A push far past MuJoCo's mjMAXVAL makes it reset its state: each episode ends there,
+    a failure, counted and named; the same episodes unpushed are sound."""
+    r, rows = evaluate(blobs, "--push-tick", 0, "--push-velocity", "1e12,0,0", names=("bc_rnn",))
+    assert rows[0]["unstable_episodes"] == 2 and rows[0]["successes"] == 0
+    assert rows[0]["mean_ticks"] == 1  # ended on the tick it happened
+    assert r.stdout.count("unstable: seed ") == 2 and "MuJoCo mjWARN_BADQ" in r.stdout
+    _, rows = evaluate(blobs, names=("bc_rnn",))
+    assert rows[0]["unstable_episodes"] == 0 and rows[0]["mujoco_version"]
+
+
 def test_a_camera_policy_is_refused_naming_the_camera(object_dim, tmp_path):
     cfg = model_config(object_dim, 16)
     cfg.cameras = [CameraSpec("agentview_image", 64, 64, 64, 64)]
@@ -127,16 +138,35 @@ def test_an_unknown_task_or_missing_blob_exits_2(blobs, tmp_path):
 
 def test_the_small_pipeline_runs_demos_to_table(tmp_path):
     """The README's pipeline at CI size: it runs and reports (no success rate is asserted)."""
-    r = subprocess.run([sys.executable, "-m", "sim.pipeline", "--small", "--work", str(tmp_path),
-                        "--docs", str(tmp_path / "docs")], cwd=REPO, capture_output=True, text=True)
+    work, results = tmp_path / "work", tmp_path / "results"
+    r = subprocess.run([sys.executable, "-m", "sim.pipeline", "--small", "--work", str(work),
+                        "--results", str(results), "--docs", str(tmp_path / "docs")],
+                       cwd=REPO, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
-    rows = [json.loads(line) for line in open(tmp_path / "results.jsonl")]
-    combos = {(x["task"], x["policy"], x["precision"], x["condition"]) for x in rows}
-    assert len(combos) == len(rows) == 2 * 2 * 3 * 3
-    assert all(x["episodes"] == 2 for x in rows)
-    assert "| transport | hydra | fp32 | nominal |" in r.stdout
-    assert "| insert | bc_rnn | int8 | push |" in r.stdout
+    rows = [json.loads(line) for line in open(results / "results.jsonl")]
+    combos = {(x["task"], x["policy"], x["precision"], x["condition"], x["training_seed"])
+              for x in rows}
+    # 2 tasks x 2 seeds x (3 policies x 3 precisions x 3 conditions + HYDRA's 3 without check)
+    assert len(combos) == len(rows) == 2 * 2 * (3 * 3 * 3 + 3)
+    assert {x["policy"] for x in rows} == {"hydra", "bc_rnn", "bc_rnn_gmm"}
+    assert {x["condition"] for x in rows if x["policy"] == "hydra"} == \
+        {"nominal", "action noise", "push", "no check"}
+    assert {x["training_seed"] for x in rows} == {0, 1}
+    for x in rows:
+        assert x["episodes"] == 2 and 0 <= x["successes"] <= 2
+        assert x["success_rate"] == x["successes"] / 2 and x["unstable_episodes"] >= 0
+        assert x["lr"] in (1e-3, 3e-3) and x["hidden"] == 16 and x["steps"] in (15, 30)
+    # One choice per task and policy, the same for both seeds.
+    assert len({(x["task"], x["policy"], x["lr"], x["steps"]) for x in rows}) == 2 * 3
+    assert "| transport | hydra | fp32 | no check | 1 |" in r.stdout
+    assert "| insert | bc_rnn_gmm | int8 | push | pooled |" in r.stdout
+    versions = json.load(open(results / "versions.json"))
+    assert versions["torch"] and versions["mujoco"] and set(versions["tuning"]) == \
+        {"transport", "insert"}
+    # Every training run's log: 2 tuning runs and 1 more seed per policy and task.
+    assert len(list((results / "logs").glob("*/*/*/train.log"))) == 2 * 3 * 3
+    assert len(list((results / "logs").glob("*/*/*/losses.csv"))) == 2 * 3 * 3
     for task in ("transport", "insert"):
         assert (tmp_path / "docs" / f"closed_loop_{task}.png").stat().st_size > 10000
-    # Both fp32 blobs of both tasks passed their parity check against PyTorch.
-    assert r.stdout.count("check hydra fp32:") == 2 and r.stdout.count("check bc_rnn fp32:") == 2
+    # Every fp32 blob (3 policies x 2 seeds x 2 tasks) passed its parity check against PyTorch.
+    assert r.stdout.count(" fp32: 24 ticks: PASS") == 12

@@ -32,6 +32,7 @@ TEST(Summarize, AveragesPerEpisodeAndPerTick) {
   a.max_control_seconds = 0.004;
   a.sim_seconds = 0.05;
   b.ticks = 300;
+  b.unstable = true;
   b.hold_ticks = 3;
   b.unsafe_rejections = 4;
   b.control_seconds = 0.3;
@@ -40,6 +41,7 @@ TEST(Summarize, AveragesPerEpisodeAndPerTick) {
   const EvalSummary s = Summarize({a, b});
   EXPECT_EQ(s.episodes, 2);
   EXPECT_EQ(s.successes, 1);
+  EXPECT_EQ(s.unstable_episodes, 1);
   EXPECT_DOUBLE_EQ(s.success_rate, 0.5);
   EXPECT_DOUBLE_EQ(s.mean_ticks, 200);
   EXPECT_DOUBLE_EQ(s.mean_success_ticks, 100);

@@ -272,5 +272,24 @@ TEST(SimTest, PerturbationsChangeTheEpisode) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pushed.ee.position[i], plain.ee.position[i], 1e-4);
 }
 
+TEST(SimTest, AnUnstableStepIsNamedUntilTheNextReset) {
+  auto env = Make("transport");
+  env->Reset(9);
+  EXPECT_TRUE(env->Step({0.01, 0, 0, 0, 0, 0, 0}).ok());
+  EXPECT_EQ(env->instability(), "");
+  Perturbation blast;  // a velocity past mjMAXVAL: MuJoCo resets its state
+  blast.push_tick = 1;
+  blast.push_velocity = {1e12, 0.0, 0.0};
+  env->Reset(9, blast);
+  EXPECT_TRUE(env->Step({0, 0, 0, 0, 0, 0, 0}).ok());
+  EXPECT_EQ(env->instability(), "");
+  EXPECT_TRUE(env->Step({0, 0, 0, 0, 0, 0, 0}).ok());
+  EXPECT_NE(env->instability().find("MuJoCo mjWARN_BADQ"), std::string::npos) << env->instability();
+  EXPECT_NE(env->instability().find("on tick 1"), std::string::npos) << env->instability();
+  env->Reset(9);  // the next episode starts sound
+  EXPECT_TRUE(env->Step({0.01, 0, 0, 0, 0, 0, 0}).ok());
+  EXPECT_EQ(env->instability(), "");
+}
+
 }  // namespace
 }  // namespace hydra::sim
