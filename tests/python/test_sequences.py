@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from models.augment import add_sparse_noise, parse_noise
-from models.datasets.sequences import SequenceSampler, waypoint_stats
+from models.datasets.sequences import SequenceSampler, action_stats, waypoint_stats
 from models.relabel import LabeledEpisode
 
 
@@ -35,6 +35,23 @@ def test_windows_masks_and_streams():
     other_rank = SequenceSampler(eps, 5, 64, mean, std, seed=1, rank=1).sample(step=0)
     assert not np.array_equal(other_rank["actions_normalized"], b["actions_normalized"])
     assert not np.array_equal(s.sample(step=1)["actions_normalized"], b["actions_normalized"])
+
+
+def test_action_stats_are_robomimics_min_max():
+    eps = [labeled("a", 4, 0.0), labeled("b", 4, 4.0)]
+    eps[0].actions[:, 6] = eps[1].actions[:, 6] = 0.5  # a constant dim: shifted, not scaled
+    offset, scale = action_stats(eps)
+    a = np.concatenate([ep.actions for ep in eps])
+    z = (a - offset) / scale
+    np.testing.assert_allclose(z[:, :6].min(0), -0.999999, atol=1e-6)
+    np.testing.assert_allclose(z[:, :6].max(0), 0.999999, atol=1e-6)
+    assert scale[6] == 1 and offset[6] == np.float32(0.5) and np.all(z[:, 6] == 0)
+    assert action_stats(eps, "none") is None
+    with pytest.raises(ValueError, match="must be one of"):
+        action_stats(eps, "gaussian")
+    s = SequenceSampler(eps, 3, 8, *waypoint_stats(eps), action_map=(offset, scale))
+    b = s.sample(0)
+    assert b["actions_normalized"].min() >= -1 and b["actions_normalized"].max() <= 1
 
 
 def test_waypoint_stats():

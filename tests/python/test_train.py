@@ -70,6 +70,31 @@ def test_trained_blob_passes_hydra_rt_check(tiny_run):
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+def test_the_action_and_waypoint_maps_are_the_training_splits_and_in_the_blob(tiny_run, demos):
+    """One action map over the relabeled sparse and the dense actions of the training demos
+    (the held-out ones play no part), written into the blob's config."""
+    from exporter.blob_format import read_blob
+    from models.datasets.sequences import action_stats, waypoint_stats
+    out, policy, _ = tiny_run
+    labeled = label_episodes(demos, policy.cfg, quiet())
+    offset, scale = action_stats(labeled)
+    config, _ = read_blob(out / "policy.hblob")
+    np.testing.assert_array_equal(config["action_normalization"]["offset"], offset)
+    np.testing.assert_array_equal(config["action_normalization"]["scale"], scale)
+    mean, std = waypoint_stats(labeled)
+    np.testing.assert_array_equal(config["waypoint_normalization"]["scale"], std)
+    # The relabeled sparse-step actions lie inside the map's [-1, 1] like the dense ones.
+    for lab in labeled:
+        z = (lab.actions - offset) / scale
+        assert np.abs(z[lab.modes == 0]).max() <= 1.0 and np.abs(z[lab.modes == 1]).max() <= 1.0
+    # The policy's actions come out in robot units: its normalized output mapped back.
+    obs = {k: torch.from_numpy(v[None, :10]) for k, v in demos[0].obs.items()}
+    with torch.no_grad():
+        o = policy(obs)[0]
+    np.testing.assert_allclose(o["action"].numpy(), o["action_normalized"].numpy() * scale + offset,
+                               rtol=1e-6, atol=1e-7)
+
+
 def weights(policy):
     return {k: v.clone() for k, v in policy.state_dict().items()}
 
