@@ -192,7 +192,7 @@ def export_all(hydra_rt, run_dir, step, label):
     policy, _ = read_policy_checkpoint(os.path.join(run_dir, f"checkpoint_{step}.pt"))
     blobs = {}
     for name, kw in PRECISIONS:
-        blobs[name] = os.path.join(run_dir, f"policy_{name}.hblob")
+        blobs[name] = os.path.join(run_dir, f"{label.replace(' ', '_')}_{name}.hblob")
         reference = os.path.join(run_dir, "policy.href") if name == "fp32" else None
         export_policy(policy, blobs[name], reference, **kw)
     check = run([hydra_rt, "check", blobs["fp32"], os.path.join(run_dir, "policy.href")],
@@ -288,11 +288,12 @@ def table(rows):
 def versions(rows, tuning, times):
     import numpy
     import torch
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, text=True,
-                            capture_output=True).stdout.strip()
+    git = lambda *args: subprocess.run(["git", *args], cwd=REPO, text=True,
+                                       capture_output=True).stdout.strip()
     return dict(torch=torch.__version__, numpy=numpy.__version__,
                 mujoco=sorted({r["mujoco_version"] for r in rows}), python=platform.python_version(),
-                commit=commit, tuning=tuning, times=times)
+                commit=git("rev-parse", "HEAD"), uncommitted_changes=bool(git("status", "--porcelain")),
+                tuning=tuning, times=times)
 
 
 def keep_logs(work_root, results):
