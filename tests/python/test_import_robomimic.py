@@ -294,3 +294,12 @@ def test_rot_6d_actions_and_bad_scales_are_refused_naming_them(tmp_path):
     robomimic_checkpoint(path, gmm=False, images=False, obs_stats=stats)
     with pytest.raises(ValueError, match=r"input_normalization.robot0_eef_quat.scale\[2\] is 0.0"):
         import_robomimic(path)
+
+
+def test_identity_action_statistics_add_no_map(tmp_path):
+    """robomimic's train.py saves action statistics even for "normalization": None (scale 1,
+    offset 0): such a checkpoint imports as before, with no map to run."""
+    path = tmp_path / "model.pth"
+    robomimic_checkpoint(path, gmm=False, action_stats={"actions": (np.zeros(7), np.ones(7))})
+    cfg = import_robomimic(path).cfg
+    assert cfg.action_normalization is None and cfg.input_normalization == {}
