@@ -75,23 +75,30 @@ def run(cmd, capture=False):
 
 def run_parallel(jobs):
     """jobs: [(name, cmd, log path)], PARALLEL at a time with one torch thread each;
-    a failure raises with the end of its log."""
+    a failure stops the others and raises with the end of its log."""
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     pending, running = list(jobs), []
-    while pending or running:
-        while pending and len(running) < PARALLEL:
-            name, cmd, path = pending.pop(0)
-            f = open(path, "w")
-            running.append((name, f, subprocess.Popen([str(c) for c in cmd], cwd=REPO, env=env,
-                                                      text=True, stdout=f,
-                                                      stderr=subprocess.STDOUT)))
-        name, f, p = running.pop(0)
-        p.wait()
-        f.close()
-        text = open(f.name).read()
-        if p.returncode != 0:
-            raise RuntimeError(f"{name} exited {p.returncode}:\n{text[-3000:]}")
-        log(f"  {name}: " + text.strip().splitlines()[-1])
+    try:
+        while pending or running:
+            while pending and len(running) < PARALLEL:
+                name, cmd, path = pending.pop(0)
+                f = open(path, "w")
+                running.append((name, f, subprocess.Popen(
+                    [str(c) for c in cmd], cwd=REPO, env=env, text=True, stdout=f,
+                    stderr=subprocess.STDOUT)))
+            name, f, p = running[0]
+            p.wait()
+            running.pop(0)
+            f.close()
+            text = open(f.name).read()
+            if p.returncode != 0:
+                raise RuntimeError(f"{name} exited {p.returncode}:\n{text[-3000:]}")
+            log(f"  {name}: " + text.strip().splitlines()[-1])
+    finally:
+        for _, f, p in running:
+            p.kill()
+            p.wait()
+            f.close()
 
 
 def model_config(object_dim, hidden, policy="hydra"):

@@ -170,3 +170,13 @@ def test_the_small_pipeline_runs_demos_to_table(tmp_path):
         assert (tmp_path / "docs" / f"closed_loop_{task}.png").stat().st_size > 10000
     # Every fp32 blob (3 policies x 2 seeds x 2 tasks) passed its parity check against PyTorch.
     assert r.stdout.count(" fp32: 24 ticks: PASS") == 12
+
+
+def test_a_failing_training_job_stops_the_others_and_is_named(tmp_path):
+    from sim.pipeline import run_parallel
+    sleeper = [sys.executable, "-c", "import time; print('started', flush=True); time.sleep(60)"]
+    failing = [sys.executable, "-c", "import sys; print('bad data'); sys.exit(3)"]
+    with pytest.raises(RuntimeError, match=r"(?s)broken exited 3:.*bad data"):
+        run_parallel([("broken", failing, tmp_path / "a.log"), ("slow", sleeper, tmp_path / "b.log"),
+                      ("never", sleeper, tmp_path / "c.log")])
+    assert not (tmp_path / "c.log").exists()  # not started after the failure
