@@ -7,14 +7,27 @@ import sys
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 
+import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from exporter.export import export_policy  # noqa: E402
-from models.config import ModelConfig  # noqa: E402
+from models.config import ModelConfig, affine_map  # noqa: E402
 from models.policy import random_policy  # noqa: E402
+
+def normalized_low_dim():
+    """low_dim with a GMM head and every normalization map (random_policy adds the waypoint's)."""
+    cfg = ModelConfig.preset("low_dim")
+    cfg.action_head = "gmm"
+    g = np.random.default_rng(7)
+    stats = lambda n: affine_map(g.normal(0.0, 0.3, n), g.uniform(0.05, 2.0, n))
+    cfg.input_normalization = {d.name: stats(d.dim) for d in cfg.low_dim}
+    cfg.action_normalization = stats(cfg.action_dim)
+    return cfg.validate()
+
 
 FIXTURES = {
     "low_dim": lambda: ModelConfig.preset("low_dim"),
+    "low_dim_normalized": normalized_low_dim,
     "small_two_camera": lambda: ModelConfig.from_json(
         open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read()),
     "small_gmm": lambda: ModelConfig.from_json(

@@ -201,9 +201,10 @@ TEST(PolicyOptions, PinningToAMissingCpuIsRejectedByName) {
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
                          ::testing::Values("small_two_camera", "small_gmm", "low_dim",
-                                           "small_two_camera_f16", "small_gmm_f16",
-                                           "small_two_camera_int8", "small_gmm_int8",
-                                           "small_two_camera_mixed", "small_gmm_mixed"));
+                                           "low_dim_normalized", "small_two_camera_f16",
+                                           "small_gmm_f16", "small_two_camera_int8",
+                                           "small_gmm_int8", "small_two_camera_mixed",
+                                           "small_gmm_mixed"));
 
 TEST(PolicyInput, WrongImageSizeIsRejectedByName) {
   auto policy = Load("small_two_camera");
