@@ -55,7 +55,8 @@ def affine_map(offset, scale):
 
 
 def check_affine_map(m, dim, what):
-    """ValueError naming `what` unless m is {"offset", "scale"} of `dim` finite values, scale > 0."""
+    """ValueError naming `what` unless m is {"offset", "scale"} of `dim` finite values,
+    every scale > 0."""
     if not isinstance(m, dict) or sorted(m) != ["offset", "scale"]:
         raise ValueError(f"{what}: must be {{'offset': [...], 'scale': [...]}}, got {m!r}")
     for key in ("offset", "scale"):

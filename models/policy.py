@@ -177,8 +177,8 @@ class HydraPolicy(nn.Module):
             v = obs[d.name].float()
             if v.shape[-1] != d.dim:
                 raise ValueError(f"low-dim {d.name}: last dim {v.shape[-1]}, config says {d.dim}")
-            offset = getattr(self, f"input_{i}_offset")
-            feats[d.name] = v if offset is None else (v - offset) / getattr(self, f"input_{i}_scale")
+            offset, scale = getattr(self, f"input_{i}_offset"), getattr(self, f"input_{i}_scale")
+            feats[d.name] = v if offset is None else (v - offset) / scale
         return torch.cat([feats[n] for n in cfg.feature_order], dim=-1)
 
     def forward(self, obs, state=None):

@@ -359,7 +359,8 @@ def run(a):
     valid_episodes = read(a.valid_key) if a.valid_key else None
     opts = TrainOptions(
         steps=a.steps, batch_size=a.batch_size, horizon=a.horizon, lr=a.lr, gamma=a.gamma,
-        beta=a.beta, action_normalization=a.action_normalization, seed=a.seed, device=a.device, mode_smoothing=a.mode_smoothing,
+        beta=a.beta, action_normalization=a.action_normalization, seed=a.seed, device=a.device,
+        mode_smoothing=a.mode_smoothing,
         sparse_noise=parse_noise(a.sparse_noise), controller=a.controller,
         proprio=proprio,
         out_dir=a.out, checkpoint_every=a.checkpoint_every, resume=a.resume, trust_checkpoint=a.trust_checkpoint,

@@ -1,8 +1,8 @@
 """HYDRA vs BC-RNN (deterministic and GMM head) in closed loop, end to end:
 demos -> tuning on validation loss -> training seeds -> export -> evaluation.
 
-    /usr/bin/python3 -m sim.pipeline [--small] [--work DIR] [--results DIR] [--tasks transport,insert]
-        [--demos N] [--steps N] [--episodes N] [--seeds 0,1,2] [--tune-lr 1e-3,3e-4]
+    /usr/bin/python3 -m sim.pipeline [--small] [--work DIR] [--results DIR]
+        [--tasks transport,insert] [--demos N] [--steps N] [--episodes N] [--seeds 0,1,2] [--tune-lr 1e-3,3e-4]
         [--tune-hidden 128] [--docs DIR]
 
 Per task:
@@ -49,7 +49,7 @@ from models.config import LowDimSpec, ModelConfig
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 1000000  # held out: demos use seeds 0..demos-1
 POLICIES = ("hydra", "bc_rnn", "bc_rnn_gmm")
-SIZES = {  # demos, train steps (checkpoint every), batch, eval episodes, training seeds, tuning grid
+SIZES = {  # demos, train steps (checkpoint every), batch, eval episodes, seeds, tuning grid
     "small": dict(demos=6, steps=30, checkpoint_every=15, batch=4, episodes=2, seeds=(0, 1),
                   tune_lr=(1e-3, 3e-3), tune_hidden=(16,)),
     "full": dict(demos=200, steps=20000, checkpoint_every=2000, batch=16, episodes=50,
@@ -298,9 +298,9 @@ def versions(rows, tuning, times):
     git = lambda *args: subprocess.run(["git", *args], cwd=REPO, text=True,
                                        capture_output=True).stdout.strip()
     return dict(torch=torch.__version__, numpy=numpy.__version__,
-                mujoco=sorted({r["mujoco_version"] for r in rows}), python=platform.python_version(),
-                commit=git("rev-parse", "HEAD"), uncommitted_changes=bool(git("status", "--porcelain")),
-                tuning=tuning, times=times)
+                mujoco=sorted({r["mujoco_version"] for r in rows}),
+                python=platform.python_version(), commit=git("rev-parse", "HEAD"),
+                uncommitted_changes=bool(git("status", "--porcelain")), tuning=tuning, times=times)
 
 
 def keep_logs(work_root, results):
@@ -393,7 +393,7 @@ def main(argv=None):
     p.add_argument("--steps", type=int, help="training steps of a tuning run (the most a run gets)")
     p.add_argument("--episodes", type=int)
     p.add_argument("--seeds", help="training seeds, e.g. 0,1,2 (the first one tunes)")
-    p.add_argument("--tune-lr", help="the learning rates every policy is tuned over, e.g. 1e-3,3e-4")
+    p.add_argument("--tune-lr", help="learning rates every policy is tuned over, e.g. 1e-3,3e-4")
     p.add_argument("--tune-hidden", help="the LSTM / head widths every policy is tuned over")
     p.add_argument("--action-noise", type=float, default=0.004, help="perturbed: dpos noise std (m)")
     p.add_argument("--push-tick", type=int, default=5, help="perturbed: tick of the object push")

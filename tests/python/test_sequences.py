@@ -29,7 +29,8 @@ def test_windows_masks_and_streams():
             assert x.tolist() == [100, 101, 102, 102, 102] and b["mask"][i].tolist() == [1, 1, 1, 0, 0]
         else:
             assert np.all(np.diff(x) == 1) and b["mask"][i].min() == 1
-    np.testing.assert_allclose(b["waypoints_normalized"] * std + mean, b["actions_normalized"], rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(b["waypoints_normalized"] * std + mean, b["actions_normalized"],
+                               rtol=1e-5, atol=1e-4)
     again = s.sample(step=0)
     np.testing.assert_array_equal(again["actions_normalized"], b["actions_normalized"])
     other_rank = SequenceSampler(eps, 5, 64, mean, std, seed=1, rank=1).sample(step=0)

@@ -177,6 +177,6 @@ def test_a_failing_training_job_stops_the_others_and_is_named(tmp_path):
     sleeper = [sys.executable, "-c", "import time; print('started', flush=True); time.sleep(60)"]
     failing = [sys.executable, "-c", "import sys; print('bad data'); sys.exit(3)"]
     with pytest.raises(RuntimeError, match=r"(?s)broken exited 3:.*bad data"):
-        run_parallel([("broken", failing, tmp_path / "a.log"), ("slow", sleeper, tmp_path / "b.log"),
-                      ("never", sleeper, tmp_path / "c.log")])
+        run_parallel([("broken", failing, tmp_path / "a.log"),
+                      ("slow", sleeper, tmp_path / "b.log"), ("never", sleeper, tmp_path / "c.log")])
     assert not (tmp_path / "c.log").exists()  # not started after the failure
