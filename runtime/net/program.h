@@ -165,6 +165,8 @@ void ForEachSlot(const Op& op, F&& f) {
 // the config needs must be present with the exact shape and finite; weight
 // matrices and conv weights may be f32, f16 or int8 (per-row scales),
 // everything else f32. A tensor the config does not use is an error too (naming it).
+// The program points into `blob` (weights) and `config` (normalization maps):
+// both must outlive it unchanged.
 struct ProgramOptions {
   int workers = 1;           // threads that run a step: per-worker scratch
   bool fast_kernels = true;  // false: the reference kernels (no Winograd)
