@@ -1,6 +1,4 @@
-"""Policy modules -> the blob's named fp32 tensors (BatchNorm folded into convs).
-
-The normalization maps are not tensors: they are in the config (models/config.py)."""
+"""Policy modules -> the blob's named fp32 tensors (BatchNorm folded into convs)."""
 import numpy as np
 import torch.nn as nn
 
