@@ -70,6 +70,4 @@ def policy_tensors(policy: HydraPolicy):
         _mlp("mode", policy.mode_net, out)
     if policy.sparse_net is not None:
         _mlp("sparse", policy.sparse_net, out)
-        out["waypoint.mean"] = policy.waypoint_mean.detach().float().numpy()
-        out["waypoint.std"] = policy.waypoint_std.detach().float().numpy()
     return out

@@ -30,8 +30,7 @@ def test_every_weight_has_its_group_and_the_rest_stays_f32():
     assert groups["lstm.1.weight_ih"] == "lstm" and groups["lstm.1.weight_hh"] == "lstm"
     assert groups["post_lstm.weight"] == "post_lstm"
     assert groups["mode.2.weight"] == "mode" and groups["sparse.3.weight"] == "sparse"
-    for name in ("encoder0.keypoints.weight", "lstm.0.bias_ih", "waypoint.std",
-                 "encoder0.trunk.conv1.bias"):
+    for name in ("encoder0.keypoints.weight", "lstm.0.bias_ih", "encoder0.trunk.conv1.bias"):
         assert groups[name] is None
     assert all(g is not None for n, g in groups.items()
                if re.search(r"\.weight(_ih|_hh)?$", n) and ".keypoints." not in n)
