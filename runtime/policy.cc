@@ -179,7 +179,8 @@ Status Policy::Impl::LockMemory() const {
         lock(t.scales, sizeof(float) * t.scale_count, "the scales of '" + t.name + "'"));
   for (const std::vector<uint8_t>& w : program_.legacy)
     HYDRA_RETURN_IF_ERROR(lock(w.data(), w.size(), "format 1/2 weights made canonical"));
-  HYDRA_RETURN_IF_ERROR(lock(program_.packed.data, program_.packed.bytes, "the packed weights"));
+  HYDRA_RETURN_IF_ERROR(
+      lock(program_.packed.data(), program_.packed.bytes(), "the packed weights"));
   HYDRA_RETURN_IF_ERROR(lock(arena_, arena_bytes_, "the arena"));
   HYDRA_RETURN_IF_ERROR(lock(h_.data(), sizeof(float) * h_.size(), "the LSTM h state"));
   return lock(c_.data(), sizeof(float) * c_.size(), "the LSTM c state");

@@ -67,11 +67,12 @@ class HYDRA_API Blob {
   uint32_t version() const { return version_; }
   // CRC-32 of every byte after the header (verified at open).
   uint32_t checksum() const { return crc32_; }
-  // Gives back the resident pages of an opened file that hold only `t`'s
-  // bytes (madvise MADV_DONTNEED), once they have been copied elsewhere; the
-  // view stays valid and reads them from the file again if touched. Nothing
-  // for FromMemory blobs (the memory is the caller's).
-  void ReleasePages(const TensorView& t) const;
+  // Gives back the resident pages of an opened file that hold only bytes
+  // [offset, offset + bytes) of `t`'s data (madvise MADV_DONTNEED), once they
+  // have been copied elsewhere; the view stays valid and reads them from the
+  // file again if touched. Nothing for FromMemory blobs (the memory is the
+  // caller's).
+  void ReleasePages(const TensorView& t, size_t offset = 0, size_t bytes = SIZE_MAX) const;
 
  private:
   Blob() = default;

@@ -143,7 +143,10 @@ void Blob::ReleaseRange(const void* begin, size_t bytes) const {
   if (first < last) madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
 }
 
-void Blob::ReleasePages(const TensorView& t) const { ReleaseRange(t.data, t.bytes); }
+void Blob::ReleasePages(const TensorView& t, size_t offset, size_t bytes) const {
+  if (offset >= t.bytes) return;
+  ReleaseRange(static_cast<const uint8_t*>(t.data) + offset, std::min(bytes, t.bytes - offset));
+}
 
 Status Blob::FromMemory(const void* data, size_t size, std::unique_ptr<Blob>* out) {
   std::unique_ptr<Blob> b(new Blob());

@@ -155,12 +155,23 @@ struct Op {
 };
 
 // The weights the kernels read in another layout than the blob's, packed at
-// load into one 64-byte aligned buffer: blocked and Winograd-transformed
-// convs, int8 conv layouts and row sums, joined LSTM gates.
-struct PackedWeights {
-  std::unique_ptr<uint8_t[]> owner;
-  uint8_t* data = nullptr;
-  size_t bytes = 0;
+// load into one buffer of whole 2 MiB pages (transparent huge pages where
+// the kernel offers them: one fault per 2 MiB while packing, fewer TLB
+// misses while stepping): blocked and Winograd-transformed convs, int8 conv
+// layouts and row sums, joined LSTM gates.
+class PackedWeights {
+ public:
+  PackedWeights() = default;
+  explicit PackedWeights(size_t bytes);  // mapped, not yet touched
+  PackedWeights(PackedWeights&& other) noexcept;
+  PackedWeights& operator=(PackedWeights&& other) noexcept;
+  ~PackedWeights();
+  uint8_t* data() const { return data_; }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  uint8_t* data_ = nullptr;
+  size_t bytes_ = 0, mapped_ = 0;
 };
 
 struct Program {

@@ -1,8 +1,13 @@
+#include <sys/mman.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <set>
+#include <utility>
 
 #include "blob/blob_format.h"
 #include "kernels/conv2d.h"
@@ -67,15 +72,15 @@ class Builder {
       offsets.push_back(total);
       total += (job.bytes + kAlign - 1) / kAlign * kAlign;
     }
-    PackedWeights& w = p_->packed;
-    w.owner.reset(new uint8_t[total + kAlign]);
-    w.data =
-        w.owner.get() + (kAlign - reinterpret_cast<uintptr_t>(w.owner.get()) % kAlign) % kAlign;
-    w.bytes = total;
+    p_->packed = PackedWeights(total);
+    uint8_t* data = p_->packed.data();
+    if (total > 0 && data == nullptr)
+      return Status(StatusCode::kIoError,
+                    "cannot map " + std::to_string(total) + " bytes for the packed weights");
     for (size_t i = 0; i < packs_.size(); ++i) {
       for (const Canonical& c : packs_[i].sources) HYDRA_RETURN_IF_ERROR(CheckData(c));
-      packs_[i].fill(w.data + offsets[i]);
-      packs_[i].bind(w.data + offsets[i]);
+      packs_[i].fill(data + offsets[i]);
+      packs_[i].bind(data + offsets[i]);
       for (const Canonical& c : packs_[i].sources)
         if (!c.copy) blob_.ReleasePages(*c.tensor);
     }
@@ -148,7 +153,16 @@ class Builder {
     return Status::Ok();
   }
 
+  // Scans branch-free (an exponent of all ones is Inf or NaN), then names the
+  // first bad element.
   static Status CheckFinite(const std::string& name, const float* v, int64_t n) {
+    uint32_t all_ones = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      uint32_t bits;
+      std::memcpy(&bits, v + i, sizeof bits);
+      all_ones |= static_cast<uint32_t>((bits & 0x7F800000u) == 0x7F800000u);
+    }
+    if (all_ones == 0) return Status::Ok();
     for (int64_t i = 0; i < n; ++i)
       if (!std::isfinite(v[i]))
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
@@ -663,7 +677,7 @@ class Builder {
     const size_t elem = DTypeSize(dtype);
     AddPack(
         elem * rows * m.cols, {Canonical{ih, ih->data}, Canonical{hh, hh->data}},
-        [=](uint8_t* d) { JoinGateRows(dtype, rows, in_dim, ih->data, hidden, hh->data, d); },
+        [=](uint8_t* d) { JoinGateRows(dtype, rows, *ih, *hh, d); },
         [=](uint8_t* d) {
           Matrix& w = OpAt<LstmOp>(at).w;
           SetWeights(dtype, d, w.scale, &w);
@@ -679,17 +693,31 @@ class Builder {
     return Status::Ok();
   }
 
-  static void JoinGateRows(DType dtype, int rows, int a_cols, const void* a, int b_cols,
-                           const void* b, uint8_t* out) {
-    if (dtype == DType::kF32)
-      JoinRows(rows, a_cols, static_cast<const float*>(a), b_cols, static_cast<const float*>(b),
-               reinterpret_cast<float*>(out));
-    else if (dtype == DType::kF16)
-      JoinRows(rows, a_cols, static_cast<const uint16_t*>(a), b_cols,
-               static_cast<const uint16_t*>(b), reinterpret_cast<uint16_t*>(out));
-    else
-      JoinRows(rows, a_cols, static_cast<const int8_t*>(a), b_cols, static_cast<const int8_t*>(b),
-               reinterpret_cast<int8_t*>(out));
+  // [a | b] row by row, in chunks whose source pages are given back as they
+  // are copied (the joined gates are the largest packed weights).
+  void JoinGateRows(DType dtype, int rows, const TensorView& a, const TensorView& b,
+                    uint8_t* out) const {
+    constexpr int kChunkRows = 256;
+    const size_t elem = DTypeSize(dtype);
+    const int a_cols = static_cast<int>(a.dims[1]), b_cols = static_cast<int>(b.dims[1]);
+    const size_t a_row = elem * a_cols, b_row = elem * b_cols;
+    for (int r0 = 0; r0 < rows; r0 += kChunkRows) {
+      const int n = std::min(kChunkRows, rows - r0);
+      const uint8_t* pa = static_cast<const uint8_t*>(a.data) + r0 * a_row;
+      const uint8_t* pb = static_cast<const uint8_t*>(b.data) + r0 * b_row;
+      uint8_t* po = out + r0 * (a_row + b_row);
+      if (dtype == DType::kF32)
+        JoinRows(n, a_cols, reinterpret_cast<const float*>(pa), b_cols,
+                 reinterpret_cast<const float*>(pb), reinterpret_cast<float*>(po));
+      else if (dtype == DType::kF16)
+        JoinRows(n, a_cols, reinterpret_cast<const uint16_t*>(pa), b_cols,
+                 reinterpret_cast<const uint16_t*>(pb), reinterpret_cast<uint16_t*>(po));
+      else
+        JoinRows(n, a_cols, reinterpret_cast<const int8_t*>(pa), b_cols,
+                 reinterpret_cast<const int8_t*>(pb), reinterpret_cast<int8_t*>(po));
+      blob_.ReleasePages(a, r0 * a_row, n * a_row);
+      blob_.ReleasePages(b, r0 * b_row, n * b_row);
+    }
   }
 
   Status SparseNet() {
@@ -753,6 +781,35 @@ class Builder {
 };
 
 }  // namespace
+
+PackedWeights::PackedWeights(size_t bytes) : bytes_(bytes) {
+  constexpr size_t kHuge = size_t{2} << 20;
+  if (bytes == 0) return;
+  mapped_ = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = mmap(nullptr, mapped_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) {
+    mapped_ = bytes_ = 0;
+    return;
+  }
+  madvise(p, mapped_, MADV_HUGEPAGE);  // a hint: fine to fail
+  data_ = static_cast<uint8_t*>(p);
+}
+
+PackedWeights::PackedWeights(PackedWeights&& other) noexcept { *this = std::move(other); }
+
+PackedWeights& PackedWeights::operator=(PackedWeights&& other) noexcept {
+  if (this != &other) {
+    if (data_ != nullptr) munmap(data_, mapped_);
+    data_ = std::exchange(other.data_, nullptr);
+    bytes_ = std::exchange(other.bytes_, 0);
+    mapped_ = std::exchange(other.mapped_, 0);
+  }
+  return *this;
+}
+
+PackedWeights::~PackedWeights() {
+  if (data_ != nullptr) munmap(data_, mapped_);
+}
 
 const char* ConvKernelName(ConvKernel kernel) {
   switch (kernel) {

@@ -4,13 +4,17 @@
 
 namespace hydra {
 
+// Written in the blocked order, so the 16 source rows of a block stay in
+// cache while every output line is written once.
 template <class T>
 void PackConvBlocked(const ConvShape& s, const T* oihw, T* blocked) {
-  for (int o = 0; o < s.out_channels; ++o)
-    for (int i = 0; i < s.in_channels; ++i)
-      for (int ky = 0; ky < s.kernel; ++ky)
-        for (int kx = 0; kx < s.kernel; ++kx)
-          blocked[ConvWeightIndex(s, o, i, ky, kx)] = oihw[OihwIndex(s, o, i, ky, kx)];
+  const size_t k2 = static_cast<size_t>(s.kernel) * s.kernel, patch = s.patch();
+  for (int ob = 0; ob < s.out_channels / kConvBlock; ++ob) {
+    const T* rows = oihw + static_cast<size_t>(ob) * kConvBlock * patch;
+    for (size_t tap = 0; tap < k2; ++tap)
+      for (int i = 0; i < s.in_channels; ++i)
+        for (int o = 0; o < kConvBlock; ++o) *blocked++ = rows[o * patch + i * k2 + tap];
+  }
 }
 
 template <class T>
