@@ -3,9 +3,11 @@
 Used by the PyTorch benchmark peer so that both runtimes run the same bytes."""
 import numpy as np
 import torch
-import torch.nn as nn
 
 from exporter.legacy_layout import read_canonical
+from exporter.policy_modules import CONV_BN, KEYPOINTS, LINEAR, LSTM_PARTS, policy_modules
+from exporter.tensor_names import module
+from exporter.tensor_names import with_suffix as tensor_name
 from models.config import ModelConfig
 from models.policy import HydraPolicy
 
@@ -22,52 +24,23 @@ def _conv_bn(conv, bn, weight, bias):
     bn.running_var.fill_(1.0 - bn.eps)  # sqrt(var + eps) == 1
 
 
-def _linear(lin, t, prefix):
-    _set(lin.weight, t[prefix + ".weight"])
-    _set(lin.bias, t[prefix + ".bias"])
-
-
-def _mlp(seq, t, prefix):
-    for j, lin in enumerate(m for m in seq if isinstance(m, nn.Linear)):
-        _linear(lin, t, f"{prefix}.{j}")
-
-
 def load_blob_policy(path):
     config, tensors, _ = read_canonical(path)
     t = {x.name: x.array for x in tensors}
     policy = HydraPolicy(ModelConfig.from_dict(config))
-    cfg = policy.cfg
-    for i, enc in enumerate(policy.encoders):
-        p = f"encoder{i}.trunk"
-        _conv_bn(enc.trunk[0], enc.trunk[1], t[p + ".conv1.weight"], t[p + ".conv1.bias"])
-        for li in range(4):
-            for bi, block in enumerate(enc.trunk[4 + li]):
-                bp = f"{p}.layer{li + 1}.{bi}"
-                _conv_bn(block.conv1, block.bn1, t[bp + ".conv1.weight"], t[bp + ".conv1.bias"])
-                _conv_bn(block.conv2, block.bn2, t[bp + ".conv2.weight"], t[bp + ".conv2.bias"])
-                if block.downsample is not None:
-                    _conv_bn(block.downsample[0], block.downsample[1],
-                             t[bp + ".downsample.weight"], t[bp + ".downsample.bias"])
-        _set(enc.keypoints.conv.weight, t[f"encoder{i}.keypoints.weight"])
-        _set(enc.keypoints.conv.bias, t[f"encoder{i}.keypoints.bias"])
-        if enc.feature is not None:
-            _linear(enc.feature, t, f"encoder{i}.feature")
-    for l in range(cfg.lstm_layers):
-        for part in ("weight_ih", "weight_hh", "bias_ih", "bias_hh"):
-            _set(getattr(policy.lstm, f"{part}_l{l}"), t[f"lstm.{l}.{part}"])
-    if policy.post_lstm is not None:
-        _linear(policy.post_lstm, t, "post_lstm")
-    if cfg.action_head == "gmm":
-        if cfg.action_hidden:
-            _mlp(policy.action_trunk, t, "action")
-        _linear(policy.gmm_mean, t, "action.mean")
-        _linear(policy.gmm_logits, t, "action.logits")
-    else:
-        _mlp(policy.action_net, t, "action")
-    if policy.mode_net is not None:
-        _mlp(policy.mode_net, t, "mode")
-    if policy.sparse_net is not None:
-        _mlp(policy.sparse_net, t, "sparse")
-        if "waypoint.mean" in t:  # blobs written before the config held the waypoint's map
-            policy.set_normalization(waypoint=(t["waypoint.mean"], t["waypoint.std"]))
+    for kind, name, m in policy_modules(policy):
+        if kind == CONV_BN:
+            _conv_bn(*m, t[tensor_name(name, "weight")], t[tensor_name(name, "bias")])
+        elif kind in (KEYPOINTS, LINEAR):
+            _set(m.weight, t[tensor_name(name, "weight")])
+            _set(m.bias, t[tensor_name(name, "bias")])
+        else:
+            lstm, layer = m
+            for part in LSTM_PARTS:
+                _set(getattr(lstm, f"{part}_l{layer}"), t[tensor_name(name, part)])
+    stats = module("waypoint_stats")
+    if policy.sparse_net is not None and tensor_name(stats, "mean") in t:
+        # blobs written before the config held the waypoint's map
+        policy.set_normalization(waypoint=(t[tensor_name(stats, "mean")],
+                                           t[tensor_name(stats, "std")]))
     return policy.eval()

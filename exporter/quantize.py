@@ -29,12 +29,11 @@ int8 convs, f16 Linear/LSTM (int8 there adds error and saves little time:
 the convs dominate an int8 tick). A precision spec
 "stem=f32,layer1=int8,lstm=f16" (keys: groups or the kinds conv / linear)
 overrides a preset."""
-import re
-
 import numpy as np
 
 from exporter.blob_format import Tensor, write_blob
 from exporter.legacy_layout import read_canonical
+from exporter.tensor_names import tensor_group
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
@@ -60,21 +59,6 @@ GROUPS = {"stem": "conv", "layer1": "conv", "layer2": "conv", "layer3": "conv",
 PRESETS = {"f32": {"conv": "f32", "linear": "f32"}, "f16": {"conv": "f32", "linear": "f16"},
            "int8": {"conv": "int8", "linear": "f16"}}
 DTYPES = tuple(PRESETS)
-
-_GROUP_OF = [(re.compile(r"^encoder\d+\.trunk\.conv1\.weight$"), "stem"),
-             (re.compile(r"^encoder\d+\.trunk\.(layer[1-4])\.\d+\.\w+\.weight$"), None),
-             (re.compile(r"^encoder\d+\.feature\.weight$"), "feature"),
-             (re.compile(r"^(lstm|post_lstm|action|mode|sparse)\b.*\.weight(_ih|_hh)?$"), None)]
-
-
-def tensor_group(name):
-    """The precision group of blob tensor `name`, or None (it stays f32)."""
-    for pattern, group in _GROUP_OF:
-        m = pattern.match(name)
-        if m:
-            return group or m.group(1)
-    return None
-
 
 def model_groups(tensors):
     """The groups that hold tensors of this model, in GROUPS order."""

@@ -69,6 +69,7 @@ add_library(hydra_rt_objects OBJECT
   kernels/kernel_table.cc
   kernels/packing/weight_packing.cc
   net/program_builder.cc
+  net/tensor_names.cc
   net/op_evaluators.cc
   net/parallel_ops.cc
   util/worker_pool.cc

@@ -14,10 +14,13 @@
 #include "kernels/conv2d_int8.h"
 #include "kernels/packing/weight_packing.h"
 #include "net/program.h"
+#include "net/tensor_names.h"
 #include "util/status_macros.h"
 
 namespace hydra {
 namespace {
+
+using namespace tensor_names;  // NOLINT: the generated name table
 
 // A weight in its canonical layout: the blob's own bytes (format 3), or a
 // format 1/2 blob's kernel layout turned canonical into Program::legacy.
@@ -255,8 +258,8 @@ class Builder {
     m->rows = rows;
     m->cols = cols;
     m->unsigned_input = relu_input;
-    HYDRA_RETURN_IF_ERROR(Weights(name + ".weight", {rows, cols}, m));
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &m->bias));
+    HYDRA_RETURN_IF_ERROR(Weights(name + kWeightSuffix, {rows, cols}, m));
+    HYDRA_RETURN_IF_ERROR(Weight(name + kBiasSuffix, {rows}, &m->bias));
     if (m->i8) m->quant_scratch = NewBuffer(FloatsFor(cols));
     return Status::Ok();
   }
@@ -382,7 +385,7 @@ class Builder {
 
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
     Canonical w;
-    HYDRA_RETURN_IF_ERROR(ConvWeights(name + ".weight", s, &w));
+    HYDRA_RETURN_IF_ERROR(ConvWeights(name + kWeightSuffix, s, &w));
     if (w.dtype() != DType::kI8 &&
         (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
       return Status(StatusCode::kUnsupported,
@@ -398,7 +401,7 @@ class Builder {
     op.hweight = w.dtype() == DType::kF16 ? static_cast<const uint16_t*>(w.data) : nullptr;
     op.qweight = w.dtype() == DType::kI8 ? static_cast<const int8_t*>(w.data) : nullptr;
     op.scale = w.dtype() == DType::kI8 ? w.scales() : nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
+    HYDRA_RETURN_IF_ERROR(Weight(name + kBiasSuffix, {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
     op.relu = relu;
     op.in = in;
@@ -420,7 +423,6 @@ class Builder {
   Status EncoderPass(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset) {
     const int nb = static_cast<int>(cams.size());
     const CameraConfig& c0 = c_.cameras[cams[0]];
-    const std::string p = "encoder" + std::to_string(trunk);
     const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
     const Slot image = NewBuffer(3 * nb * plane);  // NHWC, like every feature map
     std::string names;
@@ -438,7 +440,8 @@ class Builder {
     int h = c0.crop_height, w = c0.crop_width;
     Slot cur;
     ConvShape s{3, h, w, 64, 7, 2, 3, nb};
-    HYDRA_RETURN_IF_ERROR(Conv(p + ".trunk.conv1", s, image, Slot{}, true, &cur));
+    HYDRA_RETURN_IF_ERROR(
+        Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur));
     h = s.out_height();
     w = s.out_width();
     {
@@ -460,19 +463,21 @@ class Builder {
     for (int layer = 1; layer <= 4; ++layer) {
       const int out_ch = 64 << (layer - 1);
       for (int block = 0; block < 2; ++block) {
-        const std::string bp =
-            p + ".trunk.layer" + std::to_string(layer) + "." + std::to_string(block);
+        auto conv_name = [&](std::string_view conv) {
+          return TensorName(kBlockConv,
+                            {{"trunk", trunk}, {"stage", layer}, {"block", block}, {"conv", conv}});
+        };
         const int stride = (layer > 1 && block == 0) ? 2 : 1;
         Slot shortcut = cur;
         ConvShape s1{ch, h, w, out_ch, 3, stride, 1, nb};
         if (stride != 1 || ch != out_ch) {
           ConvShape sd{ch, h, w, out_ch, 1, stride, 0, nb};
-          HYDRA_RETURN_IF_ERROR(Conv(bp + ".downsample", sd, cur, Slot{}, false, &shortcut));
+          HYDRA_RETURN_IF_ERROR(Conv(conv_name("downsample"), sd, cur, Slot{}, false, &shortcut));
         }
         Slot mid, out;
-        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv1", s1, cur, Slot{}, true, &mid));
+        HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv1"), s1, cur, Slot{}, true, &mid));
         ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1, nb};
-        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv2", s2, mid, shortcut, true, &out));
+        HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv2"), s2, mid, shortcut, true, &out));
         cur = out;
         ch = out_ch;
         h = s2.out_height();
@@ -481,8 +486,9 @@ class Builder {
     }
     const int k = c_.num_keypoints;
     const float *kw = nullptr, *kb = nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.weight", {k, 512}, &kw));
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.bias", {k}, &kb));
+    const std::string keypoints = TensorName(kKeypoints, {{"trunk", trunk}});
+    HYDRA_RETURN_IF_ERROR(Weight(keypoints + kWeightSuffix, {k, 512}, &kw));
+    HYDRA_RETURN_IF_ERROR(Weight(keypoints + kBiasSuffix, {k}, &kb));
     const bool feature = c_.keypoint_feature_dim > 0;
     for (int b = 0; b < nb; ++b) {
       const Slot x_slot{x_.buffer, x_offset[cams[b]]};
@@ -499,8 +505,9 @@ class Builder {
       op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);
       Emit(op);
       if (feature)
-        HYDRA_RETURN_IF_ERROR(
-            Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp, x_slot, Activation::kRelu));
+        HYDRA_RETURN_IF_ERROR(Linear(TensorName(kFeature, {{"trunk", trunk}}),
+                                     c_.keypoint_feature_dim, 2 * k, kp, x_slot,
+                                     Activation::kRelu));
     }
     return Status::Ok();
   }
@@ -519,19 +526,21 @@ class Builder {
   }
 
   // Linear layers with ReLU between them; the last layer gets `last_act`.
-  Status Mlp(const std::string& prefix, int in_dim, const std::vector<int>& hidden, int out_dim,
+  // `head`'s MLP ({head}.{index} in the name table).
+  Status Mlp(std::string_view head, int in_dim, const std::vector<int>& hidden, int out_dim,
              Slot in, Slot out, Activation last_act) {
     int d = in_dim;
     Slot cur = in;
-    for (size_t j = 0; j < hidden.size(); ++j) {
+    const int n = static_cast<int>(hidden.size());
+    for (int j = 0; j < n; ++j) {
       const Slot next = NewBuffer(hidden[j]);
-      HYDRA_RETURN_IF_ERROR(Linear(prefix + "." + std::to_string(j), hidden[j], d, cur, next,
-                                   Activation::kRelu, j > 0));
+      HYDRA_RETURN_IF_ERROR(Linear(TensorName(kMlp, {{"head", head}, {"index", j}}), hidden[j], d,
+                                   cur, next, Activation::kRelu, j > 0));
       cur = next;
       d = hidden[j];
     }
-    return Linear(prefix + "." + std::to_string(hidden.size()), out_dim, d, cur, out, last_act,
-                  !hidden.empty());
+    return Linear(TensorName(kMlp, {{"head", head}, {"index", n}}), out_dim, d, cur, out, last_act,
+                  n > 0);
   }
 
   Status Encoders() {
@@ -579,7 +588,7 @@ class Builder {
     const int hdim = c_.lstm_hidden;
     for (int l = 0; l < c_.lstm_layers; ++l) {
       const int in_dim = l == 0 ? c_.input_dim() : hdim;
-      const std::string p = "lstm." + std::to_string(l);
+      const std::string p = TensorName(kLstm, {{"layer", l}});
       LstmOp op;
       op.layer = l;
       op.hidden = hdim;
@@ -599,7 +608,7 @@ class Builder {
     stage_ = Stage("heads");
     if (c_.post_lstm_dim > 0) {
       const Slot pe = NewBuffer(c_.post_lstm_dim);
-      HYDRA_RETURN_IF_ERROR(Linear("post_lstm", c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
+      HYDRA_RETURN_IF_ERROR(Linear(kPostLstm, c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
       e = pe;
     }
     const int ed = c_.embed_dim(), a = c_.action_dim;
@@ -620,10 +629,10 @@ class Builder {
       p_->gmm_logits = NewBuffer(k);
       const bool relu_z = !c_.action_hidden.empty();
       const Slot means = am.empty() ? p_->gmm_means : NewBuffer(static_cast<size_t>(k) * a);
-      HYDRA_RETURN_IF_ERROR(Linear("action.mean", k * a, zd, z, means, Activation::kTanh, relu_z));
+      HYDRA_RETURN_IF_ERROR(Linear(kGmmMean, k * a, zd, z, means, Activation::kTanh, relu_z));
       if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, k, means, p_->gmm_means);
       HYDRA_RETURN_IF_ERROR(
-          Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
+          Linear(kGmmLogits, k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
       GmmSelectOp op;
       op.means = p_->gmm_means;
       op.logits = p_->gmm_logits;
@@ -652,8 +661,8 @@ class Builder {
     const int rows = 4 * op->hidden, hidden = op->hidden;
     const TensorView *ih = nullptr, *hh = nullptr;
     const float *b_ih = nullptr, *b_hh = nullptr;
-    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_ih", {rows, in_dim}, &ih, in_dim + hidden));
-    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_hh", {rows, hidden}, &hh, in_dim + hidden));
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + kWeightIhSuffix, {rows, in_dim}, &ih, in_dim + hidden));
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + kWeightHhSuffix, {rows, hidden}, &hh, in_dim + hidden));
     if (ih->dtype != hh->dtype)
       return Status(StatusCode::kUnsupported, "LSTM '" + p + "': weight_ih is " +
                                                   DTypeName(ih->dtype) + ", weight_hh " +
@@ -664,8 +673,8 @@ class Builder {
           return Status(StatusCode::kUnsupported,
                         "LSTM '" + p + "': int8 weight_ih and weight_hh scales differ at row " +
                             std::to_string(r) + "; the joined gate rows need one scale each");
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_ih", {rows}, &b_ih));
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_hh", {rows}, &b_hh));
+    HYDRA_RETURN_IF_ERROR(Weight(p + kBiasIhSuffix, {rows}, &b_ih));
+    HYDRA_RETURN_IF_ERROR(Weight(p + kBiasHhSuffix, {rows}, &b_hh));
     Matrix& m = op->w;
     m.rows = rows;
     m.cols = in_dim + hidden;
@@ -751,10 +760,11 @@ class Builder {
       *scale = m.scale.data();
       return Status::Ok();
     }
-    if (blob_.Find("waypoint.mean") == nullptr && blob_.Find("waypoint.std") == nullptr)
-      return Status::Ok();
-    HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, offset));
-    return Weight("waypoint.std", {wd}, scale);
+    const std::string mean = std::string(kWaypointStats) + kMeanSuffix,
+                      std = std::string(kWaypointStats) + kStdSuffix;
+    if (blob_.Find(mean) == nullptr && blob_.Find(std) == nullptr) return Status::Ok();
+    HYDRA_RETURN_IF_ERROR(Weight(mean, {wd}, offset));
+    return Weight(std, {wd}, scale);
   }
 
   // An output into robot units (AffineOp).
