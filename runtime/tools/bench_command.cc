@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hydra/policy.h"
@@ -225,8 +226,18 @@ int Bench(const BenchArgs& args) {
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
   std::printf("weight bytes %zu, arena bytes %zu, load %.1f ms, peak RSS %.1f MiB\n",
               policy->weight_bytes(), policy->arena_bytes(), policy->load_ms(), rss / 1024.0);
-  std::printf("kernels:");
-  for (const auto& [stage, kernel] : policy->kernels()) std::printf(" %s;", kernel.c_str());
+  // Each kernel once, in order of first use, with its op count.
+  std::vector<std::pair<std::string, int>> kernels;
+  for (const Policy::OpKernel& op : policy->kernels()) {
+    auto it = std::find_if(kernels.begin(), kernels.end(),
+                           [&](const auto& k) { return k.first == op.kernel; });
+    if (it == kernels.end())
+      kernels.push_back({op.kernel, 1});
+    else
+      ++it->second;
+  }
+  std::printf("kernels at CPU level %s:", policy->cpu_level());
+  for (const auto& [kernel, count] : kernels) std::printf(" %s x%d;", kernel.c_str(), count);
   std::printf("\n");
   return args.control ? BenchControlOnly(json) : 0;
 }

@@ -1,11 +1,16 @@
 """hydra-rt's command line: help, version, usage errors, bench's JSON."""
 import json
+import os
 import re
+import subprocess
 import zlib
 
 import pytest
 
-from hydra_cli import hydra_rt, needs_hydra_rt
+from exporter.export import export_policy
+from hydra_cli import HYDRA_RT, hydra_rt, needs_hydra_rt
+from models.config import ModelConfig
+from models.policy import random_policy
 
 pytestmark = needs_hydra_rt
 COMMANDS = ("check", "run", "inspect", "bench", "segment", "plot")
@@ -33,7 +38,7 @@ def test_version_is_the_project_version_and_the_blob_formats():
     version = re.search(r"project\(hydra_rt VERSION ([0-9.]+)", cmake).group(1)
     r = hydra_rt("--version")
     assert r.returncode == 0
-    assert r.stdout == f"hydra-rt {version}, reads blob format versions 1..2\n"
+    assert r.stdout == f"hydra-rt {version}, reads blob format versions 1..3\n"
 
 
 @pytest.mark.parametrize("args,message", [
@@ -88,3 +93,17 @@ def test_inspect_lists_inputs_outputs_checksum_and_arena(tmp_path):
     assert re.search(r"gmm_means\s+float \[5, 7\]", outputs) and "mode_logits" not in outputs
     arena = int(re.search(r"arena (\d+) bytes", out).group(1))
     assert arena > 0 and arena % 64 == 0
+
+
+def test_a_hydra_cpu_typo_is_refused_by_name(tmp_path):
+    """An unknown HYDRA_CPU level would be a silent slowdown on a robot: every
+    command that loads a policy refuses it (exit 2) and lists the levels."""
+    blob = tmp_path / "m.hblob"
+    export_policy(random_policy(ModelConfig.preset("low_dim")), blob)
+    env = dict(os.environ, HYDRA_CPU="avx513")
+    for args in (["inspect", blob], ["bench", blob, "--ticks", "1"], ["bench", "--peak"]):
+        r = subprocess.run([HYDRA_RT] + [str(a) for a in args], env=env, capture_output=True,
+                           text=True)
+        assert r.returncode == 2, (args, r.stdout, r.stderr)
+        assert "HYDRA_CPU='avx513' is not a CPU level of this build; accepted: baseline" \
+            in r.stderr, r.stderr

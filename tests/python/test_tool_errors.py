@@ -51,3 +51,4 @@ def test_train_help_offers_models_torchrun_not_plain_torchrun():
     assert r.returncode == 0
     assert "-m models.torchrun " in r.stdout
     assert not any(line.lstrip().startswith("torchrun") for line in r.stdout.splitlines())
+
