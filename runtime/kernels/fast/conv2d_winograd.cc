@@ -179,7 +179,7 @@ void Conv2dWinogradRange(const KernelTable& k, const ConvShape& s, const float* 
 
 namespace hydra {
 
-void InitConvWinograd(CpuLevel level, KernelTable* t) {
+void InitConvWinograd([[maybe_unused]] CpuLevel level, KernelTable* t) {
   t->winograd_input = fast::BaselineInput;
   t->winograd_output = fast::BaselineOutput;
 #if defined(__x86_64__) && defined(__GNUC__)

@@ -33,7 +33,7 @@ float ChainsBaseline(long n) { return Chains<V4>(n); }
 
 namespace hydra {
 
-void InitFmaPeak(CpuLevel level, KernelTable* t) {
+void InitFmaPeak([[maybe_unused]] CpuLevel level, KernelTable* t) {
   t->fma_chains = fast::ChainsBaseline;
   t->fma_lanes = 4;
 #if defined(__x86_64__) && defined(__GNUC__)
