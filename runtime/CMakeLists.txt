@@ -124,6 +124,7 @@ foreach(lib hydra_rt hydra_control)
                                           SOVERSION ${PROJECT_VERSION_MAJOR})
 endforeach()
 target_link_libraries(hydra_rt PRIVATE opencv_core opencv_imgproc Threads::Threads)
-target_link_libraries(hydra_control PRIVATE fcl)
+# The live loop (in hydra_control) steps a Policy.
+target_link_libraries(hydra_control PUBLIC hydra_rt PRIVATE fcl)
 set_target_properties(hydra_rt PROPERTIES EXPORT_NAME rt)
 set_target_properties(hydra_control PROPERTIES EXPORT_NAME control)

@@ -375,6 +375,24 @@ Status Policy::Bind(const InputMap& inputs, Observation* obs) const {
 }
 
 void Policy::Reset() { impl_->Reset(); }
+
+void Policy::SaveState(PolicyState* state) const {
+  state->h.assign(impl_->h_.begin(), impl_->h_.end());
+  state->c.assign(impl_->c_.begin(), impl_->c_.end());
+  state->tick = impl_->tick_;
+}
+
+Status Policy::RestoreState(const PolicyState& state) {
+  if (state.h.size() != impl_->h_.size() || state.c.size() != impl_->c_.size())
+    return Status(StatusCode::kInvalidArgument,
+                  "policy state has " + std::to_string(state.h.size()) + " + " +
+                      std::to_string(state.c.size()) + " values, this policy's has " +
+                      std::to_string(impl_->h_.size()) + " + " + std::to_string(impl_->c_.size()));
+  std::copy(state.h.begin(), state.h.end(), impl_->h_.begin());
+  std::copy(state.c.begin(), state.c.end(), impl_->c_.begin());
+  impl_->tick_ = state.tick;
+  return Status::Ok();
+}
 const ModelConfig& Policy::config() const { return impl_->config_; }
 const std::vector<InputSpec>& Policy::inputs() const { return impl_->inputs_; }
 int Policy::CameraIndex(std::string_view name) const { return impl_->CameraIndex(name); }

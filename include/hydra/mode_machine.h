@@ -113,6 +113,8 @@ struct TickResult {
   StepEvent event;
 };
 
+// Copyable: a copy is a snapshot of the machine's state, sharing its clock and
+// checker (LiveLoop assigns one back to undo a tick); copying allocates nothing.
 class HYDRA_API ModeMachine {
  public:
   // `clock` must outlive the machine; `checker` may be null (no collision or

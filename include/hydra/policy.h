@@ -68,6 +68,15 @@ struct InputSpec {
   std::vector<int> shape;
 };
 
+// The recurrent state of a policy: LSTM h and c (layers x hidden each) and
+// the tick counter. Policy::SaveState then RestoreState undoes the steps in
+// between (LiveLoop does when it drops a tick). Saving into the same
+// PolicyState again allocates nothing.
+struct PolicyState {
+  std::vector<float> h, c;
+  int64_t tick = 0;
+};
+
 // Inputs by config name, so a caller need not order them by hand. Build it
 // once and update the views every tick: setting a name already present
 // replaces its view without allocating.
@@ -117,6 +126,9 @@ class HYDRA_API Policy {
 
   // Zeros the LSTM state and the tick counter (start of an episode).
   void Reset();
+  void SaveState(PolicyState* state) const;
+  // kInvalidArgument (state untouched) unless `state` has this policy's sizes.
+  Status RestoreState(const PolicyState& state);
 
   const ModelConfig& config() const;
   // Cameras first (config order), then low-dim inputs (config order).

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "hydra/control_clock.h"
+#include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
 #include "hydra/scene.h"
@@ -97,29 +98,6 @@ std::string GatherInputs(const ModelConfig& c, const std::map<std::string, NpyAr
   return problems;
 }
 
-// The end-effector pose inputs a policy may name (position [3], quaternion
-// xyzw [4]): the HYDRA authors' and robomimic's.
-constexpr std::pair<const char*, const char*> kPoseInputs[] = {
-    {"ee_position", "ee_orientation"}, {"robot0_eef_pos", "robot0_eef_quat"}};
-
-// Indices into config.low_dim of the pose inputs, or an error naming what is missing.
-Status FindPoseInputs(const ModelConfig& c, int* position, int* orientation) {
-  for (const auto& [pos, quat] : kPoseInputs) {
-    *position = *orientation = -1;
-    for (size_t i = 0; i < c.low_dim.size(); ++i) {
-      if (c.low_dim[i].name == pos && c.low_dim[i].dim == 3) *position = static_cast<int>(i);
-      if (c.low_dim[i].name == quat && c.low_dim[i].dim == 4) *orientation = static_cast<int>(i);
-    }
-    if (*position >= 0 && *orientation >= 0) return Status::Ok();
-  }
-  std::string names;
-  for (const auto& [pos, quat] : kPoseInputs)
-    names += std::string(names.empty() ? "" : " or ") + pos + "[3] + " + quat + "[4]";
-  return Status(
-      StatusCode::kInvalidArgument,
-      "--events needs the end-effector pose, but the policy has no pose inputs (" + names + ")");
-}
-
 struct RunArgs {
   std::string model, observations, out, scene, events;
   double margin = 0.0, tick_seconds = 0.1, timeout_seconds = 5.0;
@@ -132,7 +110,8 @@ class EventLog {
  public:
   Status Open(const RunArgs& args, const ModelConfig& c) {
     Status s = FindPoseInputs(c, &position_, &orientation_);
-    if (!s.ok()) return s;
+    if (!s.ok())
+      return Status(s.code(), "--events needs the end-effector pose, but " + s.message());
     if (!args.scene.empty()) {
       Scene scene;
       s = LoadSceneFile(args.scene, &scene);
