@@ -330,6 +330,91 @@ HYDRA_API hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine,
 HYDRA_API void hydra_mode_machine_reset(hydra_mode_machine* machine);
 HYDRA_API bool hydra_mode_machine_latched(const hydra_mode_machine* machine);
 
+/* ---- Live loop --------------------------------------------------------- */
+
+/* The robot-side loop (hydra/live_loop.h holds the full contract): a policy,
+ * its mode machine and an optional segment checker; observations stored with
+ * their stamps as they arrive; one tick per control period returns the
+ * command, or a hold with its reason. */
+typedef struct hydra_live_loop hydra_live_loop;
+
+typedef enum hydra_hold_reason {
+  HYDRA_HOLD_NONE = 0,            /* committed: the mode machine's command */
+  HYDRA_HOLD_STALE = 1,           /* an input never arrived or is older than max_age_s */
+  HYDRA_HOLD_SKEWED = 2,          /* the input stamps spread over more than max_skew_s */
+  HYDRA_HOLD_DEADLINE_MISSED = 3, /* step + mode machine took longer than deadline_s */
+  HYDRA_HOLD_INVALID_INPUT = 4,   /* an input was refused (size, NaN, pose, stamp) */
+  HYDRA_HOLD_UNSAFE = 5           /* the policy or the mode machine gave no safe command */
+} hydra_hold_reason;
+#define HYDRA_HOLD_REASONS 6
+
+/* "none", "stale", "skewed", "deadline_missed", "invalid_input", "unsafe". */
+HYDRA_API const char* hydra_hold_reason_name(hydra_hold_reason reason);
+
+/* Seconds, never decreasing; `user` is the options' clock_user. */
+typedef double (*hydra_clock_fn)(void* user);
+
+typedef struct hydra_live_loop_options {
+  size_t struct_size; /* sizeof(hydra_live_loop_options) as the caller compiled it (set by
+                         _init): a newer library reads an older caller's shorter struct */
+  hydra_policy_options policy;
+  hydra_mode_machine_config machine;
+  const char* scene_path; /* scene JSON for the segment checker; NULL or "": no checks */
+  double margin;          /* checker safety margin (m) */
+  double tick_seconds;    /* control time per committed tick; default 0.1 */
+  double max_age_s;       /* default 0.15 */
+  double max_skew_s;      /* default 0.1 */
+  double deadline_s;      /* default 0.08 */
+  hydra_clock_fn clock;   /* NULL: a monotonic clock; stamps must be in its time base */
+  void* clock_user;
+} hydra_live_loop_options;
+
+HYDRA_API void hydra_live_loop_options_init(hydra_live_loop_options* options);
+
+/* options may be NULL (the defaults). HYDRA_INVALID_ARGUMENT for a policy
+ * without end-effector pose inputs, bad limits, or a struct_size this library
+ * does not know. */
+HYDRA_API hydra_status hydra_live_loop_create(const char* blob_path,
+                                              const hydra_live_loop_options* options,
+                                              hydra_live_loop** out);
+HYDRA_API void hydra_live_loop_free(hydra_live_loop* loop);
+
+/* Copy an observation and its stamp into the input's slot (the buffer may be
+ * reused at once). HYDRA_NOT_FOUND for an unknown name; HYDRA_INVALID_ARGUMENT
+ * for a malformed frame, a vector of the wrong size or a non-finite stamp,
+ * after which ticks hold (invalid input) until a good set. */
+HYDRA_API hydra_status hydra_live_loop_set_image(hydra_live_loop* loop, const char* name,
+                                                 const uint8_t* data, int height, int width,
+                                                 size_t row_stride, double stamp_s);
+HYDRA_API hydra_status hydra_live_loop_set_low_dim(hydra_live_loop* loop, const char* name,
+                                                   const float* data, int size, double stamp_s);
+
+typedef struct hydra_live_tick {
+  hydra_hold_reason hold;     /* HYDRA_HOLD_NONE: committed */
+  hydra_tick_result result;   /* the command (on hold: HYDRA_COMMAND_HOLD, a zero delta in dims
+                                 0..5 and the last command's gripper dims) and the event */
+  hydra_policy_output output; /* the policy's output of a committed tick */
+  const char* detail;         /* why it held, else ""; owned by the loop until its next tick */
+  double start_s;             /* the clock at the tick's start */
+  double elapsed_s;           /* step + mode machine clock time */
+  int64_t tick;               /* the committed tick's index, -1 on hold */
+} hydra_live_tick;
+
+/* One control tick: HYDRA_OK for a committed tick and for a hold alike
+ * (out->hold says which); an error only for NULL arguments. */
+HYDRA_API hydra_status hydra_live_loop_tick(hydra_live_loop* loop, hydra_live_tick* out);
+/* New episode: policy, mode machine, control time, slots, counters. */
+HYDRA_API void hydra_live_loop_reset(hydra_live_loop* loop);
+
+typedef struct hydra_live_counters {
+  int64_t ticks;                         /* ticks since create or reset */
+  int64_t by_reason[HYDRA_HOLD_REASONS]; /* by hydra_hold_reason; [HYDRA_HOLD_NONE] committed */
+} hydra_live_counters;
+
+HYDRA_API void hydra_live_loop_get_counters(const hydra_live_loop* loop, hydra_live_counters* out);
+/* The loop's policy, for hydra_policy_input / _get_info; owned by the loop. */
+HYDRA_API const hydra_policy* hydra_live_loop_policy(const hydra_live_loop* loop);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif

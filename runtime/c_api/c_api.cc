@@ -5,6 +5,7 @@
 // and cannot throw.
 #include "hydra/c_api.h"
 
+#include <cstddef>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -13,6 +14,7 @@
 #include <unordered_set>
 
 #include "hydra/control_clock.h"
+#include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
 #include "hydra/observation.h"
 #include "hydra/policy.h"
@@ -40,9 +42,12 @@ static_assert(HYDRA_SEGMENT_OUTSIDE_WORKSPACE ==
 static_assert(HYDRA_COMMAND_HOLD == static_cast<int>(hydra::CommandSource::kHold));
 static_assert(HYDRA_RELEASE_INVALID_INPUT == static_cast<int>(hydra::ReleaseReason::kInvalidInput));
 static_assert(HYDRA_REJECT_CHECK_FAILED == static_cast<int>(hydra::LatchRejection::kCheckFailed));
+static_assert(HYDRA_HOLD_UNSAFE == static_cast<int>(hydra::HoldReason::kUnsafe) &&
+              HYDRA_HOLD_REASONS == hydra::kHoldReasons);
 
 struct hydra_policy {
-  std::unique_ptr<hydra::Policy> policy;
+  std::unique_ptr<hydra::Policy> owned;  // null in a live loop's view of its policy
+  hydra::Policy* policy = nullptr;
   hydra::InputMap inputs;  // the views set so far
   bool stepped = false;    // the last step succeeded: gmm_means/gmm_logits are its outputs
 };
@@ -51,17 +56,41 @@ struct hydra_scene {
   hydra::Scene scene;
 };
 
+namespace {
+
+// A scene's obstacle names, so a check result can point at a string that
+// lives as long as the checker (node-based: the strings never move).
+class ObstacleNames {
+ public:
+  explicit ObstacleNames(const hydra::Scene& scene) {
+    for (const hydra::ScenePart& part : scene.obstacles) names_.insert(part.name);
+  }
+  const char* Find(const std::string& name) const {
+    if (name.empty()) return nullptr;
+    const auto it = names_.find(name);
+    return it == names_.end() ? nullptr : it->c_str();
+  }
+
+ private:
+  std::unordered_set<std::string> names_;
+};
+
+// A ControlClock over a C callback.
+class CallbackClock : public hydra::ControlClock {
+ public:
+  CallbackClock(hydra_clock_fn fn, void* user) : fn_(fn), user_(user) {}
+  double Now() override { return fn_(user_); }
+
+ private:
+  hydra_clock_fn fn_;
+  void* user_;
+};
+
+}  // namespace
+
 struct hydra_segment_checker {
   std::unique_ptr<hydra::SegmentChecker> checker;
-  // The obstacle names, so a check result can point at a string that lives
-  // as long as the checker (node-based: the strings never move).
-  std::unordered_set<std::string> obstacle_names;
-
-  const char* ObstacleName(const std::string& name) const {
-    if (name.empty()) return nullptr;
-    const auto it = obstacle_names.find(name);
-    return it == obstacle_names.end() ? nullptr : it->c_str();
-  }
+  std::unique_ptr<ObstacleNames> names;
 };
 
 struct hydra_mode_machine {
@@ -69,6 +98,14 @@ struct hydra_mode_machine {
   const hydra_segment_checker* checker = nullptr;
   std::unique_ptr<hydra::ModeMachine> machine;
   std::string detail;  // the last tick's event detail
+};
+
+struct hydra_live_loop {
+  std::unique_ptr<CallbackClock> clock;  // null: the loop's SteadyClock
+  std::unique_ptr<ObstacleNames> names;  // null without a scene
+  std::unique_ptr<hydra::LiveLoop> loop;
+  hydra::LiveTick tick;  // the last tick (its strings back the C result's)
+  hydra_policy policy;   // a view of the loop's policy for hydra_policy_input / _get_info
 };
 
 namespace {
@@ -131,15 +168,35 @@ hydra_pose FromPose(const hydra::Pose& pose) {
   return p;
 }
 
-hydra_segment_check FromCheck(const hydra::SegmentCheck& check,
-                              const hydra_segment_checker* checker) {
+hydra_segment_check FromCheck(const hydra::SegmentCheck& check, const ObstacleNames* names) {
   hydra_segment_check c;
   c.verdict = static_cast<hydra_segment_verdict>(check.verdict);
   c.safe = check.safe();
   c.piece = check.piece;
   c.time_of_contact = check.time_of_contact;
-  c.obstacle = checker == nullptr ? nullptr : checker->ObstacleName(check.obstacle);
+  c.obstacle = names == nullptr ? nullptr : names->Find(check.obstacle);
   return c;
+}
+
+// `detail` backs the event's detail string until the next tick.
+void FromTickResult(const hydra::TickResult& r, const ObstacleNames* names,
+                    const std::string& detail, hydra_tick_result* out) {
+  out->command.source = static_cast<hydra_command_source>(r.command.source);
+  out->command.action_dim = r.command.action_dim;
+  std::memcpy(out->command.action, r.command.action.data(), sizeof(out->command.action));
+  const hydra::StepEvent& e = r.event;
+  hydra_step_event& c = out->event;
+  c.mode = e.mode;
+  c.latched = e.latched;
+  c.latched_now = e.latched_now;
+  c.shortened = e.shortened;
+  c.waypoint = FromPose(e.waypoint);
+  c.release = static_cast<hydra_release_reason>(e.release);
+  c.rejection = static_cast<hydra_latch_rejection>(e.rejection);
+  c.check = FromCheck(e.check, names);
+  c.detail = detail.c_str();
+  c.segment_ticks = e.segment_ticks;
+  c.segment_seconds = e.segment_seconds;
 }
 
 hydra::PolicyOutput ToPolicyOutput(const hydra_policy_output& o) {
@@ -208,6 +265,41 @@ hydra::WaypointControllerParams ToControllerParams(const hydra_controller_params
   return params;
 }
 
+hydra::ModeMachineConfig ToModeMachineConfig(const hydra_mode_machine_config& config) {
+  hydra::ModeMachineConfig c;
+  c.controller = ToControllerParams(config.controller);
+  c.mode_rule.kind = config.mode_rule == HYDRA_MODE_RULE_HYSTERESIS
+                         ? hydra::ModeRuleConfig::Kind::kHysteresis
+                         : hydra::ModeRuleConfig::Kind::kArgmax;
+  c.mode_rule.enter_sparse = config.enter_sparse;
+  c.mode_rule.exit_sparse = config.exit_sparse;
+  c.timeout_s = config.timeout_s;
+  c.unsafe = config.unsafe == HYDRA_UNSAFE_SHORTEN ? hydra::UnsafePolicy::kShorten
+                                                   : hydra::UnsafePolicy::kReject;
+  c.recheck_while_following = config.recheck_while_following;
+  return c;
+}
+
+// The caller's options over the defaults: a struct_size below ours (an
+// older caller) reads only the fields it has. `init` fills the defaults.
+template <typename Options>
+Status ReadSizedOptions(const char* function, const Options* given, void (*init)(Options*),
+                        Options* out) {
+  init(out);
+  if (given == nullptr) return Status::Ok();
+  constexpr size_t kFirstField = sizeof(size_t);
+  if (given->struct_size <= kFirstField || given->struct_size > sizeof(Options)) {
+    return Status(StatusCode::kInvalidArgument,
+                  std::string(function) + ": options struct_size " +
+                      std::to_string(given->struct_size) + " is not one this library (" +
+                      std::to_string(sizeof(Options)) +
+                      " bytes) knows; fill the options with their _init function");
+  }
+  std::memcpy(static_cast<void*>(out), given, given->struct_size);
+  out->struct_size = sizeof(Options);
+  return Status::Ok();
+}
+
 }  // namespace
 
 extern "C" {
@@ -237,7 +329,8 @@ hydra_status hydra_policy_load(const char* path, const hydra_policy_options* opt
     if (path == nullptr) return NullArgument(fn, "path");
     if (out == nullptr) return NullArgument(fn, "out");
     auto p = std::make_unique<hydra_policy>();
-    Status s = hydra::Policy::Load(path, ToOptions(options), &p->policy);
+    Status s = hydra::Policy::Load(path, ToOptions(options), &p->owned);
+    p->policy = p->owned.get();
     if (s.ok()) *out = p.release();
     return s;
   });
@@ -250,7 +343,8 @@ hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
     if (data == nullptr) return NullArgument(fn, "data");
     if (out == nullptr) return NullArgument(fn, "out");
     auto p = std::make_unique<hydra_policy>();
-    Status s = hydra::Policy::LoadFromMemory(data, bytes, ToOptions(options), &p->policy);
+    Status s = hydra::Policy::LoadFromMemory(data, bytes, ToOptions(options), &p->owned);
+    p->policy = p->owned.get();
     if (s.ok()) *out = p.release();
     return s;
   });
@@ -386,8 +480,7 @@ hydra_status hydra_segment_checker_create(const hydra_scene* scene, double margi
     Status s = hydra::SegmentChecker::Create(scene->scene, hydra::SegmentCheckerOptions{margin},
                                              &checker->checker);
     if (!s.ok()) return s;
-    for (const hydra::ScenePart& part : scene->scene.obstacles)
-      checker->obstacle_names.insert(part.name);
+    checker->names = std::make_unique<ObstacleNames>(scene->scene);
     *out = checker.release();
     return s;
   });
@@ -409,7 +502,7 @@ hydra_status hydra_segment_checker_check(const hydra_segment_checker* checker,
     if (out == nullptr) return NullArgument(fn, "out");
     hydra::SegmentCheck check;
     Status s = checker->checker->CheckSegment(ToPose(*from), ToPose(*to), &check);
-    if (s.ok()) *out = FromCheck(check, checker);
+    if (s.ok()) *out = FromCheck(check, checker->names.get());
     return s;
   });
 }
@@ -451,20 +544,9 @@ hydra_status hydra_mode_machine_create(const hydra_mode_machine_config* config,
   return Run(__func__, [&](const char* fn) {
     if (config == nullptr) return NullArgument(fn, "config");
     if (out == nullptr) return NullArgument(fn, "out");
-    hydra::ModeMachineConfig c;
-    c.controller = ToControllerParams(config->controller);
-    c.mode_rule.kind = config->mode_rule == HYDRA_MODE_RULE_HYSTERESIS
-                           ? hydra::ModeRuleConfig::Kind::kHysteresis
-                           : hydra::ModeRuleConfig::Kind::kArgmax;
-    c.mode_rule.enter_sparse = config->enter_sparse;
-    c.mode_rule.exit_sparse = config->exit_sparse;
-    c.timeout_s = config->timeout_s;
-    c.unsafe = config->unsafe == HYDRA_UNSAFE_SHORTEN ? hydra::UnsafePolicy::kShorten
-                                                      : hydra::UnsafePolicy::kReject;
-    c.recheck_while_following = config->recheck_while_following;
     auto machine = std::make_unique<hydra_mode_machine>();
     machine->checker = checker;
-    Status s = hydra::ModeMachine::Create(c, &machine->clock,
+    Status s = hydra::ModeMachine::Create(ToModeMachineConfig(*config), &machine->clock,
                                           checker == nullptr ? nullptr : checker->checker.get(),
                                           &machine->machine);
     if (s.ok()) *out = machine.release();
@@ -497,23 +579,9 @@ hydra_status hydra_mode_machine_tick(hydra_mode_machine* machine, const hydra_po
     machine->clock.Set(time_s);
     hydra::TickResult r;
     const Status s = machine->machine->Tick(ToPolicyOutput(*policy), ToPose(*current), &r);
-    out->command.source = static_cast<hydra_command_source>(r.command.source);
-    out->command.action_dim = r.command.action_dim;
-    std::memcpy(out->command.action, r.command.action.data(), sizeof(out->command.action));
-    const hydra::StepEvent& e = r.event;
-    hydra_step_event& c = out->event;
-    c.mode = e.mode;
-    c.latched = e.latched;
-    c.latched_now = e.latched_now;
-    c.shortened = e.shortened;
-    c.waypoint = FromPose(e.waypoint);
-    c.release = static_cast<hydra_release_reason>(e.release);
-    c.rejection = static_cast<hydra_latch_rejection>(e.rejection);
-    c.check = FromCheck(e.check, machine->checker);
-    machine->detail = e.detail;
-    c.detail = machine->detail.c_str();
-    c.segment_ticks = e.segment_ticks;
-    c.segment_seconds = e.segment_seconds;
+    machine->detail = r.event.detail;
+    FromTickResult(r, machine->checker == nullptr ? nullptr : machine->checker->names.get(),
+                   machine->detail, out);
     return s;
   });
 }
@@ -524,6 +592,117 @@ void hydra_mode_machine_reset(hydra_mode_machine* machine) {
 
 bool hydra_mode_machine_latched(const hydra_mode_machine* machine) {
   return machine != nullptr && machine->machine->latched();
+}
+
+// ---- Live loop ----
+
+const char* hydra_hold_reason_name(hydra_hold_reason reason) {
+  return hydra::HoldReasonName(static_cast<hydra::HoldReason>(reason));
+}
+
+void hydra_live_loop_options_init(hydra_live_loop_options* options) {
+  if (options == nullptr) return;
+  const hydra::LiveLoopOptions o;
+  std::memset(static_cast<void*>(options), 0, sizeof(*options));
+  options->struct_size = sizeof(*options);
+  hydra_policy_options_init(&options->policy);
+  hydra_mode_machine_config_init(&options->machine);
+  options->tick_seconds = o.tick_seconds;
+  options->max_age_s = o.max_age_s;
+  options->max_skew_s = o.max_skew_s;
+  options->deadline_s = o.deadline_s;
+}
+
+hydra_status hydra_live_loop_create(const char* blob_path, const hydra_live_loop_options* options,
+                                    hydra_live_loop** out) {
+  return Run(__func__, [&](const char* fn) {
+    if (blob_path == nullptr) return NullArgument(fn, "blob_path");
+    if (out == nullptr) return NullArgument(fn, "out");
+    hydra_live_loop_options o;
+    Status s = ReadSizedOptions(fn, options, hydra_live_loop_options_init, &o);
+    if (!s.ok()) return s;
+    auto loop = std::make_unique<hydra_live_loop>();
+    std::unique_ptr<hydra::Policy> policy;
+    s = hydra::Policy::Load(blob_path, ToOptions(&o.policy), &policy);
+    if (!s.ok()) return s;
+    std::unique_ptr<hydra::SegmentChecker> checker;
+    if (o.scene_path != nullptr && o.scene_path[0] != '\0') {
+      hydra::Scene scene;
+      s = hydra::LoadSceneFile(o.scene_path, &scene);
+      if (s.ok())
+        s = hydra::SegmentChecker::Create(scene, hydra::SegmentCheckerOptions{o.margin}, &checker);
+      if (!s.ok()) return s;
+      loop->names = std::make_unique<ObstacleNames>(scene);
+    }
+    hydra::LiveLoopOptions lo;
+    lo.machine = ToModeMachineConfig(o.machine);
+    lo.tick_seconds = o.tick_seconds;
+    lo.max_age_s = o.max_age_s;
+    lo.max_skew_s = o.max_skew_s;
+    lo.deadline_s = o.deadline_s;
+    if (o.clock != nullptr) {
+      loop->clock = std::make_unique<CallbackClock>(o.clock, o.clock_user);
+      lo.clock = loop->clock.get();
+    }
+    s = hydra::LiveLoop::Create(std::move(policy), std::move(checker), lo, &loop->loop);
+    if (!s.ok()) return s;
+    loop->policy.policy = &loop->loop->policy();
+    *out = loop.release();
+    return s;
+  });
+}
+
+void hydra_live_loop_free(hydra_live_loop* loop) { delete loop; }
+
+hydra_status hydra_live_loop_set_image(hydra_live_loop* loop, const char* name, const uint8_t* data,
+                                       int height, int width, size_t row_stride, double stamp_s) {
+  return Run(__func__, [&](const char* fn) {
+    if (loop == nullptr) return NullArgument(fn, "loop");
+    if (name == nullptr) return NullArgument(fn, "name");
+    return loop->loop->SetImage(name, hydra::ImageView{data, height, width, 3, row_stride},
+                                stamp_s);
+  });
+}
+
+hydra_status hydra_live_loop_set_low_dim(hydra_live_loop* loop, const char* name, const float* data,
+                                         int size, double stamp_s) {
+  return Run(__func__, [&](const char* fn) {
+    if (loop == nullptr) return NullArgument(fn, "loop");
+    if (name == nullptr) return NullArgument(fn, "name");
+    return loop->loop->SetLowDim(name, data, size, stamp_s);
+  });
+}
+
+hydra_status hydra_live_loop_tick(hydra_live_loop* loop, hydra_live_tick* out) {
+  return Run(__func__, [&](const char* fn) {
+    if (loop == nullptr) return NullArgument(fn, "loop");
+    if (out == nullptr) return NullArgument(fn, "out");
+    hydra::LiveTick& t = loop->tick;
+    loop->loop->Tick(&t);
+    out->hold = static_cast<hydra_hold_reason>(t.hold);
+    FromTickResult(t.result, loop->names.get(), t.result.event.detail, &out->result);
+    out->output = FromPolicyOutput(t.output);
+    out->detail = t.detail.c_str();
+    out->start_s = t.start_s;
+    out->elapsed_s = t.elapsed_s;
+    out->tick = t.tick;
+    return Status::Ok();
+  });
+}
+
+void hydra_live_loop_reset(hydra_live_loop* loop) {
+  if (loop != nullptr) loop->loop->Reset();
+}
+
+void hydra_live_loop_get_counters(const hydra_live_loop* loop, hydra_live_counters* out) {
+  if (loop == nullptr || out == nullptr) return;
+  const hydra::LiveCounters& c = loop->loop->counters();
+  out->ticks = c.ticks;
+  std::copy(c.by.begin(), c.by.end(), out->by_reason);
+}
+
+const hydra_policy* hydra_live_loop_policy(const hydra_live_loop* loop) {
+  return loop == nullptr ? nullptr : &loop->policy;
 }
 
 }  // extern "C"

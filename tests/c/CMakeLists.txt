@@ -13,3 +13,10 @@ target_link_libraries(c_api_test PRIVATE hydra_c m)
 add_test(NAME c_api_test
          COMMAND c_api_test ${CMAKE_CURRENT_SOURCE_DIR}/wall_scene.json ${HYDRA_FIXTURE_DIR})
 set_tests_properties(c_api_test PROPERTIES FIXTURES_REQUIRED "blobs;c_references")
+
+add_executable(live_loop_c_test live_loop_test.c)
+set_target_properties(live_loop_c_test PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON
+                                                  C_EXTENSIONS OFF)
+target_link_libraries(live_loop_c_test PRIVATE hydra_c m)
+add_test(NAME live_loop_c_test COMMAND live_loop_c_test ${HYDRA_FIXTURE_DIR})
+set_tests_properties(live_loop_c_test PROPERTIES FIXTURES_REQUIRED blobs)
