@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "hydra/control_clock.h"
+#include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
 #include "hydra/pose.h"
@@ -332,11 +334,11 @@ struct PyModeMachine {
   std::unique_ptr<hydra::ModeMachine> machine;
 };
 
-std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::string& controller,
-                                               const py::object& checker,
-                                               const std::string& mode_rule, double enter_sparse,
-                                               double exit_sparse, const std::string& unsafe,
-                                               bool recheck_while_following) {
+// A mode machine's config from the keyword arguments ModeMachine and LiveLoop take.
+hydra::ModeMachineConfig MachineConfig(double timeout_s, const std::string& controller,
+                                       const std::string& mode_rule, double enter_sparse,
+                                       double exit_sparse, const std::string& unsafe,
+                                       bool recheck_while_following) {
   hydra::ModeMachineConfig c;
   c.timeout_s = timeout_s;
   if (controller == "real_robot") {
@@ -359,12 +361,38 @@ std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::stri
     throw py::value_error("unsafe: expected 'reject' or 'shorten', got '" + unsafe + "'");
   }
   c.recheck_while_following = recheck_while_following;
+  return c;
+}
+
+std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::string& controller,
+                                               const py::object& checker,
+                                               const std::string& mode_rule, double enter_sparse,
+                                               double exit_sparse, const std::string& unsafe,
+                                               bool recheck_while_following) {
+  const hydra::ModeMachineConfig c = MachineConfig(timeout_s, controller, mode_rule, enter_sparse,
+                                                   exit_sparse, unsafe, recheck_while_following);
   auto m = std::make_unique<PyModeMachine>();
   m->checker = checker;
   const hydra::SegmentChecker* raw =
       checker.is_none() ? nullptr : checker.cast<const PyChecker&>().checker.get();
   ThrowIfError(hydra::ModeMachine::Create(c, &m->clock, raw, &m->machine));
   return m;
+}
+
+// A tick's command and event: source, action, mode, latched, ..., segment_seconds.
+py::dict TickDict(const hydra::TickResult& r) {
+  const hydra::StepEvent& e = r.event;
+  const bool has_waypoint = e.latched || e.release != hydra::ReleaseReason::kNone;
+  return py::dict(
+      "source"_a = hydra::CommandSourceName(r.command.source),
+      "action"_a = py::array_t<double>(r.command.action_dim, r.command.action.data()),
+      "mode"_a = e.mode, "latched"_a = e.latched, "latched_now"_a = e.latched_now,
+      "shortened"_a = e.shortened,
+      "waypoint"_a = has_waypoint ? py::object(FromPose(e.waypoint)) : py::object(py::none()),
+      "release"_a = hydra::ReleaseReasonName(e.release),
+      "rejection"_a = hydra::LatchRejectionName(e.rejection), "check"_a = CheckDict(e.check),
+      "detail"_a = e.detail, "segment_ticks"_a = e.segment_ticks,
+      "segment_seconds"_a = e.segment_seconds);
 }
 
 py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current, double time_s) {
@@ -378,18 +406,108 @@ py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current,
     s = m.machine->Tick(policy, pose, &r);
   }
   ThrowIfError(s);
-  const hydra::StepEvent& e = r.event;
-  const bool has_waypoint = e.latched || e.release != hydra::ReleaseReason::kNone;
-  return py::dict(
-      "source"_a = hydra::CommandSourceName(r.command.source),
-      "action"_a = py::array_t<double>(r.command.action_dim, r.command.action.data()),
-      "mode"_a = e.mode, "latched"_a = e.latched, "latched_now"_a = e.latched_now,
-      "shortened"_a = e.shortened,
-      "waypoint"_a = has_waypoint ? py::object(FromPose(e.waypoint)) : py::object(py::none()),
-      "release"_a = hydra::ReleaseReasonName(e.release),
-      "rejection"_a = hydra::LatchRejectionName(e.rejection), "check"_a = CheckDict(e.check),
-      "detail"_a = e.detail, "segment_ticks"_a = e.segment_ticks,
-      "segment_seconds"_a = e.segment_seconds);
+  return TickDict(r);
+}
+
+// ---- LiveLoop ----
+
+// A ControlClock over a Python callable; a call that raises or returns a
+// non-number reads as NaN (the loop then holds).
+class PyClock : public hydra::ControlClock {
+ public:
+  explicit PyClock(py::object fn) : fn_(std::move(fn)) {}
+  double Now() override {
+    py::gil_scoped_acquire gil;
+    try {
+      return fn_().cast<double>();
+    } catch (const std::exception&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+
+ private:
+  py::object fn_;
+};
+
+// Every call locks `mutex` with the GIL released (the clock takes the GIL
+// inside a tick, so waiting for the mutex with it held could deadlock).
+struct PyLiveLoop {
+  std::unique_ptr<PyClock> clock;  // null: the loop's SteadyClock
+  std::unique_ptr<hydra::LiveLoop> loop;
+  std::mutex mutex;
+
+  template <typename Body>
+  auto Locked(Body&& body) {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(mutex);
+    return body(*loop);
+  }
+};
+
+std::unique_ptr<PyLiveLoop> MakeLiveLoop(const std::string& path, const py::object& scene,
+                                         double margin, int threads, double tick_seconds,
+                                         double max_age_s, double max_skew_s, double deadline_s,
+                                         const py::object& clock, double timeout_s,
+                                         const std::string& controller,
+                                         const std::string& mode_rule, double enter_sparse,
+                                         double exit_sparse, const std::string& unsafe,
+                                         bool recheck_while_following) {
+  hydra::LiveLoopOptions options;
+  options.machine = MachineConfig(timeout_s, controller, mode_rule, enter_sparse, exit_sparse,
+                                  unsafe, recheck_while_following);
+  options.tick_seconds = tick_seconds;
+  options.max_age_s = max_age_s;
+  options.max_skew_s = max_skew_s;
+  options.deadline_s = deadline_s;
+  auto l = std::make_unique<PyLiveLoop>();
+  if (!clock.is_none()) {
+    l->clock = std::make_unique<PyClock>(clock);
+    options.clock = l->clock.get();
+  }
+  std::unique_ptr<hydra::SegmentChecker> checker;
+  if (!scene.is_none())
+    ThrowIfError(hydra::SegmentChecker::Create(scene.cast<const hydra::Scene&>(),
+                                               hydra::SegmentCheckerOptions{margin}, &checker));
+  std::unique_ptr<PyPolicy> policy = LoadPolicy(path, threads, false);
+  ThrowIfError(
+      hydra::LiveLoop::Create(std::move(policy->policy), std::move(checker), options, &l->loop));
+  return l;
+}
+
+void LiveSet(PyLiveLoop& l, const std::string& name, const py::handle& value, double stamp_s) {
+  hydra::InputMap map;
+  std::vector<py::array> keep;  // the converted array, alive through the copy
+  AddInput(FindInput(l.loop->policy(), name), value, &map, &keep);
+  ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
+    if (!map.images().empty()) return loop.SetImage(name, map.images()[0].view, stamp_s);
+    const hydra::InputMap::LowDimEntry& e = map.low_dim()[0];
+    return loop.SetLowDim(name, e.data, e.size, stamp_s);
+  }));
+}
+
+py::dict LiveTickDict(PyLiveLoop& l) {
+  hydra::LiveTick t;
+  Output output;
+  l.Locked([&](hydra::LiveLoop& loop) {
+    loop.Tick(&t);
+    if (t.hold == hydra::HoldReason::kNone) output = Output::From(t.output, loop.policy());
+    return 0;
+  });
+  py::dict d = TickDict(t.result);
+  d["hold"] = hydra::HoldReasonName(t.hold);
+  d["hold_detail"] = t.detail;
+  d["tick"] = t.tick;
+  d["start_s"] = t.start_s;
+  d["elapsed_s"] = t.elapsed_s;
+  d["output"] = t.hold == hydra::HoldReason::kNone ? py::cast(output) : py::object(py::none());
+  return d;
+}
+
+py::dict CountersDict(const hydra::LiveCounters& c) {
+  py::dict d("ticks"_a = c.ticks);
+  for (int r = 0; r < hydra::kHoldReasons; ++r)
+    d[hydra::HoldReasonName(static_cast<hydra::HoldReason>(r))] = c.by[r];
+  return d;
 }
 
 }  // namespace
@@ -573,4 +691,48 @@ any waypoint, and the robot should hold.)doc")
       .def("reset", [](PyModeMachine& m) { m.machine->Reset(); })
       .def_property_readonly("latched",
                              [](const PyModeMachine& m) { return m.machine->latched(); });
+
+  py::class_<PyLiveLoop>(module, "LiveLoop", R"doc(
+The robot-side loop (hydra/live_loop.h): a policy, its mode machine and an
+optional segment checker; observations kept with their stamps as they
+arrive; one tick per control period.
+
+LiveLoop(path, scene=None, margin=0.0, threads=1, tick_seconds=0.1,
+         max_age_s=0.15, max_skew_s=0.1, deadline_s=0.08, clock=None,
+         timeout_s=5.0, controller='real_robot', mode_rule='argmax',
+         enter_sparse=0.6, exit_sparse=0.4, unsafe='reject',
+         recheck_while_following=True)
+clock: a callable returning seconds (default: a monotonic clock); stamps
+must be in its time base. A clock that raises reads as NaN (the tick holds).
+set(name, array, stamp_s) copies an input (the layouts Policy.step takes).
+tick() -> the ModeMachine.tick dict plus hold ('none', 'stale', 'skewed',
+'deadline_missed', 'invalid_input', 'unsafe'), hold_detail, tick (the
+committed tick's index, -1 on hold), start_s, elapsed_s and output (the
+PolicyOutput, None on hold). A hold's action is a zero delta with the last
+command's gripper.)doc")
+      .def(py::init(&MakeLiveLoop), "path"_a, "scene"_a = py::none(), "margin"_a = 0.0,
+           "threads"_a = 1, "tick_seconds"_a = 0.1, "max_age_s"_a = 0.15, "max_skew_s"_a = 0.1,
+           "deadline_s"_a = 0.08, "clock"_a = py::none(), "timeout_s"_a = 5.0,
+           "controller"_a = "real_robot", "mode_rule"_a = "argmax", "enter_sparse"_a = 0.6,
+           "exit_sparse"_a = 0.4, "unsafe"_a = "reject", "recheck_while_following"_a = true)
+      .def("set", &LiveSet, "name"_a, "value"_a, "stamp_s"_a)
+      .def("tick", &LiveTickDict)
+      .def("reset",
+           [](PyLiveLoop& l) {
+             l.Locked([](hydra::LiveLoop& loop) {
+               loop.Reset();
+               return 0;
+             });
+           })
+      .def_property_readonly("inputs",
+                             [](const PyLiveLoop& l) { return l.loop->policy().inputs(); })
+      .def_property_readonly(
+          "counters",
+          [](PyLiveLoop& l) {
+            return CountersDict(l.Locked([](hydra::LiveLoop& loop) { return loop.counters(); }));
+          },
+          "{'ticks': n, 'none': committed, 'stale': n, 'skewed': n, ...}")
+      .def_property_readonly("policy_tick", [](PyLiveLoop& l) {
+        return l.Locked([](hydra::LiveLoop& loop) { return loop.policy().tick(); });
+      });
 }
