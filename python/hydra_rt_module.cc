@@ -233,17 +233,27 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
               std::vector<py::array>* keep) {
   const std::string& name = spec.name;
   if (spec.kind == hydra::InputSpec::Kind::kImage) {
-    py::array a = py::array::ensure(value);
+    // A frame, or (frame, encoding) with encoding "rgb8", "bgr8", "rgba8", "bgra8", "mono8".
+    py::handle frame = value;
+    hydra::PixelEncoding encoding = hydra::PixelEncoding::kConfigured;
+    if (py::isinstance<py::tuple>(value) && py::len(value) == 2) {
+      const py::tuple pair = py::reinterpret_borrow<py::tuple>(value);
+      frame = pair[0];
+      ThrowIfError(hydra::ParsePixelEncoding(py::str(pair[1]).cast<std::string>(), &encoding));
+    }
+    const int channels = hydra::PixelEncodingChannels(encoding);
+    py::array a = py::array::ensure(frame);
     if (!a || a.dtype().kind() != 'u' || a.itemsize() != 1) {
       throw py::value_error(
           "input '" + name + "': expected a uint8 frame" +
           (a ? ", got dtype " + py::str(a.dtype()).cast<std::string>() : std::string()));
     }
-    if (a.ndim() != 3 || a.shape(2) != 3) {
-      throw py::value_error("input '" + name + "': expected shape (height, width, 3), got " +
-                            ShapeOf(a));
+    if (a.ndim() == 2 && channels == 1) a = a.reshape({a.shape(0), a.shape(1), py::ssize_t{1}});
+    if (a.ndim() != 3 || a.shape(2) != channels) {
+      throw py::value_error("input '" + name + "': expected shape (height, width, " +
+                            std::to_string(channels) + "), got " + ShapeOf(a));
     }
-    if (a.strides(2) != 1 || a.strides(1) != 3 || a.strides(0) < 3 * a.shape(1)) {
+    if (a.strides(2) != 1 || a.strides(1) != channels || a.strides(0) < channels * a.shape(1)) {
       a = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
     }
     keep->push_back(a);
@@ -251,8 +261,9 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
     view.data = static_cast<const uint8_t*>(a.data());
     view.height = static_cast<int>(a.shape(0));
     view.width = static_cast<int>(a.shape(1));
-    view.channels = 3;
+    view.channels = channels;
     view.row_stride = static_cast<size_t>(a.strides(0));
+    view.encoding = encoding;
     map->SetImage(name, view);
     return;
   }
@@ -524,6 +535,12 @@ PYBIND11_MODULE(hydra_rt, module) {
           "'image' (uint8 (H, W, 3)) or 'low_dim' (float (dim,))")
       .def_property_readonly("shape",
                              [](const hydra::InputSpec& s) { return py::tuple(py::cast(s.shape)); })
+      .def_readonly("encoding", &hydra::InputSpec::encoding,
+                    "images: what a bare (H, W, 3) frame is, 'rgb8' or 'bgr8'; '' for low-dim")
+      .def_property_readonly(
+          "crop",
+          [](const hydra::InputSpec& s) { return py::make_tuple(s.crop_height, s.crop_width); },
+          "images: the center crop (height, width) the network sees; (0, 0) for low-dim")
       .def("__repr__", [](const hydra::InputSpec& s) {
         return "InputSpec(" + py::repr(py::str(s.name)).cast<std::string>() + ", " +
                KindName(s.kind) + ", " +
@@ -583,8 +600,10 @@ PolicyOutput(action, mode_logits=None, waypoint=None) builds one by hand
 A HYDRA policy loaded from a blob: Policy(path, threads=1, reference_kernels=False).
 
 step(inputs) takes a dict {input name: numpy array} with every input in
-`inputs`: uint8 frames (H, W, 3) at the camera's native size and float
-low-dim vectors (dim,). Frames with packed pixels (any positive row stride,
+`inputs`: uint8 frames (H, W, 3) at the camera's native size in the
+input's `encoding`, or (frame, encoding) pairs ('rgb8', 'bgr8', (H, W, 3);
+'rgba8', 'bgra8', (H, W, 4); 'mono8' is refused: models read colour), and
+float low-dim vectors (dim,). Frames with packed pixels (any positive row stride,
 e.g. a crop of a larger C-contiguous image) and C-contiguous float32 vectors
 are read in place, without a copy; other layouts and dtypes (float64
 low-dim, a non-contiguous frame) are converted once per call. Non-uint8
@@ -704,7 +723,7 @@ LiveLoop(path, scene=None, margin=0.0, threads=1, tick_seconds=0.1,
          recheck_while_following=True)
 clock: a callable returning seconds (default: a monotonic clock); stamps
 must be in its time base. A clock that raises reads as NaN (the tick holds).
-set(name, array, stamp_s) copies an input (the layouts Policy.step takes).
+set(name, value, stamp_s) copies an input (the values Policy.step takes).
 tick() -> the ModeMachine.tick dict plus hold ('none', 'stale', 'skewed',
 'deadline_missed', 'invalid_input', 'unsafe'), hold_detail, tick (the
 committed tick's index, -1 on hold), start_s, elapsed_s and output (the

@@ -59,9 +59,14 @@ Status NonFinite(const char* what, int i) {
 std::vector<InputSpec> Specs(const ModelConfig& c) {
   std::vector<InputSpec> specs;
   for (const CameraConfig& cam : c.cameras)
-    specs.push_back({InputSpec::Kind::kImage, cam.name, {cam.height, cam.width, 3}});
+    specs.push_back({InputSpec::Kind::kImage,
+                     cam.name,
+                     {cam.height, cam.width, 3},
+                     cam.frame_bgr ? "bgr8" : "rgb8",
+                     cam.crop_height,
+                     cam.crop_width});
   for (const LowDimConfig& d : c.low_dim)
-    specs.push_back({InputSpec::Kind::kLowDim, d.name, {d.dim}});
+    specs.push_back({InputSpec::Kind::kLowDim, d.name, {d.dim}, "", 0, 0});
   return specs;
 }
 

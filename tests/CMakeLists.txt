@@ -51,6 +51,7 @@ hydra_fixture_test(reference_test cpp/reference_test.cc)
 hydra_fixture_test(corruption_sweep_test cpp/corruption_sweep_test.cc)
 target_link_libraries(corruption_sweep_test PRIVATE hydra_control_internal)
 hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
+hydra_fixture_test(frame_encoding_test cpp/frame_encoding_test.cc)
 hydra_fixture_test(live_loop_test cpp/live_loop_test.cc cpp/alloc_counter.cc)
 target_link_libraries(live_loop_test PRIVATE hydra_control_internal)
 

@@ -94,6 +94,11 @@ typedef struct hydra_input_info {
   hydra_input_kind kind;
   int rank;     /* 3 for images ({height, width, 3}), 1 for low-dim ({dim}) */
   int shape[3]; /* shape[i] for i < rank */
+  /* Images: the encoding hydra_policy_set_image's frames are ("rgb8" or
+   * "bgr8", the config's frame_channels) and the center crop the network
+   * sees; "" and 0 for low-dim inputs. */
+  const char* encoding;
+  int crop_height, crop_width;
 } hydra_input_info;
 
 /* Inputs: cameras first, then low-dim inputs, each in config order. */
@@ -113,6 +118,13 @@ HYDRA_API hydra_status hydra_policy_set_image(hydra_policy* policy, const char* 
                                               size_t row_stride);
 HYDRA_API hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name,
                                                 const float* data, int size);
+/* hydra_policy_set_image for a frame in `encoding`: "rgb8", "bgr8" (3 bytes a
+ * pixel), "rgba8", "bgra8" (4; alpha dropped); "mono8" is refused by the step
+ * (every model reads colour); NULL means the input info's encoding. An
+ * unknown name is HYDRA_INVALID_ARGUMENT listing the known ones. */
+HYDRA_API hydra_status hydra_policy_set_frame(hydra_policy* policy, const char* name,
+                                              const uint8_t* data, int height, int width,
+                                              size_t row_stride, const char* encoding);
 
 #define HYDRA_MAX_ACTION_DIM 16
 
@@ -380,12 +392,13 @@ HYDRA_API hydra_status hydra_live_loop_create(const char* blob_path,
 HYDRA_API void hydra_live_loop_free(hydra_live_loop* loop);
 
 /* Copy an observation and its stamp into the input's slot (the buffer may be
- * reused at once). HYDRA_NOT_FOUND for an unknown name; HYDRA_INVALID_ARGUMENT
- * for a malformed frame, a vector of the wrong size or a non-finite stamp,
+ * reused at once); `encoding` as for hydra_policy_set_frame. HYDRA_NOT_FOUND for an unknown name;
+ * HYDRA_INVALID_ARGUMENT for a malformed frame, a vector of the wrong size or a non-finite stamp,
  * after which ticks hold (invalid input) until a good set. */
 HYDRA_API hydra_status hydra_live_loop_set_image(hydra_live_loop* loop, const char* name,
                                                  const uint8_t* data, int height, int width,
-                                                 size_t row_stride, double stamp_s);
+                                                 size_t row_stride, const char* encoding,
+                                                 double stamp_s);
 HYDRA_API hydra_status hydra_live_loop_set_low_dim(hydra_live_loop* loop, const char* name,
                                                    const float* data, int size, double stamp_s);
 

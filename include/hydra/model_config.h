@@ -21,6 +21,8 @@ struct CameraConfig {
   int height = 0, width = 0;            // raw frame size (uint8 HxWx3)
   int crop_height = 0, crop_width = 0;  // center crop fed to the trunk
   bool swap_channels = false;           // frame order (rgb/bgr) differs from model order
+  bool frame_bgr = false;               // frame_channels is "bgr"
+  bool model_bgr = false;               // model_channels is "bgr"
   int crop_top() const { return (height - crop_height) / 2; }
   int crop_left() const { return (width - crop_width) / 2; }
 };

@@ -66,6 +66,11 @@ struct InputSpec {
   std::string name;
   // Image: {height, width, 3} (uint8 frame at native size); low-dim: {dim}.
   std::vector<int> shape;
+  // Images: what a PixelEncoding::kConfigured frame is ("rgb8" or "bgr8", the
+  // config's frame_channels; ImageView::encoding may name another) and the
+  // center crop the network sees. Empty and 0 for low-dim inputs.
+  std::string encoding;
+  int crop_height = 0, crop_width = 0;
 };
 
 // The recurrent state of a policy: LSTM h and c (layers x hidden each) and

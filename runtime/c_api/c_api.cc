@@ -238,6 +238,18 @@ Status CheckInputName(const hydra::Policy& policy, const char* name, hydra::Inpu
                     name + "'; the policy reads: " + names);
 }
 
+// A frame view; `encoding` NULL means the configured one.
+Status ToImageView(const uint8_t* data, int height, int width, size_t row_stride,
+                   const char* encoding, hydra::ImageView* out) {
+  hydra::PixelEncoding e = hydra::PixelEncoding::kConfigured;
+  if (encoding != nullptr) {
+    const Status s = hydra::ParsePixelEncoding(encoding, &e);
+    if (!s.ok()) return s;
+  }
+  *out = hydra::ImageView{data, height, width, hydra::PixelEncodingChannels(e), row_stride, e};
+  return Status::Ok();
+}
+
 hydra_policy_output FromPolicyOutput(const hydra::PolicyOutput& o) {
   hydra_policy_output out;
   out.has_mode = o.has_mode;
@@ -373,6 +385,9 @@ hydra_status hydra_policy_input(const hydra_policy* policy, int index, hydra_inp
         spec.kind == hydra::InputSpec::Kind::kImage ? HYDRA_INPUT_IMAGE : HYDRA_INPUT_LOW_DIM;
     info.rank = static_cast<int>(spec.shape.size());
     std::copy(spec.shape.begin(), spec.shape.end(), info.shape);
+    info.encoding = spec.encoding.c_str();
+    info.crop_height = spec.crop_height;
+    info.crop_width = spec.crop_width;
     *out = info;
     return Status::Ok();
   });
@@ -380,12 +395,20 @@ hydra_status hydra_policy_input(const hydra_policy* policy, int index, hydra_inp
 
 hydra_status hydra_policy_set_image(hydra_policy* policy, const char* name, const uint8_t* data,
                                     int height, int width, size_t row_stride) {
+  return hydra_policy_set_frame(policy, name, data, height, width, row_stride, nullptr);
+}
+
+hydra_status hydra_policy_set_frame(hydra_policy* policy, const char* name, const uint8_t* data,
+                                    int height, int width, size_t row_stride,
+                                    const char* encoding) {
   return Run(__func__, [&](const char* fn) {
     if (policy == nullptr) return NullArgument(fn, "policy");
     if (name == nullptr) return NullArgument(fn, "name");
     if (data == nullptr) return NullArgument(fn, "data");
-    Status s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kImage);
-    if (s.ok()) policy->inputs.SetImage(name, hydra::ImageView{data, height, width, 3, row_stride});
+    hydra::ImageView view;
+    Status s = ToImageView(data, height, width, row_stride, encoding, &view);
+    if (s.ok()) s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kImage);
+    if (s.ok()) policy->inputs.SetImage(name, view);
     return s;
   });
 }
@@ -655,12 +678,14 @@ hydra_status hydra_live_loop_create(const char* blob_path, const hydra_live_loop
 void hydra_live_loop_free(hydra_live_loop* loop) { delete loop; }
 
 hydra_status hydra_live_loop_set_image(hydra_live_loop* loop, const char* name, const uint8_t* data,
-                                       int height, int width, size_t row_stride, double stamp_s) {
+                                       int height, int width, size_t row_stride,
+                                       const char* encoding, double stamp_s) {
   return Run(__func__, [&](const char* fn) {
     if (loop == nullptr) return NullArgument(fn, "loop");
     if (name == nullptr) return NullArgument(fn, "name");
-    return loop->loop->SetImage(name, hydra::ImageView{data, height, width, 3, row_stride},
-                                stamp_s);
+    hydra::ImageView view;
+    Status s = ToImageView(data, height, width, row_stride, encoding, &view);
+    return s.ok() ? loop->loop->SetImage(name, view, stamp_s) : s;
   });
 }
 

@@ -30,6 +30,8 @@ Status ParseCamera(const json::Value& v, const std::string& where, CameraConfig*
   HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "frame_channels", &frame));
   HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "model_channels", &model));
   c->swap_channels = frame != model;
+  c->frame_bgr = frame == "bgr";
+  c->model_bgr = model == "bgr";
   return f.NoUnknown();
 }
 

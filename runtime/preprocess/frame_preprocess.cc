@@ -4,17 +4,82 @@
 #include <string>
 
 namespace hydra {
+namespace {
+
+constexpr PixelEncoding kEncodings[] = {PixelEncoding::kConfigured, PixelEncoding::kRgb8,
+                                        PixelEncoding::kBgr8,       PixelEncoding::kRgba8,
+                                        PixelEncoding::kBgra8,      PixelEncoding::kMono8};
+
+// Whether the frame's colour order is b, g, r.
+bool FrameIsBgr(const CameraConfig& cam, PixelEncoding e) {
+  if (e == PixelEncoding::kConfigured) return cam.frame_bgr;
+  return e == PixelEncoding::kBgr8 || e == PixelEncoding::kBgra8;
+}
+
+}  // namespace
+
+const char* PixelEncodingName(PixelEncoding encoding) {
+  switch (encoding) {
+    case PixelEncoding::kConfigured:
+      return "configured";
+    case PixelEncoding::kRgb8:
+      return "rgb8";
+    case PixelEncoding::kBgr8:
+      return "bgr8";
+    case PixelEncoding::kRgba8:
+      return "rgba8";
+    case PixelEncoding::kBgra8:
+      return "bgra8";
+    case PixelEncoding::kMono8:
+      return "mono8";
+  }
+  return "unknown";
+}
+
+Status ParsePixelEncoding(std::string_view name, PixelEncoding* out) {
+  std::string names;
+  for (PixelEncoding e : kEncodings) {
+    if (name == PixelEncodingName(e)) {
+      *out = e;
+      return Status::Ok();
+    }
+    names += std::string(names.empty() ? "" : ", ") + PixelEncodingName(e);
+  }
+  return Status(StatusCode::kInvalidArgument,
+                "unknown pixel encoding '" + std::string(name) + "' (known: " + names + ")");
+}
+
+int PixelEncodingChannels(PixelEncoding encoding) {
+  switch (encoding) {
+    case PixelEncoding::kRgba8:
+    case PixelEncoding::kBgra8:
+      return 4;
+    case PixelEncoding::kMono8:
+      return 1;
+    default:
+      return 3;
+  }
+}
 
 Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
   // Messages are built only on failure: the success path allocates nothing.
   auto who = [&cam] { return "camera '" + cam.name + "': "; };
   if (f.data == nullptr) return Status(StatusCode::kInvalidArgument, who() + "no frame given");
-  if (f.height != cam.height || f.width != cam.width || f.channels != 3)
+  if (f.encoding == PixelEncoding::kMono8)
+    return Status(StatusCode::kInvalidArgument,
+                  who() + "mono8 frames cannot feed this model, which reads " +
+                      (cam.model_bgr ? "BGR" : "RGB") + " (send rgb8, bgr8, rgba8 or bgra8)");
+  const int channels = PixelEncodingChannels(f.encoding);
+  if (f.height != cam.height || f.width != cam.width || f.channels != channels)
     return Status(StatusCode::kInvalidArgument,
                   who() + "frame is " + std::to_string(f.height) + "x" + std::to_string(f.width) +
                       "x" + std::to_string(f.channels) + ", the policy expects " +
-                      std::to_string(cam.height) + "x" + std::to_string(cam.width) + "x3");
-  if (f.row_stride != 0 && f.row_stride < static_cast<size_t>(f.width) * 3)
+                      std::to_string(cam.height) + "x" + std::to_string(cam.width) + "x" +
+                      std::to_string(channels) +
+                      (f.encoding == PixelEncoding::kConfigured
+                           ? std::string()
+                           : std::string(" for ") + PixelEncodingName(f.encoding)));
+  if (f.row_stride != 0 && f.row_stride < static_cast<size_t>(f.width) * channels)
     return Status(StatusCode::kInvalidArgument,
                   who() + "row_stride " + std::to_string(f.row_stride) + " is shorter than a row");
   return Status::Ok();
@@ -22,19 +87,23 @@ Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
 
 void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& f, float* scratch,
                      float* hwc_out) {
-  const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3;
-  const cv::Mat frame(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.data), stride);
+  const int channels = PixelEncodingChannels(f.encoding);
+  const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * channels;
+  const cv::Mat frame(f.height, f.width, CV_8UC(channels), const_cast<uint8_t*>(f.data), stride);
   const cv::Mat crop =
       frame(cv::Rect(cam.crop_left(), cam.crop_top(), cam.crop_width, cam.crop_height));
   cv::Mat out(cam.crop_height, cam.crop_width, CV_32FC3, hwc_out);
-  if (!cam.swap_channels) {
+  const bool swap = FrameIsBgr(cam, f.encoding) != cam.model_bgr;
+  if (channels == 3 && !swap) {
     crop.convertTo(out, CV_32F, image_scale);
     return;
   }
-  cv::Mat scaled(cam.crop_height, cam.crop_width, CV_32FC3, scratch);
-  crop.convertTo(scaled, CV_32F, image_scale);
-  const int swap[] = {0, 2, 1, 1, 2, 0};
-  cv::mixChannels(&scaled, 1, &out, 1, swap, 3);
+  // Reorder (and drop alpha) in uint8 first; the scratch holds 12 bytes per pixel.
+  cv::Mat ordered(cam.crop_height, cam.crop_width, CV_8UC3, scratch);
+  const int keep[] = {0, 0, 1, 1, 2, 2};
+  const int swapped[] = {2, 0, 1, 1, 0, 2};
+  cv::mixChannels(&crop, 1, &ordered, 1, swap ? swapped : keep, 3);
+  ordered.convertTo(out, CV_32F, image_scale);
 }
 
 }  // namespace hydra

@@ -1,6 +1,6 @@
 // Camera frame -> network input, with OpenCV, into caller (arena) memory:
-// center crop, uint8 -> float times image_scale, channel reorder; HWC, like
-// every feature map of the runtime.
+// center crop, channel reorder to the model's order (alpha dropped), uint8 ->
+// float times image_scale; HWC, like every feature map of the runtime.
 // Equal to models/policy.py preprocess_frames at eval.
 #pragma once
 
@@ -14,7 +14,7 @@ namespace hydra {
 Status CheckFrame(const CameraConfig& cam, const ImageView& frame);
 
 // `hwc_out` and `scratch` hold 3 * crop_height * crop_width floats each
-// (scratch is used to reorder channels). The frame must have passed
+// (scratch holds the reordered uint8 crop). The frame must have passed
 // CheckFrame. Allocates nothing.
 void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& frame,
                      float* scratch, float* hwc_out);

@@ -179,6 +179,8 @@ static void test_policy_parity(const char* dir) {
     if (i < 2) {
       CHECK(in.kind == HYDRA_INPUT_IMAGE && in.rank == 3);
       CHECK(in.shape[0] == 48 && in.shape[1] == 64 && in.shape[2] == 3);
+      CHECK(strcmp(in.encoding, i == 0 ? "rgb8" : "bgr8") == 0);
+      CHECK(in.crop_height == 40 && in.crop_width == 56);
     } else {
       CHECK(in.kind == HYDRA_INPUT_LOW_DIM && in.rank == 1 && in.shape[0] == dims[i]);
     }

@@ -45,8 +45,8 @@ static void make_inputs(int seed, inputs* in) {
 }
 
 static void set_all(hydra_live_loop* loop, const inputs* in, double stamp) {
-  CHECK_OK(hydra_live_loop_set_image(loop, "image", in->image, 48, 64, 0, stamp));
-  CHECK_OK(hydra_live_loop_set_image(loop, "ego_image", in->ego, 48, 64, 0, stamp));
+  CHECK_OK(hydra_live_loop_set_image(loop, "image", in->image, 48, 64, 0, NULL, stamp));
+  CHECK_OK(hydra_live_loop_set_image(loop, "ego_image", in->ego, 48, 64, 0, NULL, stamp));
   CHECK_OK(hydra_live_loop_set_low_dim(loop, "ee_position", in->position, 3, stamp));
   CHECK_OK(hydra_live_loop_set_low_dim(loop, "ee_orientation", in->quat, 4, stamp));
   CHECK_OK(hydra_live_loop_set_low_dim(loop, "gripper_pos", &in->gripper, 1, stamp));
@@ -153,6 +153,24 @@ int main(int argc, char** argv) {
   hydra_tick_result r = by_hand(policy, machine, &in, control_time);
   CHECK(same_command(&t.result.command, &r.command));
 
+  /* A frame in another encoding: the same scene as bgra8 commits; yuv is refused. */
+  static uint8_t bgra[48 * 64 * 4];
+  for (int p = 0; p < 48 * 64; ++p) {
+    for (int k = 0; k < 3; ++k) bgra[4 * p + k] = in.image[3 * p + 2 - k]; /* image is rgb */
+    bgra[4 * p + 3] = 255;
+  }
+  clock.now += 0.1;
+  set_all(loop, &in, clock.now);
+  CHECK_OK(hydra_live_loop_set_image(loop, "image", bgra, 48, 64, 0, "bgra8", clock.now));
+  CHECK_FAILS(hydra_live_loop_set_image(loop, "image", bgra, 48, 64, 0, "yuv", clock.now),
+              HYDRA_INVALID_ARGUMENT, "unknown pixel encoding 'yuv'");
+  CHECK_OK(hydra_live_loop_set_image(loop, "image", bgra, 48, 64, 0, "bgra8", clock.now));
+  CHECK_OK(hydra_live_loop_tick(loop, &t));
+  CHECK(t.hold == HYDRA_HOLD_NONE && t.tick == 4);
+  control_time += 0.1;
+  r = by_hand(policy, machine, &in, control_time);
+  CHECK(same_command(&t.result.command, &r.command));
+
   const float two[2] = {0.f, 0.f};
   CHECK_FAILS(hydra_live_loop_set_low_dim(loop, "gripper_pos", two, 2, clock.now),
               HYDRA_INVALID_ARGUMENT, "input 'gripper_pos': got 2 values, the policy expects 1");
@@ -163,7 +181,7 @@ int main(int argc, char** argv) {
 
   hydra_live_counters counters;
   hydra_live_loop_get_counters(loop, &counters);
-  CHECK(counters.ticks == 9 && counters.by_reason[HYDRA_HOLD_NONE] == 4);
+  CHECK(counters.ticks == 10 && counters.by_reason[HYDRA_HOLD_NONE] == 5);
   CHECK(counters.by_reason[HYDRA_HOLD_STALE] == 2 && counters.by_reason[HYDRA_HOLD_SKEWED] == 1);
   CHECK(counters.by_reason[HYDRA_HOLD_DEADLINE_MISSED] == 1);
   CHECK(counters.by_reason[HYDRA_HOLD_INVALID_INPUT] == 1);
