@@ -92,6 +92,10 @@ def main(argv=None):
     ap.add_argument("--hydra-rt", default=hydra_rt_path(),
                     help="auto: the hydra-rt binary that measures candidates "
                     "(default $HYDRA_RT, else $HYDRA_BUILD_DIR or build/)")
+    ap.add_argument("--camera-size", metavar="NAME=HxW[:linear|area],...",
+                    help="the robot's camera NAME gives HxW frames: record a resize to the "
+                    "model's frame size in the config (bilinear by default; area for integer "
+                    "downscales)")
     ap.add_argument("--threads", type=int,
                     help="auto: policy threads to time the pick and fp32 on, as deployed "
                     "(default 1)")
@@ -110,6 +114,8 @@ def main(argv=None):
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
         policy = _source_policy(ap, args)
+        if args.camera_size:
+            set_camera_sizes(policy.cfg, args.camera_size)
         observations = None
         if args.observations:
             if not args.reference and not auto:
@@ -140,6 +146,27 @@ def main(argv=None):
         print(f"wrote {args.reference}: {ref['ticks']} ticks from {ref['source']}, "
               f"hidden state reset at ticks {ref['resets']}")
     return 0
+
+
+def set_camera_sizes(cfg, text):
+    """Applies --camera-size: each named camera's frames are HxW, resized to the
+    size the model was trained at (its current height x width) before the crop."""
+    cameras = {c.name: c for c in cfg.cameras}
+    for item in text.split(","):
+        name, _, size = item.partition("=")
+        size, _, interpolation = size.partition(":")
+        h, _, w = size.partition("x")
+        if name not in cameras:
+            raise ValueError(f"--camera-size: no camera {name!r} (cameras: {', '.join(cameras)})")
+        if not (h.isdigit() and w.isdigit() and int(h) > 0 and int(w) > 0):
+            raise ValueError(f"--camera-size {item!r}: expected NAME=HxW[:linear|area]")
+        cam = cameras[name]
+        if cam.resize:
+            raise ValueError(f"--camera-size: camera {name!r} already resizes")
+        cam.resize = {"height": cam.height, "width": cam.width,
+                      "interpolation": interpolation or "linear"}
+        cam.height, cam.width = int(h), int(w)
+    cfg.validate()
 
 
 def _source_policy(ap, args):

@@ -24,11 +24,21 @@ class CameraSpec:
     crop_width: int
     frame_channels: str = "rgb"  # channel order of the frames the robot delivers
     model_channels: str = "rgb"  # channel order the network was trained on
+    # Optional {"height", "width", "interpolation": "linear" | "area"}: frames
+    # are resized to the model's size before the crop (written by the
+    # exporter's --camera-size; absent from the JSON when None).
+    resize: Optional[dict] = None
+
+    @property
+    def scaled_size(self):
+        """(height, width) of the frame after the optional resize."""
+        return (self.resize["height"], self.resize["width"]) if self.resize else (self.height, self.width)
 
     @property
     def crop_offset(self):
         """Top-left of the eval center crop: int((H - h) / 2) as robomimic."""
-        return ((self.height - self.crop_height) // 2, (self.width - self.crop_width) // 2)
+        h, w = self.scaled_size
+        return ((h - self.crop_height) // 2, (w - self.crop_width) // 2)
 
 
 @dataclass
@@ -91,9 +101,12 @@ class ModelConfig:
         if sorted(self.feature_order) != sorted(names):
             raise ValueError(f"feature_order {self.feature_order} must list exactly {names}")
         for c in self.cameras:
-            if not (0 < c.crop_height <= c.height and 0 < c.crop_width <= c.width):
+            if c.resize is not None:
+                _check_resize(c)
+            h, w = c.scaled_size
+            if not (0 < c.crop_height <= h and 0 < c.crop_width <= w):
                 raise ValueError(f"camera {c.name}: crop {c.crop_height}x{c.crop_width} "
-                                 f"does not fit {c.height}x{c.width}")
+                                 f"does not fit {h}x{w}")
             if c.frame_channels not in CHANNEL_ORDERS or c.model_channels not in CHANNEL_ORDERS:
                 raise ValueError(f"camera {c.name}: channel order must be one of {CHANNEL_ORDERS}")
         if self.action_head not in ACTION_HEADS:
@@ -108,6 +121,9 @@ class ModelConfig:
     def to_dict(self):
         d = dataclasses.asdict(self)
         d["format"] = FORMAT
+        for cam in d["cameras"]:
+            if cam["resize"] is None:
+                del cam["resize"]
         return d
 
     def to_json(self):
@@ -132,6 +148,20 @@ class ModelConfig:
         if name not in PRESETS:
             raise ValueError(f"unknown preset {name!r} (one of {', '.join(PRESETS)})")
         return PRESETS[name]().validate()
+
+
+def _check_resize(c):
+    r = c.resize
+    if sorted(r) != ["height", "interpolation", "width"]:
+        raise ValueError(f"camera {c.name}: resize needs exactly height, width, interpolation")
+    if not (isinstance(r["height"], int) and isinstance(r["width"], int)
+            and r["height"] > 0 and r["width"] > 0):
+        raise ValueError(f"camera {c.name}: resize height and width must be positive integers")
+    if r["interpolation"] not in ("linear", "area"):
+        raise ValueError(f"camera {c.name}: resize interpolation must be 'linear' or 'area'")
+    if r["interpolation"] == "area" and (c.height % r["height"] or c.width % r["width"]):
+        raise ValueError(f"camera {c.name}: 'area' needs an integer downscale, but "
+                         f"{c.height}x{c.width} -> {r['height']}x{r['width']} is not one")
 
 
 PROPRIO = [LowDimSpec("ee_position", 3), LowDimSpec("ee_orientation", 4), LowDimSpec("gripper_pos", 1)]

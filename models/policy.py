@@ -8,6 +8,7 @@ SparseNet: MLP on x_t -> z-scored waypoint -> unnormalized, quaternion renormali
 import numpy as np
 import torch
 import torch.nn as nn
+import torch.nn.functional as F
 import torchvision
 
 from models.config import ModelConfig
@@ -75,12 +76,21 @@ class CameraEncoder(nn.Module):
 def preprocess_frames(frames, cam, scale, training, random_crop):
     """uint8 [N,H,W,3] raw frames -> float [N,3,h,w] network input.
 
-    Crop (center at eval, random per frame in training when enabled), channel
-    order from frame to model order, multiply by scale."""
+    Optional resize to the model's size (cam.resize: bilinear with half-pixel
+    centres and no antialiasing, or area averages; in float), crop (center at
+    eval, random per frame in training when enabled), channel order from frame
+    to model order, multiply by scale."""
     n, hh, ww, c = frames.shape
     if (hh, ww, c) != (cam.height, cam.width, 3):
         raise ValueError(f"camera {cam.name}: frames are {hh}x{ww}x{c}, "
                          f"config says {cam.height}x{cam.width}x3")
+    if cam.resize:
+        mode = "bilinear" if cam.resize["interpolation"] == "linear" else "area"
+        x = frames.float().permute(0, 3, 1, 2)
+        x = F.interpolate(x, size=cam.scaled_size, mode=mode,
+                          **({"align_corners": False} if mode == "bilinear" else {}))
+        frames = x.permute(0, 2, 3, 1)
+        hh, ww = cam.scaled_size
     ch, cw = cam.crop_height, cam.crop_width
     if training and random_crop and (ch, cw) != (hh, ww):
         top = torch.randint(0, hh - ch + 1, (n,))

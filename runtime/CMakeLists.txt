@@ -75,7 +75,7 @@ add_library(hydra_rt_objects OBJECT
 )
 target_include_directories(hydra_rt_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(hydra_rt_objects SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(hydra_rt_objects PUBLIC opencv_core Threads::Threads)
+target_link_libraries(hydra_rt_objects PUBLIC opencv_core opencv_imgproc Threads::Threads)
 add_library(hydra_rt_internal STATIC)
 target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 

@@ -19,12 +19,20 @@ constexpr int kMaxLowDim = 16;
 struct CameraConfig {
   std::string name;
   int height = 0, width = 0;            // raw frame size (uint8 HxWx3)
-  int crop_height = 0, crop_width = 0;  // center crop fed to the trunk
+  int crop_height = 0, crop_width = 0;  // center crop fed to the trunk (of the resized frame)
   bool swap_channels = false;           // frame order (rgb/bgr) differs from model order
   bool frame_bgr = false;               // frame_channels is "bgr"
   bool model_bgr = false;               // model_channels is "bgr"
-  int crop_top() const { return (height - crop_height) / 2; }
-  int crop_left() const { return (width - crop_width) / 2; }
+  // Optional "resize": {"height", "width", "interpolation"}: the frame is
+  // resized to the model's resize_height x resize_width (0: no resize) before
+  // the crop, bilinearly ("linear", half-pixel centres, no antialiasing) or by
+  // box averages ("area", integer downscales only).
+  int resize_height = 0, resize_width = 0;
+  bool resize_area = false;
+  int scaled_height() const { return resize_height > 0 ? resize_height : height; }
+  int scaled_width() const { return resize_width > 0 ? resize_width : width; }
+  int crop_top() const { return (scaled_height() - crop_height) / 2; }
+  int crop_left() const { return (scaled_width() - crop_width) / 2; }
 };
 
 struct LowDimConfig {

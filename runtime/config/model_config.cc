@@ -18,14 +18,35 @@ Status ChannelOrder(Fields& f, const std::string& key, std::string* out) {
   return Status::Ok();
 }
 
+Status ParseResize(const json::Value& v, const std::string& where, CameraConfig* c) {
+  if (!v.is_object()) return FieldError(where, "must be an object or null");
+  Fields f(v, where + ".");
+  HYDRA_RETURN_IF_ERROR(f.Int("height", 1, 4096, &c->resize_height));
+  HYDRA_RETURN_IF_ERROR(f.Int("width", 1, 4096, &c->resize_width));
+  std::string interpolation;
+  HYDRA_RETURN_IF_ERROR(f.String("interpolation", &interpolation));
+  if (interpolation != "linear" && interpolation != "area")
+    return FieldError(f.Name("interpolation"), "must be \"linear\" or \"area\"");
+  c->resize_area = interpolation == "area";
+  if (c->resize_area && (c->height % c->resize_height != 0 || c->width % c->resize_width != 0))
+    return FieldError(f.Name("interpolation"), "\"area\" needs an integer downscale, but " +
+                                                   std::to_string(c->height) + "x" +
+                                                   std::to_string(c->width) + " -> " +
+                                                   std::to_string(c->resize_height) + "x" +
+                                                   std::to_string(c->resize_width) + " is not one");
+  return f.NoUnknown();
+}
+
 Status ParseCamera(const json::Value& v, const std::string& where, CameraConfig* c) {
   if (!v.is_object()) return FieldError(where, "must be an object");
   Fields f(v, where + ".");
   HYDRA_RETURN_IF_ERROR(f.String("name", &c->name));
   HYDRA_RETURN_IF_ERROR(f.Int("height", 1, 4096, &c->height));
   HYDRA_RETURN_IF_ERROR(f.Int("width", 1, 4096, &c->width));
-  HYDRA_RETURN_IF_ERROR(f.Int("crop_height", 32, c->height, &c->crop_height));
-  HYDRA_RETURN_IF_ERROR(f.Int("crop_width", 32, c->width, &c->crop_width));
+  if (const json::Value* resize = f.Get("resize"); resize != nullptr && !resize->is_null())
+    HYDRA_RETURN_IF_ERROR(ParseResize(*resize, f.Name("resize"), c));
+  HYDRA_RETURN_IF_ERROR(f.Int("crop_height", 32, c->scaled_height(), &c->crop_height));
+  HYDRA_RETURN_IF_ERROR(f.Int("crop_width", 32, c->scaled_width(), &c->crop_width));
   std::string frame, model;
   HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "frame_channels", &frame));
   HYDRA_RETURN_IF_ERROR(ChannelOrder(f, "model_channels", &model));

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "net/program.h"
+#include "preprocess/frame_preprocess.h"
 #include "util/status_macros.h"
 
 namespace hydra {
@@ -225,7 +226,7 @@ class Builder {
       PreprocessOp op;
       op.camera = cams[b];
       op.out = Slot{image.buffer, static_cast<int>(b * 3 * plane)};
-      op.scratch = NewBuffer(3 * plane);
+      op.scratch = NewBuffer(PreprocessScratchFloats(cc));
       Emit(op);
     }
     stage_ = Stage("encoder:" + names);

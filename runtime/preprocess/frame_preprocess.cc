@@ -1,6 +1,7 @@
 #include "preprocess/frame_preprocess.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 namespace hydra {
@@ -85,25 +86,51 @@ Status CheckFrame(const CameraConfig& cam, const ImageView& f) {
   return Status::Ok();
 }
 
+size_t PreprocessScratchFloats(const CameraConfig& cam) {
+  const size_t crop = size_t{3} * cam.crop_height * cam.crop_width;
+  if (cam.resize_height == 0) return crop;
+  const size_t frame = size_t{3} * cam.height * cam.width;
+  const size_t resized = size_t{3} * cam.resize_height * cam.resize_width;
+  return (frame + 3) / 4 + frame + resized;  // uint8 frame in model order, as float, resized
+}
+
 void PreprocessFrame(const CameraConfig& cam, float image_scale, const ImageView& f, float* scratch,
                      float* hwc_out) {
   const int channels = PixelEncodingChannels(f.encoding);
   const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * channels;
-  const cv::Mat frame(f.height, f.width, CV_8UC(channels), const_cast<uint8_t*>(f.data), stride);
-  const cv::Mat crop =
-      frame(cv::Rect(cam.crop_left(), cam.crop_top(), cam.crop_width, cam.crop_height));
+  cv::Mat frame(f.height, f.width, CV_8UC(channels), const_cast<uint8_t*>(f.data), stride);
   cv::Mat out(cam.crop_height, cam.crop_width, CV_32FC3, hwc_out);
+  const cv::Rect crop(cam.crop_left(), cam.crop_top(), cam.crop_width, cam.crop_height);
   const bool swap = FrameIsBgr(cam, f.encoding) != cam.model_bgr;
-  if (channels == 3 && !swap) {
-    crop.convertTo(out, CV_32F, image_scale);
-    return;
-  }
-  // Reorder (and drop alpha) in uint8 first; the scratch holds 12 bytes per pixel.
-  cv::Mat ordered(cam.crop_height, cam.crop_width, CV_8UC3, scratch);
   const int keep[] = {0, 0, 1, 1, 2, 2};
   const int swapped[] = {2, 0, 1, 1, 0, 2};
-  cv::mixChannels(&crop, 1, &ordered, 1, swap ? swapped : keep, 3);
-  ordered.convertTo(out, CV_32F, image_scale);
+  if (cam.resize_height == 0) {
+    if (channels == 3 && !swap) {
+      frame(crop).convertTo(out, CV_32F, image_scale);
+      return;
+    }
+    // Reorder (and drop alpha) in uint8 first; the scratch holds 12 bytes per pixel.
+    const cv::Mat cropped = frame(crop);
+    cv::Mat ordered(cam.crop_height, cam.crop_width, CV_8UC3, scratch);
+    cv::mixChannels(&cropped, 1, &ordered, 1, swap ? swapped : keep, 3);
+    ordered.convertTo(out, CV_32F, image_scale);
+    return;
+  }
+  // Resize: the whole frame in model order, as float, resized, then cropped
+  // and scaled (models/policy.py preprocess_frames does the same in torch).
+  const size_t pixels = size_t{1} * f.height * f.width;
+  if (channels != 3 || swap) {
+    cv::Mat ordered(f.height, f.width, CV_8UC3, scratch);
+    cv::mixChannels(&frame, 1, &ordered, 1, swap ? swapped : keep, 3);
+    frame = ordered;
+  }
+  float* as_float = scratch + (3 * pixels + 3) / 4;
+  cv::Mat full(f.height, f.width, CV_32FC3, as_float);
+  frame.convertTo(full, CV_32F);
+  cv::Mat resized(cam.resize_height, cam.resize_width, CV_32FC3, as_float + 3 * pixels);
+  cv::resize(full, resized, resized.size(), 0, 0,
+             cam.resize_area ? cv::INTER_AREA : cv::INTER_LINEAR);
+  resized(crop).convertTo(out, CV_32F, image_scale);
 }
 
 }  // namespace hydra

@@ -29,8 +29,13 @@ std::string ConfigSummary(const ModelConfig& c) {
   std::string s = std::to_string(c.cameras.size()) + " camera(s)";
   for (const CameraConfig& cam : c.cameras)
     s += "\n  camera " + cam.name + ": " + std::to_string(cam.height) + "x" +
-         std::to_string(cam.width) + ", crop " + std::to_string(cam.crop_height) + "x" +
-         std::to_string(cam.crop_width) + (cam.swap_channels ? ", channels swapped" : "");
+         std::to_string(cam.width) +
+         (cam.resize_height > 0
+              ? std::string(", resized (") + (cam.resize_area ? "area" : "linear") + ") to " +
+                    std::to_string(cam.resize_height) + "x" + std::to_string(cam.resize_width)
+              : std::string()) +
+         ", crop " + std::to_string(cam.crop_height) + "x" + std::to_string(cam.crop_width) +
+         (cam.swap_channels ? ", channels swapped" : "");
   char line[256];
   std::snprintf(
       line, sizeof line, "\n  trunk: %s ResNet-18, image scale %g, %d keypoints%s\n  low-dim:",
