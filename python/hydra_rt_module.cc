@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "hydra/control_clock.h"
+#include "hydra/episode_recorder.h"
 #include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
@@ -445,6 +446,7 @@ class PyClock : public hydra::ControlClock {
 struct PyLiveLoop {
   std::unique_ptr<PyClock> clock;  // null: the loop's SteadyClock
   std::unique_ptr<hydra::LiveLoop> loop;
+  std::unique_ptr<hydra::EpisodeRecorder> recorder;  // while recording
   std::mutex mutex;
 
   template <typename Body>
@@ -499,11 +501,11 @@ void LiveSet(PyLiveLoop& l, const std::string& name, const py::handle& value, do
 py::dict LiveTickDict(PyLiveLoop& l) {
   hydra::LiveTick t;
   Output output;
-  l.Locked([&](hydra::LiveLoop& loop) {
+  ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
     loop.Tick(&t);
     if (t.hold == hydra::HoldReason::kNone) output = Output::From(t.output, loop.policy());
-    return 0;
-  });
+    return l.recorder ? l.recorder->Record(loop, t) : hydra::Status::Ok();
+  }));
   py::dict d = TickDict(t.result);
   d["hold"] = hydra::HoldReasonName(t.hold);
   d["hold_detail"] = t.detail;
@@ -736,6 +738,30 @@ command's gripper.)doc")
            "exit_sparse"_a = 0.4, "unsafe"_a = "reject", "recheck_while_following"_a = true)
       .def("set", &LiveSet, "name"_a, "value"_a, "stamp_s"_a)
       .def("tick", &LiveTickDict)
+      .def(
+          "record",
+          [](PyLiveLoop& l, const std::string& npz, const std::string& events) {
+            ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
+              if (l.recorder)
+                return hydra::Status(hydra::StatusCode::kFailedPrecondition, "already recording");
+              return hydra::EpisodeRecorder::Open(npz, events, loop, &l.recorder);
+            }));
+          },
+          "npz"_a, "events"_a,
+          "Record every committed tick from now on (hydra/episode_recorder.h): obs/<input> "
+          "arrays into `npz`, `hydra-rt run --events` lines into `events`.")
+      .def(
+          "stop_recording",
+          [](PyLiveLoop& l) {
+            ThrowIfError(l.Locked([&](hydra::LiveLoop&) {
+              if (!l.recorder)
+                return hydra::Status(hydra::StatusCode::kFailedPrecondition, "not recording");
+              const hydra::Status s = l.recorder->Close();
+              l.recorder.reset();
+              return s;
+            }));
+          },
+          "Finish the recording (writes the npz); returns nothing.")
       .def("reset",
            [](PyLiveLoop& l) {
              l.Locked([](hydra::LiveLoop& loop) {

@@ -13,6 +13,7 @@ add_library(hydra_util_objects OBJECT
   util/json_fields.cc
   util/regular_file.cc
   util/crc32.cc
+  util/npz_writer.cc
 )
 target_include_directories(hydra_util_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(hydra_util STATIC)
@@ -106,7 +107,7 @@ add_subdirectory(control)
 # `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
 # their own so tests can call them directly.
 find_package(CLI11 CONFIG REQUIRED)
-add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc tools/event_json.cc)
+add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc)
 target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal CLI11::CLI11)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)

@@ -7,7 +7,7 @@
 // episodes (seeds S .. S+N-1) of the task, and one table row per blob gives
 // the success rate with its 95% interval, episode lengths, waypoint latches
 // and how they ended, and the control loop's per-tick time. --events writes
-// the first blob's first episode, one tools/event_json.h line per tick with
+// the first blob's first episode, one control/event_json.h line per tick with
 // the object's position, for `hydra-rt plot`.
 #include <cstdio>
 #include <memory>
@@ -21,7 +21,7 @@
 #include "sim/eval_summary.h"
 #include "sim/sim_command.h"
 #include "tools/cli.h"
-#include "tools/event_json.h"
+#include "control/event_json.h"
 
 namespace hydra::sim {
 namespace {
@@ -86,7 +86,7 @@ TickObserver EventWriter(FILE* file, const std::string& path) {
   return [file, path](const TickRecord& r) {
     const std::array<double, 3> object = {r.observation->object[0], r.observation->object[1],
                                           r.observation->object[2]};
-    const std::string line = tools::TickEventJson(r.tick, r.observation->ee, *r.result, &object);
+    const std::string line = TickEventJson(r.tick, r.observation->ee, *r.result, &object);
     if (std::fprintf(file, "%s\n", line.c_str()) < 0)
       return Status(StatusCode::kIoError, "cannot write " + path);
     return Status::Ok();
@@ -138,9 +138,9 @@ int Eval(const EvalArgs& args) {
     if (json) {
       std::string line = SummaryJson(summary);
       line.pop_back();
-      line += ", \"task\": " + tools::JsonString(env->name()) +
-              ", \"blob\": " + tools::JsonString(blob) +
-              ", \"perturbation\": " + tools::JsonString(PerturbationText(args.perturbation)) +
+      line += ", \"task\": " + JsonString(env->name()) +
+              ", \"blob\": " + JsonString(blob) +
+              ", \"perturbation\": " + JsonString(PerturbationText(args.perturbation)) +
               ", \"first_seed\": " + std::to_string(args.seed) + ", \"success_seeds\": [";
       bool first = true;
       for (const EpisodeResult& r : results) {

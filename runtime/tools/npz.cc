@@ -5,7 +5,7 @@
 #include <limits>
 #include <memory>
 
-#include "util/crc32.h"
+#include "util/npz_writer.h"
 #include "util/regular_file.h"
 
 namespace hydra::tools {
@@ -109,29 +109,6 @@ Status ParseNpy(const std::string& where, const uint8_t* p, uint64_t size, NpyAr
   return Status::Ok();
 }
 
-void Put(std::vector<uint8_t>* b, uint64_t v, int n) {
-  for (int i = 0; i < n; ++i) b->push_back(static_cast<uint8_t>(v >> (8 * i)));
-}
-
-std::vector<uint8_t> NpyBytes(const NpzEntry& e) {
-  std::string shape = "(";
-  for (size_t i = 0; i < e.shape.size(); ++i)
-    shape +=
-        std::to_string(e.shape[i]) + (e.shape.size() == 1 || i + 1 < e.shape.size() ? "," : "");
-  shape += ")";
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + shape + ", }";
-  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
-  header += '\n';
-  std::vector<uint8_t> b(kNpyMagic, kNpyMagic + 6);
-  b.push_back(1);
-  b.push_back(0);
-  Put(&b, header.size(), 2);
-  b.insert(b.end(), header.begin(), header.end());
-  const auto* v = reinterpret_cast<const uint8_t*>(e.values->data());
-  b.insert(b.end(), v, v + e.values->size() * sizeof(float));
-  return b;
-}
-
 }  // namespace
 
 int64_t NpyArray::numel() const {
@@ -221,48 +198,15 @@ Status ParseNpz(const std::string& path, const std::vector<uint8_t>& file,
 }
 
 Status WriteNpz(const std::string& path, const std::vector<NpzEntry>& entries) {
-  std::vector<uint8_t> zip, dir;
-  for (const NpzEntry& e : entries) {
-    const std::vector<uint8_t> npy = NpyBytes(e);
-    const std::string name = e.key + ".npy";
-    if (npy.size() >= k32 || zip.size() >= k32)
-      return Status(StatusCode::kInvalidArgument, path + ": output larger than 4 GiB");
-    const uint32_t crc = Crc32(npy.data(), npy.size());
-    const uint64_t offset = zip.size();
-    // Local header and central entry share: version 2.0, no flags, stored,
-    // 1980-01-01 00:00, crc, sizes, name length.
-    auto common = [&](std::vector<uint8_t>* b) {
-      for (uint64_t v : {20, 0, 0, 0, 0x21}) Put(b, v, 2);  // version, flags, method, time, date
-      Put(b, crc, 4);
-      Put(b, npy.size(), 4);
-      Put(b, npy.size(), 4);
-      Put(b, name.size(), 2);
-      Put(b, 0, 2);  // extra length
-    };
-    Put(&zip, kLocalSig, 4);
-    common(&zip);
-    zip.insert(zip.end(), name.begin(), name.end());
-    zip.insert(zip.end(), npy.begin(), npy.end());
-    Put(&dir, kCentralSig, 4);
-    Put(&dir, 20, 2);  // made by
-    common(&dir);
-    for (int bytes : {2, 2, 2, 4}) Put(&dir, 0, bytes);  // comment, disk, attributes
-    Put(&dir, offset, 4);
-    dir.insert(dir.end(), name.begin(), name.end());
+  std::unique_ptr<NpzWriter> w;
+  Status s = NpzWriter::Create(path, /*zip64=*/false, &w);
+  for (size_t i = 0; s.ok() && i < entries.size(); ++i) {
+    const NpzEntry& e = entries[i];
+    s = w->Begin(e.key, NpyDtype::kF32, e.shape);
+    if (s.ok()) s = w->Append(e.values->data(), e.values->size() * sizeof(float));
+    if (s.ok()) s = w->End();
   }
-  const uint64_t dir_offset = zip.size();
-  zip.insert(zip.end(), dir.begin(), dir.end());
-  Put(&zip, kEndSig, 4);
-  const uint64_t n = entries.size();
-  for (uint64_t v : {uint64_t{0}, uint64_t{0}, n, n}) Put(&zip, v, 2);  // disks, entries
-  Put(&zip, dir.size(), 4);
-  Put(&zip, dir_offset, 4);
-  Put(&zip, 0, 2);  // comment length
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "wb"), std::fclose);
-  if (!f || std::fwrite(zip.data(), 1, zip.size(), f.get()) != zip.size())
-    return Status(StatusCode::kIoError, "cannot write " + path);
-  if (std::fclose(f.release()) != 0) return Status(StatusCode::kIoError, "cannot write " + path);
-  return Status::Ok();
+  return s.ok() ? w->Close() : s;
 }
 
 }  // namespace hydra::tools

@@ -1,7 +1,7 @@
 // NumPy .npz files as np.savez writes them: a zip of uncompressed ("stored")
-// .npy entries. Compressed archives (np.savez_compressed) are refused with a
-// message saying so. Reads npy format 1.0-3.0, little-endian u1/f4/f8 in C
-// order; writes f32 arrays.
+// .npy entries, zip64 or not. Compressed archives (np.savez_compressed) are
+// refused with a message saying so. Reads npy format 1.0-3.0, little-endian
+// u1/f4/f8 in C order; writes f32 arrays.
 #pragma once
 
 #include <cstdint>
@@ -36,7 +36,7 @@ struct NpzEntry {
   const std::vector<float>* values;  // numel(shape) floats
 };
 
-// Writes f32 arrays as an uncompressed .npz readable by np.load.
+// Writes f32 arrays as an uncompressed .npz readable by np.load (util/npz_writer.h).
 Status WriteNpz(const std::string& path, const std::vector<NpzEntry>& entries);
 
 }  // namespace hydra::tools

@@ -1,6 +1,6 @@
 // hydra-rt plot EVENTS.jsonl --out episode.png [--width W] [--height H]
 //
-// Draws a `run --events` replay (tools/event_json.h) like the HYDRA paper's
+// Draws a `run --events` replay (control/event_json.h) like the HYDRA paper's
 // relabeling figure: on top the mode timeline over ticks (the policy's mode
 // and the executed one as sparse/dense bands, latches, releases and
 // rejections marked), below the end-effector path in its x-y and x-z

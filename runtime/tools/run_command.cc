@@ -13,7 +13,7 @@
 // ModeMachine (with a SegmentChecker on --scene) whose current pose is that
 // tick's recorded end-effector pose (the policy's ee_position/ee_orientation
 // or robot0_eef_pos/robot0_eef_quat inputs), and one JSON line per tick
-// (tools/event_json.h) is written.
+// (control/event_json.h) is written.
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -30,7 +30,7 @@
 #include "hydra/segment_checker.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "tools/event_json.h"
+#include "control/event_json.h"
 #include "tools/npz.h"
 
 namespace hydra::tools {
@@ -286,7 +286,7 @@ void AddRunCommand(CLI::App* app, int* exit_code) {
   cmd->footer(
       "Event lines: tick, policy_mode, executed, latched, latched_now, shortened, waypoint, "
       "release, rejection {reason, verdict, obstacle, time_of_contact}, detail, segment_ticks, "
-      "segment_seconds, command, eef (see tools/event_json.h).\n"
+      "segment_seconds, command, eef (see control/event_json.h).\n"
       "Exit codes: 0 success, 2 bad input or usage (every missing or mis-shaped array is named).");
 }
 

@@ -16,7 +16,7 @@
 #include "hydra/segment_checker.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "tools/event_json.h"
+#include "control/event_json.h"
 
 namespace hydra::tools {
 namespace {

@@ -25,10 +25,12 @@ const Tables& GetTables() {
 
 }  // namespace
 
-uint32_t Crc32(const void* data, size_t size) {
+uint32_t Crc32(const void* data, size_t size) { return Crc32Update(0, data, size); }
+
+uint32_t Crc32Update(uint32_t crc, const void* data, size_t size) {
   const auto& t = GetTables().t;
   const uint8_t* p = static_cast<const uint8_t*>(data);
-  uint32_t c = 0xFFFFFFFFu;
+  uint32_t c = crc ^ 0xFFFFFFFFu;
   while (size >= 8) {
     uint32_t lo, hi;
     std::memcpy(&lo, p, 4);

@@ -7,5 +7,8 @@
 namespace hydra {
 
 uint32_t Crc32(const void* data, size_t size);
+// The CRC of the bytes behind `crc` (a Crc32 or Crc32Update result, 0 for
+// none) followed by these: a CRC computed piece by piece.
+uint32_t Crc32Update(uint32_t crc, const void* data, size_t size);
 
 }  // namespace hydra

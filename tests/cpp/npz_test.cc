@@ -8,6 +8,7 @@
 
 #include "byte_files.h"
 #include "fifo_guard.h"
+#include "util/npz_writer.h"
 
 namespace hydra::tools {
 namespace {
@@ -99,6 +100,41 @@ TEST(Npz, ShapeWhoseElementCountOverflowsIsRejected) {
   EXPECT_NE(s.message().find("the element count of shape f4 [3, 9223372036854775807] overflows"),
             std::string::npos)
       << s.message();
+}
+
+}  // namespace
+}  // namespace hydra::tools
+
+namespace hydra::tools {
+namespace {
+
+// The streaming writer in zip64 form, u8 and f32 entries appended in pieces,
+// reads back (np.load reads the same files: tests/python/test_episode_recorder.py).
+TEST(NpzWriter, Zip64EntriesAppendedInPiecesReadBack) {
+  const std::string path = TempPath(".zip64.npz");
+  std::unique_ptr<NpzWriter> w;
+  ASSERT_TRUE(NpzWriter::Create(path, /*zip64=*/true, &w).ok());
+  const uint8_t frames[12] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  ASSERT_TRUE(w->Begin("obs/image", NpyDtype::kU8, {2, 2, 1, 3}).ok());
+  ASSERT_TRUE(w->Append(frames, 5).ok());
+  ASSERT_TRUE(w->Append(frames + 5, 7).ok());
+  ASSERT_TRUE(w->End().ok());
+  const float v[2] = {0.5f, -2.f};
+  ASSERT_TRUE(w->Begin("obs/g", NpyDtype::kF32, {2, 1}).ok());
+  EXPECT_EQ(w->End().code(), StatusCode::kFailedPrecondition);  // 8 bytes short
+  ASSERT_TRUE(w->Append(v, sizeof v).ok());
+  EXPECT_EQ(w->Append(v, 1).code(), StatusCode::kFailedPrecondition);  // past the shape
+  ASSERT_TRUE(w->End().ok());
+  ASSERT_TRUE(w->Close().ok());
+  std::map<std::string, NpyArray> arrays;
+  const Status s = ReadNpz(path, "obs/", &arrays);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(arrays["obs/image"].Describe(), "u1 [2, 2, 1, 3]");
+  EXPECT_EQ(arrays["obs/image"].data, std::vector<uint8_t>(frames, frames + 12));
+  EXPECT_EQ(arrays["obs/g"].Describe(), "f4 [2, 1]");
+  float g[2];
+  std::memcpy(g, arrays["obs/g"].data.data(), sizeof g);
+  EXPECT_EQ(g[1], -2.f);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
-#include "tools/event_json.h"
+#include "control/event_json.h"
 
 #include <cstdio>
 
-namespace hydra::tools {
+namespace hydra {
 namespace {
 
 std::string Number(double v) {
@@ -72,4 +72,4 @@ std::string TickEventJson(int tick, const Pose& eef, const TickResult& result,
          (object ? ", \"object\": " + Array(*object, 3) : std::string()) + "}";
 }
 
-}  // namespace hydra::tools
+}  // namespace hydra

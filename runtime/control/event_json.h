@@ -22,7 +22,7 @@
 #include "hydra/mode_machine.h"
 #include "hydra/pose.h"
 
-namespace hydra::tools {
+namespace hydra {
 
 // `s` as a JSON string literal, quotes and control characters escaped.
 std::string JsonString(std::string_view s);
@@ -31,4 +31,4 @@ std::string JsonString(std::string_view s);
 std::string TickEventJson(int tick, const Pose& eef, const TickResult& result,
                           const std::array<double, 3>* object = nullptr);
 
-}  // namespace hydra::tools
+}  // namespace hydra
