@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.18)
-project(hydra_rt VERSION 0.1.0 LANGUAGES C CXX)
+# The version lives in include/hydra/version.h (the macros and hydra_version()).
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydra/version.h _hydra_version_line
+     REGEX "^#define HYDRA_VERSION_STRING ")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" _hydra_version "${_hydra_version_line}")
+project(hydra_rt VERSION ${_hydra_version} LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

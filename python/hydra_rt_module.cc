@@ -25,12 +25,14 @@
 #include "hydra/control_clock.h"
 #include "hydra/episode_recorder.h"
 #include "hydra/live_loop.h"
+#include "hydra/log.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
 #include "hydra/pose.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
 #include "hydra/status.h"
+#include "hydra/version.h"
 
 namespace py = pybind11;
 using namespace pybind11::literals;
@@ -183,26 +185,32 @@ struct PyPolicy {
   std::mutex mutex;  // Step and Reset run without the GIL
 };
 
-hydra::PolicyOptions Options(int threads, bool reference_kernels) {
+hydra::PolicyOptions Options(int threads, bool reference_kernels, bool lock_memory,
+                             int pin_first_cpu) {
   hydra::PolicyOptions options;
   options.threads = threads;
   options.reference_kernels = reference_kernels;
+  options.lock_memory = lock_memory;
+  options.pin_first_cpu = pin_first_cpu;
   return options;
 }
 
-std::unique_ptr<PyPolicy> LoadPolicy(const std::string& path, int threads, bool reference_kernels) {
+std::unique_ptr<PyPolicy> LoadPolicy(const std::string& path, int threads, bool reference_kernels,
+                                     bool lock_memory, int pin_first_cpu) {
   auto p = std::make_unique<PyPolicy>();
   hydra::Status s;
   {
     py::gil_scoped_release nogil;
-    s = hydra::Policy::Load(path, Options(threads, reference_kernels), &p->policy);
+    s = hydra::Policy::Load(path, Options(threads, reference_kernels, lock_memory, pin_first_cpu),
+                            &p->policy);
   }
   ThrowIfError(s);
   return p;
 }
 
 std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
-                                          bool reference_kernels) {
+                                          bool reference_kernels, bool lock_memory,
+                                          int pin_first_cpu) {
   const py::buffer_info info = data.request();
   if (info.ndim != 1 || info.itemsize != 1 || info.strides[0] != 1)
     throw py::value_error("from_bytes: expected a contiguous bytes-like object");
@@ -210,8 +218,9 @@ std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
   hydra::Status s;
   {
     py::gil_scoped_release nogil;
-    s = hydra::Policy::LoadFromMemory(info.ptr, static_cast<size_t>(info.size),
-                                      Options(threads, reference_kernels), &p->policy);
+    s = hydra::Policy::LoadFromMemory(
+        info.ptr, static_cast<size_t>(info.size),
+        Options(threads, reference_kernels, lock_memory, pin_first_cpu), &p->policy);
   }
   ThrowIfError(s);
   return p;
@@ -278,7 +287,8 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
   map->SetLowDim(name, a.data(), static_cast<int>(a.shape(0)));
 }
 
-Output Step(PyPolicy& p, const py::dict& inputs) {
+// One step; with stage_times, (output, {stage name: seconds}).
+py::object Step(PyPolicy& p, const py::dict& inputs, bool stage_times) {
   hydra::InputMap map;
   std::vector<py::array> keep;  // the arrays viewed, alive through the step
   for (const auto& item : inputs) {
@@ -286,16 +296,21 @@ Output Step(PyPolicy& p, const py::dict& inputs) {
     AddInput(FindInput(*p.policy, name), item.second, &map, &keep);
   }
   hydra::PolicyOutput out;
+  hydra::StageTimes times;
   hydra::Status s;
   Output result;
   {
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(p.mutex);
-    s = p.policy->Step(map, &out);
+    s = p.policy->Step(map, &out, stage_times ? &times : nullptr);
     if (s.ok()) result = Output::From(out, *p.policy);
   }
   ThrowIfError(s);
-  return result;
+  if (!stage_times) return py::cast(result);
+  py::dict seconds;
+  const std::vector<std::string>& names = p.policy->stage_names();
+  for (size_t i = 0; i < names.size(); ++i) seconds[py::str(names[i])] = times.seconds[i];
+  return py::make_tuple(result, seconds);
 }
 
 const char* KindName(hydra::InputSpec::Kind kind) {
@@ -346,20 +361,48 @@ struct PyModeMachine {
   std::unique_ptr<hydra::ModeMachine> machine;
 };
 
+// 'real_robot', 'sim', or a dict of WaypointControllerParams fields over the
+// real robot's (max_pos_step, max_rot_step, pos_tolerance, rot_tolerance,
+// normalized_output, pos_scale, rot_scale).
+hydra::WaypointControllerParams ControllerParams(const py::object& controller) {
+  hydra::WaypointControllerParams p = hydra::WaypointControllerParams::RealRobot();
+  if (py::isinstance<py::str>(controller)) {
+    const std::string name = controller.cast<std::string>();
+    if (name == "sim") return hydra::WaypointControllerParams::Sim();
+    if (name != "real_robot")
+      throw py::value_error("controller: expected 'real_robot', 'sim' or a dict, got '" + name +
+                            "'");
+    return p;
+  }
+  if (!py::isinstance<py::dict>(controller))
+    throw py::value_error("controller: expected 'real_robot', 'sim' or a dict");
+  const std::pair<const char*, double*> numbers[] = {
+      {"max_pos_step", &p.max_pos_step},   {"max_rot_step", &p.max_rot_step},
+      {"pos_tolerance", &p.pos_tolerance}, {"rot_tolerance", &p.rot_tolerance},
+      {"pos_scale", &p.pos_scale},         {"rot_scale", &p.rot_scale}};
+  for (const auto& item : controller.cast<py::dict>()) {
+    const std::string key = py::str(item.first);
+    const auto* n = std::find_if(std::begin(numbers), std::end(numbers),
+                                 [&](const auto& f) { return key == f.first; });
+    if (n != std::end(numbers)) {
+      *n->second = item.second.cast<double>();
+    } else if (key == "normalized_output") {
+      p.normalized_output = item.second.cast<bool>();
+    } else {
+      throw py::value_error("controller: unknown parameter '" + key + "'");
+    }
+  }
+  return p;
+}
+
 // A mode machine's config from the keyword arguments ModeMachine and LiveLoop take.
-hydra::ModeMachineConfig MachineConfig(double timeout_s, const std::string& controller,
+hydra::ModeMachineConfig MachineConfig(double timeout_s, const py::object& controller,
                                        const std::string& mode_rule, double enter_sparse,
                                        double exit_sparse, const std::string& unsafe,
                                        bool recheck_while_following) {
   hydra::ModeMachineConfig c;
   c.timeout_s = timeout_s;
-  if (controller == "real_robot") {
-    c.controller = hydra::WaypointControllerParams::RealRobot();
-  } else if (controller == "sim") {
-    c.controller = hydra::WaypointControllerParams::Sim();
-  } else {
-    throw py::value_error("controller: expected 'real_robot' or 'sim', got '" + controller + "'");
-  }
+  c.controller = ControllerParams(controller);
   if (mode_rule == "hysteresis") {
     c.mode_rule.kind = hydra::ModeRuleConfig::Kind::kHysteresis;
   } else if (mode_rule != "argmax") {
@@ -376,7 +419,7 @@ hydra::ModeMachineConfig MachineConfig(double timeout_s, const std::string& cont
   return c;
 }
 
-std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::string& controller,
+std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const py::object& controller,
                                                const py::object& checker,
                                                const std::string& mode_rule, double enter_sparse,
                                                double exit_sparse, const std::string& unsafe,
@@ -461,10 +504,9 @@ std::unique_ptr<PyLiveLoop> MakeLiveLoop(const std::string& path, const py::obje
                                          double margin, int threads, double tick_seconds,
                                          double max_age_s, double max_skew_s, double deadline_s,
                                          const py::object& clock, double timeout_s,
-                                         const std::string& controller,
-                                         const std::string& mode_rule, double enter_sparse,
-                                         double exit_sparse, const std::string& unsafe,
-                                         bool recheck_while_following) {
+                                         const py::object& controller, const std::string& mode_rule,
+                                         double enter_sparse, double exit_sparse,
+                                         const std::string& unsafe, bool recheck_while_following) {
   hydra::LiveLoopOptions options;
   options.machine = MachineConfig(timeout_s, controller, mode_rule, enter_sparse, exit_sparse,
                                   unsafe, recheck_while_following);
@@ -481,7 +523,7 @@ std::unique_ptr<PyLiveLoop> MakeLiveLoop(const std::string& path, const py::obje
   if (!scene.is_none())
     ThrowIfError(hydra::SegmentChecker::Create(scene.cast<const hydra::Scene&>(),
                                                hydra::SegmentCheckerOptions{margin}, &checker));
-  std::unique_ptr<PyPolicy> policy = LoadPolicy(path, threads, false);
+  std::unique_ptr<PyPolicy> policy = LoadPolicy(path, threads, false, false, -1);
   ThrowIfError(
       hydra::LiveLoop::Create(std::move(policy->policy), std::move(checker), options, &l->loop));
   return l;
@@ -523,11 +565,35 @@ py::dict CountersDict(const hydra::LiveCounters& c) {
   return d;
 }
 
+// The Python log callback: leaked on purpose, so no Python object is
+// destroyed after the interpreter is gone.
+py::object* log_callback = new py::object();
+
+void SetPyLogCallback(const py::object& callback) {
+  *log_callback = callback;
+  if (callback.is_none()) return hydra::SetLogCallback(nullptr, nullptr);
+  hydra::SetLogCallback(
+      [](hydra::LogLevel level, const char* message, void*) {
+        py::gil_scoped_acquire gil;
+        try {
+          (*log_callback)(level == hydra::LogLevel::kWarning ? "warning" : "info", message);
+        } catch (py::error_already_set& e) {
+          e.discard_as_unraisable("hydra_rt log callback");
+        }
+      },
+      nullptr);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(hydra_rt, module) {
   module.doc() = "hydra-rt: HYDRA policies, the mode machine and the FCL segment checker.";
   py::register_exception<HydraError>(module, "Error", PyExc_RuntimeError);
+  module.attr("__version__") = hydra::Version();
+  module.def("set_log_callback", &SetPyLogCallback, "callback"_a,
+             "callback(level, message) for what the runtime reports (level 'info' or "
+             "'warning'; at load: blob version, weight and arena bytes, threads, the kernels' CPU "
+             "level); None stops it.");
 
   py::class_<hydra::InputSpec>(module, "InputSpec",
                                "One input a policy reads, named as in its config.")
@@ -610,14 +676,23 @@ e.g. a crop of a larger C-contiguous image) and C-contiguous float32 vectors
 are read in place, without a copy; other layouts and dtypes (float64
 low-dim, a non-contiguous frame) are converted once per call. Non-uint8
 frames are refused. The GIL is released while the network runs.)doc")
-      .def(py::init(&LoadPolicy), "path"_a, "threads"_a = 1, "reference_kernels"_a = false)
+      .def(py::init(&LoadPolicy), "path"_a, "threads"_a = 1, "reference_kernels"_a = false,
+           "lock_memory"_a = false, "pin_first_cpu"_a = -1)
       .def_static("from_bytes", &PolicyFromBytes, "data"_a, "threads"_a = 1,
-                  "reference_kernels"_a = false,
+                  "reference_kernels"_a = false, "lock_memory"_a = false, "pin_first_cpu"_a = -1,
                   "Loads a blob held in memory (bytes, bytearray, a uint8 array); it is copied.")
       .def_property_readonly(
           "inputs", [](const PyPolicy& p) { return p.policy->inputs(); },
           "InputSpecs: cameras first, then low-dim inputs, each in config order.")
-      .def("step", &Step, "inputs"_a, "One control tick; returns a PolicyOutput.")
+      .def("step", &Step, "inputs"_a, "stage_times"_a = false,
+           "One control tick; returns a PolicyOutput, or with stage_times=True "
+           "(PolicyOutput, {stage: seconds}) (stages as in `hydra-rt bench`).")
+      .def_property_readonly(
+          "metadata",
+          [](const PyPolicy& p) {
+            return py::module_::import("json").attr("loads")(p.policy->metadata());
+          },
+          "The blob: blob_version, bytes, checksum, config, metadata (accuracy table or None).")
       .def(
           "reset",
           [](PyPolicy& p) {

@@ -14,6 +14,8 @@ add_library(hydra_util_objects OBJECT
   util/regular_file.cc
   util/crc32.cc
   util/npz_writer.cc
+  util/log.cc
+  util/version.cc
 )
 target_include_directories(hydra_util_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(hydra_util STATIC)

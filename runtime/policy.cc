@@ -7,10 +7,13 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "arena/arena.h"
 #include "hydra/blob.h"
+#include "hydra/log.h"
+#include "kernels/fast/cpu_features.h"
 #include "net/op_evaluators.h"
 #include "net/program.h"
 #include "preprocess/frame_preprocess.h"
@@ -70,6 +73,16 @@ std::vector<InputSpec> Specs(const ModelConfig& c) {
   return specs;
 }
 
+std::string MetadataJson(const Blob& blob) {
+  char checksum[16];
+  std::snprintf(checksum, sizeof checksum, "%08x", blob.checksum());
+  const std::string_view meta = blob.metadata_json();
+  return "{\"blob_version\": " + std::to_string(blob.version()) +
+         ", \"bytes\": " + std::to_string(blob.size()) + ", \"checksum\": \"crc32:" + checksum +
+         "\", \"config\": " + std::string(blob.config_json()) +
+         ", \"metadata\": " + (meta.empty() ? std::string("null") : std::string(meta)) + "}";
+}
+
 }  // namespace
 
 class Policy::Impl {
@@ -99,7 +112,22 @@ class Policy::Impl {
   StepContext ctx_;
   const float* gmm_means_ = nullptr;
   const float* gmm_logits_ = nullptr;
+  std::string metadata_;  // Policy::metadata()
+  int workers_ = 1;
+  bool reference_ = false;
+
+  void LogLoad(const std::string& what) const;
 };
+
+void Policy::Impl::LogLoad(const std::string& what) const {
+  LogMessage(LogLevel::kInfo,
+             what + ": blob version " + std::to_string(blob_->version()) + ", weights " +
+                 std::to_string(program_.weight_bytes) + " bytes, arena " +
+                 std::to_string(arena_bytes_) + " bytes, " + std::to_string(workers_) +
+                 " thread(s), " +
+                 (reference_ ? std::string("reference kernels")
+                             : std::string("fast kernels, CPU level ") + fast::Cpu().name));
+}
 
 Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& options) {
   blob_ = std::move(blob);
@@ -110,6 +138,9 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
                   "threads must be in [1, 64], got " + std::to_string(options.threads));
   const bool reference = options.reference_kernels;
   const int workers = reference ? 1 : options.threads;  // the reference kernels run on one
+  reference_ = reference;
+  workers_ = workers;
+  metadata_ = MetadataJson(*blob_);
   ProgramOptions program_options;
   program_options.workers = workers;
   program_options.fast_kernels = !reference;
@@ -335,6 +366,7 @@ Status Policy::Load(const std::string& path, const PolicyOptions& options,
   auto impl = std::make_unique<Impl>();
   const Status s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), path + ": " + s.message());
+  impl->LogLoad("loaded " + path);
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -350,6 +382,7 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
   Status s = Blob::FromMemory(aligned, bytes, &blob);
   if (s.ok()) s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), "blob in memory: " + s.message());
+  impl->LogLoad("loaded a blob from memory");
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -406,6 +439,7 @@ int64_t Policy::tick() const { return impl_->tick_; }
 size_t Policy::arena_bytes() const { return impl_->arena_bytes_; }
 size_t Policy::weight_bytes() const { return impl_->program_.weight_bytes; }
 const std::vector<std::string>& Policy::stage_names() const { return impl_->program_.stage_names; }
+const std::string& Policy::metadata() const { return impl_->metadata_; }
 const float* Policy::gmm_means() const { return impl_->gmm_means_; }
 const float* Policy::gmm_logits() const { return impl_->gmm_logits_; }
 

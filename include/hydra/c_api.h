@@ -35,6 +35,7 @@
 #include <stdint.h>
 
 #include "hydra/export.h"
+#include "hydra/version.h" /* HYDRA_VERSION_*, hydra_version() */
 
 #ifdef __cplusplus
 extern "C" {
@@ -66,6 +67,9 @@ HYDRA_API const char* hydra_last_error(void);
 typedef struct hydra_policy hydra_policy;
 
 typedef struct hydra_policy_options {
+  size_t struct_size;     /* sizeof(hydra_policy_options) as the caller compiled it (set by _init):
+                             a newer library reads an older caller's shorter struct; a size it
+                             does not know is HYDRA_INVALID_ARGUMENT */
   int threads;            /* threads per step (caller's + threads - 1 workers); default 1 */
   bool reference_kernels; /* plain-loop reference kernels instead of the fast ones */
   bool lock_memory;       /* mlock() weights, arena and state at load */
@@ -167,11 +171,28 @@ typedef struct hydra_policy_info {
 
 HYDRA_API void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out);
 
+/* The blob as one JSON object (hydra/policy.h Policy::metadata): blob_version,
+ * bytes, checksum, config, metadata (the accuracy table or null). Owned by the
+ * policy. */
+HYDRA_API const char* hydra_policy_metadata(const hydra_policy* policy);
+
 /* GMM heads: the last step's gmm_modes x action_dim component means (after
  * tanh) and gmm_modes logits; NULL for deterministic heads, and unless the
  * last step succeeded. Valid until the policy's next step, reset or free. */
 HYDRA_API const float* hydra_policy_gmm_means(const hydra_policy* policy);
 HYDRA_API const float* hydra_policy_gmm_logits(const hydra_policy* policy);
+
+/* ---- Log ----------------------------------------------------------------- */
+
+typedef enum hydra_log_level { HYDRA_LOG_INFO = 0, HYDRA_LOG_WARNING = 1 } hydra_log_level;
+
+/* `message` is one line, valid during the call; `user` is passed back. */
+typedef void (*hydra_log_fn)(hydra_log_level level, const char* message, void* user);
+
+/* Process-wide (hydra/log.h): what the runtime reports, e.g. at every load the
+ * blob version, weight and arena bytes, threads and the kernels' CPU level.
+ * NULL (the default) reports nothing. */
+HYDRA_API void hydra_set_log_callback(hydra_log_fn callback, void* user);
 
 /* ---- Scene and segment checker ------------------------------------------ */
 

@@ -10,7 +10,8 @@
 //
 // Load() maps the blob, validates it (see blob.h), checks every tensor
 // against the config, builds the step program, plans one arena for all
-// activations and starts the worker threads. Step() allocates no heap
+// activations and starts the worker threads; it reports the arena, threads
+// and kernels through hydra/log.h. Step() allocates no heap
 // memory, takes no lock and creates no thread. The LSTM state lives in the
 // Policy and is reset to zeros when tick() % config().reset_every == 0, as in
 // training.
@@ -144,6 +145,10 @@ class HYDRA_API Policy {
   size_t arena_bytes() const;
   size_t weight_bytes() const;
   const std::vector<std::string>& stage_names() const;
+  // The blob as one JSON object: {"blob_version": n, "bytes": n, "checksum":
+  // "crc32:8 hex digits", "config": the model config, "metadata": the blob's
+  // metadata document (the exporter's accuracy table) or null}.
+  const std::string& metadata() const;
 
   // GMM heads: the last step's K component means (K x action_dim, after tanh)
   // and logits; nullptr for deterministic heads. Valid until the next Step.

@@ -15,6 +15,7 @@
 
 #include "hydra/control_clock.h"
 #include "hydra/live_loop.h"
+#include "hydra/log.h"
 #include "hydra/mode_machine.h"
 #include "hydra/observation.h"
 #include "hydra/policy.h"
@@ -36,6 +37,7 @@ static_assert(HYDRA_OK == static_cast<int>(StatusCode::kOk) &&
                   HYDRA_FAILED_PRECONDITION == static_cast<int>(StatusCode::kFailedPrecondition),
               "hydra_status mirrors hydra::StatusCode");
 static_assert(HYDRA_MAX_ACTION_DIM == hydra::kMaxActionDim);
+static_assert(HYDRA_LOG_WARNING == static_cast<int>(hydra::LogLevel::kWarning));
 // The C enums are cast to and from their C++ twins: same order, same values.
 static_assert(HYDRA_SEGMENT_OUTSIDE_WORKSPACE ==
               static_cast<int>(hydra::SegmentVerdict::kOutsideWorkspace));
@@ -213,16 +215,37 @@ hydra::PolicyOutput ToPolicyOutput(const hydra_policy_output& o) {
   return out;
 }
 
-hydra::PolicyOptions ToOptions(const hydra_policy_options* options) {
+// The caller's options over the defaults: a struct_size below ours (an
+// older caller) reads only the fields it has. `init` fills the defaults.
+template <typename Options>
+Status ReadSizedOptions(const char* function, const Options* given, void (*init)(Options*),
+                        Options* out) {
+  init(out);
+  if (given == nullptr) return Status::Ok();
+  constexpr size_t kFirstField = sizeof(size_t);
+  if (given->struct_size <= kFirstField || given->struct_size > sizeof(Options)) {
+    return Status(StatusCode::kInvalidArgument,
+                  std::string(function) + ": options struct_size " +
+                      std::to_string(given->struct_size) + " is not one this library (" +
+                      std::to_string(sizeof(Options)) +
+                      " bytes) knows; fill the options with their _init function");
+  }
+  std::memcpy(static_cast<void*>(out), given, given->struct_size);
+  out->struct_size = sizeof(Options);
+  return Status::Ok();
+}
+
+// The caller's options (NULL: the defaults), their struct_size checked.
+Status ToOptions(const char* function, const hydra_policy_options* options,
+                 hydra::PolicyOptions* out) {
   hydra_policy_options o;
-  hydra_policy_options_init(&o);
-  if (options != nullptr) o = *options;
-  hydra::PolicyOptions p;
-  p.threads = o.threads;
-  p.reference_kernels = o.reference_kernels;
-  p.lock_memory = o.lock_memory;
-  p.pin_first_cpu = o.pin_first_cpu;
-  return p;
+  const Status s = ReadSizedOptions(function, options, hydra_policy_options_init, &o);
+  if (!s.ok()) return s;
+  out->threads = o.threads;
+  out->reference_kernels = o.reference_kernels;
+  out->lock_memory = o.lock_memory;
+  out->pin_first_cpu = o.pin_first_cpu;
+  return s;
 }
 
 // Ok when `name` is an input of `kind`; else kNotFound listing the inputs.
@@ -292,26 +315,6 @@ hydra::ModeMachineConfig ToModeMachineConfig(const hydra_mode_machine_config& co
   return c;
 }
 
-// The caller's options over the defaults: a struct_size below ours (an
-// older caller) reads only the fields it has. `init` fills the defaults.
-template <typename Options>
-Status ReadSizedOptions(const char* function, const Options* given, void (*init)(Options*),
-                        Options* out) {
-  init(out);
-  if (given == nullptr) return Status::Ok();
-  constexpr size_t kFirstField = sizeof(size_t);
-  if (given->struct_size <= kFirstField || given->struct_size > sizeof(Options)) {
-    return Status(StatusCode::kInvalidArgument,
-                  std::string(function) + ": options struct_size " +
-                      std::to_string(given->struct_size) + " is not one this library (" +
-                      std::to_string(sizeof(Options)) +
-                      " bytes) knows; fill the options with their _init function");
-  }
-  std::memcpy(static_cast<void*>(out), given, given->struct_size);
-  out->struct_size = sizeof(Options);
-  return Status::Ok();
-}
-
 }  // namespace
 
 extern "C" {
@@ -326,9 +329,26 @@ const char* hydra_last_error(void) { return last_error_text; }
 
 // ---- Policy ----
 
+const char* hydra_version(void) { return hydra::Version(); }
+
+void hydra_set_log_callback(hydra_log_fn callback, void* user) {
+  // The C callback and its user pointer ride in a static the trampoline reads.
+  static hydra_log_fn c_callback = nullptr;
+  static void* c_user = nullptr;
+  c_callback = callback;
+  c_user = user;
+  if (callback == nullptr) return hydra::SetLogCallback(nullptr, nullptr);
+  hydra::SetLogCallback(
+      [](hydra::LogLevel level, const char* message, void*) {
+        c_callback(static_cast<hydra_log_level>(level), message, c_user);
+      },
+      nullptr);
+}
+
 void hydra_policy_options_init(hydra_policy_options* options) {
   if (options == nullptr) return;
   const hydra::PolicyOptions o;
+  options->struct_size = sizeof(*options);
   options->threads = o.threads;
   options->reference_kernels = o.reference_kernels;
   options->lock_memory = o.lock_memory;
@@ -341,7 +361,10 @@ hydra_status hydra_policy_load(const char* path, const hydra_policy_options* opt
     if (path == nullptr) return NullArgument(fn, "path");
     if (out == nullptr) return NullArgument(fn, "out");
     auto p = std::make_unique<hydra_policy>();
-    Status s = hydra::Policy::Load(path, ToOptions(options), &p->owned);
+    hydra::PolicyOptions o;
+    Status s = ToOptions(fn, options, &o);
+    if (!s.ok()) return s;
+    s = hydra::Policy::Load(path, o, &p->owned);
     p->policy = p->owned.get();
     if (s.ok()) *out = p.release();
     return s;
@@ -355,7 +378,10 @@ hydra_status hydra_policy_load_from_memory(const void* data, size_t bytes,
     if (data == nullptr) return NullArgument(fn, "data");
     if (out == nullptr) return NullArgument(fn, "out");
     auto p = std::make_unique<hydra_policy>();
-    Status s = hydra::Policy::LoadFromMemory(data, bytes, ToOptions(options), &p->owned);
+    hydra::PolicyOptions o;
+    Status s = ToOptions(fn, options, &o);
+    if (!s.ok()) return s;
+    s = hydra::Policy::LoadFromMemory(data, bytes, o, &p->owned);
     p->policy = p->owned.get();
     if (s.ok()) *out = p.release();
     return s;
@@ -458,6 +484,10 @@ void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_info* out) {
   out->reset_every = c.reset_every;
   out->arena_bytes = policy->policy->arena_bytes();
   out->weight_bytes = policy->policy->weight_bytes();
+}
+
+const char* hydra_policy_metadata(const hydra_policy* policy) {
+  return policy == nullptr ? nullptr : policy->policy->metadata().c_str();
 }
 
 const float* hydra_policy_gmm_means(const hydra_policy* policy) {
@@ -646,7 +676,9 @@ hydra_status hydra_live_loop_create(const char* blob_path, const hydra_live_loop
     if (!s.ok()) return s;
     auto loop = std::make_unique<hydra_live_loop>();
     std::unique_ptr<hydra::Policy> policy;
-    s = hydra::Policy::Load(blob_path, ToOptions(&o.policy), &policy);
+    hydra::PolicyOptions po;
+    s = ToOptions(fn, &o.policy, &po);
+    if (s.ok()) s = hydra::Policy::Load(blob_path, po, &policy);
     if (!s.ok()) return s;
     std::unique_ptr<hydra::SegmentChecker> checker;
     if (o.scene_path != nullptr && o.scene_path[0] != '\0') {

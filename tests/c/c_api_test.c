@@ -157,6 +157,11 @@ static hydra_tick_result tick(hydra_mode_machine* machine, const hydra_policy_ou
 /* small_two_camera: two cameras, three low-dim inputs, mode + waypoint
  * heads. Every tick of its reference through the C API, then reset, load
  * from memory, and the mode machine fed with its real outputs. */
+/* Keeps the last log line, "level: message", in `user` (512 bytes). */
+static void copy_log(hydra_log_level level, const char* message, void* user) {
+  snprintf((char*)user, 512, "%s: %s", level == HYDRA_LOG_INFO ? "info" : "warning", message);
+}
+
 static void test_policy_parity(const char* dir) {
   char* blob = join(dir, "small_two_camera.hblob");
   char* ref_path = join(dir, "small_two_camera.cref");
@@ -165,7 +170,22 @@ static void test_policy_parity(const char* dir) {
   hydra_policy_options options;
   hydra_policy_options_init(&options);
   CHECK(options.threads == 1 && !options.reference_kernels && options.pin_first_cpu == -1);
+  CHECK(options.struct_size == sizeof(options));
+  CHECK(strcmp(hydra_version(), HYDRA_VERSION_STRING) == 0);
+  options.struct_size = 3;
+  CHECK_FAILS(hydra_policy_load(blob, &options, &policy), HYDRA_INVALID_ARGUMENT,
+              "options struct_size 3 is not one this library");
+  options.struct_size = sizeof(options);
+  char log[512] = "";
+  hydra_set_log_callback(copy_log, log);
   CHECK_OK(hydra_policy_load(blob, &options, &policy));
+  hydra_set_log_callback(NULL, NULL);
+  CHECK(strstr(log, "info: loaded ") == log && strstr(log, ", 1 thread(s), fast kernels") != NULL);
+  if (policy != NULL) {
+    const char* meta = hydra_policy_metadata(policy);
+    CHECK(strncmp(meta, "{\"blob_version\": 1, \"bytes\": ", 29) == 0);
+    CHECK(strstr(meta, "\"checksum\": \"crc32:") != NULL && strstr(meta, "\"config\": {") != NULL);
+  }
   if (policy == NULL || !read_reference(ref_path, &ref)) return;
 
   static const char* names[] = {"image", "ego_image", "ee_position", "ee_orientation",

@@ -1,0 +1,75 @@
+"""The binding's version, metadata, log callback and the options it shares
+with the C++ API: lock_memory, CPU pinning, stage times, controller parameters."""
+import glob
+import os
+import re
+import sys
+
+import numpy as np
+import pytest
+
+from exporter.export import export_policy
+from exporter.reference import random_inputs
+from models.config import ModelConfig
+from models.policy import random_policy
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+MODULE_DIR = os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "python")
+if not glob.glob(os.path.join(MODULE_DIR, "hydra_rt*.so")):
+    pytest.skip(f"the hydra_rt module is not built in {MODULE_DIR}", allow_module_level=True)
+sys.path.insert(0, MODULE_DIR)
+import hydra_rt  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def blob(tmp_path_factory):
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/tiny.json")).read())
+    path = tmp_path_factory.mktemp("meta") / "tiny.hblob"
+    export_policy(random_policy(cfg, seed=1), path)
+    return str(path), {k: v[0] for k, v in random_inputs(cfg, 1, seed=2).items()}
+
+
+def test_version_is_the_headers():
+    header = open(os.path.join(REPO, "include/hydra/version.h")).read()
+    assert hydra_rt.__version__ == re.search(r'HYDRA_VERSION_STRING "([^"]+)"', header).group(1)
+
+
+def test_metadata_and_the_load_log(blob):
+    path, _ = blob
+    lines = []
+    hydra_rt.set_log_callback(lambda level, message: lines.append((level, message)))
+    try:
+        policy = hydra_rt.Policy(path, threads=2)
+    finally:
+        hydra_rt.set_log_callback(None)
+    hydra_rt.Policy(path)
+    assert len(lines) == 1 and lines[0][0] == "info"
+    assert lines[0][1].startswith(f"loaded {path}: blob version 1, weights ")
+    assert ", 2 thread(s), fast kernels, CPU level " in lines[0][1]
+    m = policy.metadata
+    assert m["blob_version"] == 1 and m["bytes"] == os.path.getsize(path)
+    assert re.fullmatch(r"crc32:[0-9a-f]{8}", m["checksum"])
+    assert m["config"]["lstm_hidden"] == 6 and m["metadata"] is None
+
+
+def test_lock_memory_pinning_and_stage_times(blob):
+    path, inputs = blob
+    plain = hydra_rt.Policy(path).step(inputs)
+    policy = hydra_rt.Policy(path, threads=2, lock_memory=True, pin_first_cpu=0)
+    out, times = policy.step(inputs, stage_times=True)
+    assert out.action.tobytes() == plain.action.tobytes()
+    assert list(times) == ["preprocess:low_dim", "lstm", "heads"]
+    assert all(t >= 0 for t in times.values())
+    with pytest.raises(ValueError, match="pin_first_cpu 4096: this machine has"):
+        hydra_rt.Policy(path, threads=2, pin_first_cpu=4096)
+
+
+def test_controller_parameters():
+    out = hydra_rt.PolicyOutput(np.zeros(7), mode_logits=[1, 0], waypoint=[1, 0, 0.3, 0, 0, 0, 1])
+    pose = [0, 0, 0.3, 0, 0, 0, 1]
+    slow = hydra_rt.ModeMachine(controller={"max_pos_step": 0.01}).tick(out, pose, 0.0)
+    assert slow["source"] == "waypoint" and slow["action"][0] == pytest.approx(0.01)
+    real = hydra_rt.ModeMachine().tick(out, pose, 0.0)
+    assert real["action"][0] == pytest.approx(0.025)
+    with pytest.raises(ValueError, match="controller: unknown parameter 'speed'"):
+        hydra_rt.ModeMachine(controller={"speed": 1.0})
