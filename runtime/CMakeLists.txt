@@ -55,6 +55,7 @@ set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTION
 add_library(hydra_rt_objects OBJECT
   blob/blob_reader.cc
   config/model_config.cc
+  config/affine_map.cc
   arena/arena_planner.cc
   kernels/reference/conv2d_reference.cc
   kernels/reference/conv2d_f16_reference.cc
@@ -68,7 +69,8 @@ add_library(hydra_rt_objects OBJECT
   kernels/reference/linear_int8_reference.cc
   kernels/reference/linear_f16_reference.cc
   ${HYDRA_FAST_KERNELS}
-  kernels/fast/cpu_features.cc
+  kernels/kernel_table.cc
+  kernels/packing/weight_packing.cc
   net/program_builder.cc
   net/op_evaluators.cc
   net/parallel_ops.cc

@@ -157,9 +157,11 @@ static hydra_tick_result tick(hydra_mode_machine* machine, const hydra_policy_ou
 /* small_two_camera: two cameras, three low-dim inputs, mode + waypoint
  * heads. Every tick of its reference through the C API, then reset, load
  * from memory, and the mode machine fed with its real outputs. */
-/* Keeps the last log line, "level: message", in `user` (512 bytes). */
+/* Keeps the first log line, "level: message", in `user` (512 bytes, "" at first). */
 static void copy_log(hydra_log_level level, const char* message, void* user) {
-  snprintf((char*)user, 512, "%s: %s", level == HYDRA_LOG_INFO ? "info" : "warning", message);
+  char* line = (char*)user;
+  if (line[0] == '\0')
+    snprintf(line, 512, "%s: %s", level == HYDRA_LOG_INFO ? "info" : "warning", message);
 }
 
 static void test_policy_parity(const char* dir) {
@@ -183,7 +185,7 @@ static void test_policy_parity(const char* dir) {
   CHECK(strstr(log, "info: loaded ") == log && strstr(log, ", 1 thread(s), fast kernels") != NULL);
   if (policy != NULL) {
     const char* meta = hydra_policy_metadata(policy);
-    CHECK(strncmp(meta, "{\"blob_version\": 1, \"bytes\": ", 29) == 0);
+    CHECK(strncmp(meta, "{\"blob_version\": ", 17) == 0 && strstr(meta, ", \"bytes\": ") != NULL);
     CHECK(strstr(meta, "\"checksum\": \"crc32:") != NULL && strstr(meta, "\"config\": {") != NULL);
   }
   if (policy == NULL || !read_reference(ref_path, &ref)) return;

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -279,13 +280,27 @@ TEST_F(LiveLoopTest, ARefusedSetHoldsUntilAGoodOne) {
             StatusCode::kInvalidArgument);
 }
 
-// A blob whose waypoint unnormalization overflows (mean and std FLT_MAX):
-// the output is not finite, so no command may be sent, and the step is undone.
+// A blob whose waypoint unnormalization overflows (every offset and scale of
+// the config's waypoint_normalization 3.4e38, written over the digits in
+// place): the output is not finite, so no command may be sent, and the step
+// is undone.
 TEST_F(LiveLoopTest, ANonFiniteOutputIsUnsafeAndUndone) {
   testing::Bytes blob = testing::ReadBytes(testing::Fixture("small_two_camera.hblob"));
-  for (const char* name : {"waypoint.mean", "waypoint.std"}) {
-    const size_t at = testing::DataAt(blob, name);
-    for (int i = 0; i < 8; ++i) testing::Put(blob, at + 4 * i, std::numeric_limits<float>::max());
+  const std::string config = testing::ConfigText(blob);
+  const size_t config_at = testing::Get<uint64_t>(blob, blob::kOffConfigOffset);
+  const size_t map = config.find("\"waypoint_normalization\"");
+  ASSERT_NE(map, std::string::npos);
+  for (const std::string key : {"\"offset\": [", "\"scale\": ["}) {
+    size_t p = config.find(key, map) + key.size();
+    const size_t end = config.find(']', p);
+    while (p < end) {
+      while (config[p] == ' ') ++p;
+      const size_t q = config.find_first_of(",]", p);
+      ASSERT_GE(q - p, 6u) << config.substr(p, q - p);
+      const std::string big = "3.4" + std::string(q - p - 6, '0') + "e38";
+      std::memcpy(blob.data() + config_at + p, big.data(), big.size());
+      p = q + 1;
+    }
   }
   testing::Reseal(blob);
   std::unique_ptr<Policy> policy;

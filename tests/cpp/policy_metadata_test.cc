@@ -28,8 +28,8 @@ TEST(PolicyMetadata, HoldsTheBlobVersionChecksumAndConfig) {
   char crc[16];
   std::snprintf(crc, sizeof crc, "%08x", blob->checksum());
   const std::string& m = p->metadata();
-  EXPECT_EQ(m.rfind("{\"blob_version\": 1, \"bytes\": " + std::to_string(blob->size()) +
-                        ", \"checksum\": \"crc32:" + crc +
+  EXPECT_EQ(m.rfind("{\"blob_version\": " + std::to_string(blob->version()) + ", \"bytes\": " +
+                        std::to_string(blob->size()) + ", \"checksum\": \"crc32:" + crc +
                         "\", \"config\": " + std::string(blob->config_json()),
                     0),
             0u)
@@ -54,13 +54,20 @@ TEST(PolicyLog, ALoadReportsArenaThreadsAndKernels) {
   ASSERT_TRUE(Policy::Load(path, options, &p).ok());
   SetLogCallback(nullptr, nullptr);
   ASSERT_TRUE(Policy::Load(path, options, &p).ok());  // no callback: nothing reported
-  ASSERT_EQ(lines.size(), 2u);
-  EXPECT_EQ(lines[0].rfind("loaded " + path + ": blob version 1, weights ", 0), 0u) << lines[0];
-  EXPECT_NE(lines[0].find(" bytes, arena " + std::to_string(fast->arena_bytes())), std::string::npos)
+  // Each load: its line, then one per op ("  op i STAGE: KERNEL").
+  const size_t ops = fast->kernels().size();
+  ASSERT_EQ(lines.size(), 2 * (1 + ops));
+  EXPECT_EQ(lines[0].rfind("loaded " + path + " in ", 0), 0u) << lines[0];
+  EXPECT_NE(lines[0].find(" bytes, arena " + std::to_string(fast->arena_bytes())),
+            std::string::npos)
       << lines[0];
-  EXPECT_NE(lines[0].find(", 2 thread(s), fast kernels, CPU level "), std::string::npos)
+  EXPECT_NE(
+      lines[0].find(std::string(", 2 thread(s), fast kernels, CPU level ") + fast->cpu_level()),
+      std::string::npos)
       << lines[0];
-  EXPECT_NE(lines[1].find(", 1 thread(s), reference kernels"), std::string::npos) << lines[1];
+  EXPECT_EQ(lines[1], "  op 0 " + fast->kernels()[0].stage + ": " + fast->kernels()[0].kernel);
+  EXPECT_NE(lines[1 + ops].find(", 1 thread(s), reference kernels"), std::string::npos)
+      << lines[1 + ops];
 }
 
 }  // namespace

@@ -129,5 +129,5 @@ def test_bad_options_raise(blob_and_inputs):
     blob, _ = blob_and_inputs
     with pytest.raises(ValueError, match="max_skew_s must be finite and > 0"):
         hydra_rt.LiveLoop(blob, max_skew_s=0.0)
-    with pytest.raises(ValueError, match="controller: expected 'real_robot' or 'sim'"):
+    with pytest.raises(ValueError, match="controller: expected 'real_robot', 'sim' or a dict, got 'fast'"):
         hydra_rt.LiveLoop(blob, controller="fast")

@@ -43,11 +43,12 @@ def test_metadata_and_the_load_log(blob):
     finally:
         hydra_rt.set_log_callback(None)
     hydra_rt.Policy(path)
-    assert len(lines) == 1 and lines[0][0] == "info"
-    assert lines[0][1].startswith(f"loaded {path}: blob version 1, weights ")
+    assert lines and all(level == "info" for level, _ in lines)
+    assert lines[0][1].startswith(f"loaded {path} in ")
     assert ", 2 thread(s), fast kernels, CPU level " in lines[0][1]
+    assert lines[1][1].startswith("  op 0 preprocess:low_dim: ")  # then one line per op
     m = policy.metadata
-    assert m["blob_version"] == 1 and m["bytes"] == os.path.getsize(path)
+    assert m["blob_version"] >= 1 and m["bytes"] == os.path.getsize(path)
     assert re.fullmatch(r"crc32:[0-9a-f]{8}", m["checksum"])
     assert m["config"]["lstm_hidden"] == 6 and m["metadata"] is None
 
