@@ -3,26 +3,16 @@ holds and frames in other encodings is recorded as obs/<input> npz (zip64)
 plus event lines; `hydra-rt run --events` on the recording writes the same
 lines byte for byte, `hydra-rt plot` draws them and the exporter's
 observation loader (what exporter.gate --observations reads) takes the npz."""
-import glob
 import os
-import sys
 
 import numpy as np
 import pytest
 
-from exporter.export import export_policy
 from exporter.observations import load_observations
 from exporter.reference import random_inputs
 from hydra_cli import hydra_rt as hydra_rt_cli, needs_hydra_rt
-from models.config import ModelConfig
-from models.policy import random_policy
+from hydra_binding import REPO, export_fixture, hydra_rt
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODULE_DIR = os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "python")
-if not glob.glob(os.path.join(MODULE_DIR, "hydra_rt*.so")):
-    pytest.skip(f"the hydra_rt module is not built in {MODULE_DIR}", allow_module_level=True)
-sys.path.insert(0, MODULE_DIR)
-import hydra_rt  # noqa: E402
 
 SCENE = os.path.join(REPO, "tests/c/wall_scene.json")
 TICKS = 14
@@ -38,13 +28,11 @@ class Clock:
 
 @needs_hydra_rt
 def test_a_recording_replays_bitwise(tmp_path):
-    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read())
-    blob = tmp_path / "m.hblob"
-    export_policy(random_policy(cfg, seed=3), blob)
+    cfg, blob = export_fixture(tmp_path, "small_two_camera")
     inputs = random_inputs(cfg, TICKS, seed=5)
     inputs["ee_orientation"] = np.tile(np.float32([0, 0, 0, 1]), (TICKS, 1))
     clock = Clock()
-    loop = hydra_rt.LiveLoop(str(blob), scene=hydra_rt.Scene.load(SCENE), margin=0.01,
+    loop = hydra_rt.LiveLoop(blob, scene=hydra_rt.Scene.load(SCENE), margin=0.01,
                              timeout_s=0.5, clock=clock)
     loop.record(str(tmp_path / "ep.npz"), str(tmp_path / "ev.jsonl"))
     committed = []
@@ -84,10 +72,8 @@ def test_a_recording_replays_bitwise(tmp_path):
 
 
 def test_recording_twice_or_stopping_idle_raises(tmp_path):
-    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read())
-    blob = tmp_path / "m.hblob"
-    export_policy(random_policy(cfg, seed=3), blob)
-    loop = hydra_rt.LiveLoop(str(blob))
+    _, blob = export_fixture(tmp_path, "small_two_camera")
+    loop = hydra_rt.LiveLoop(blob)
     with pytest.raises(hydra_rt.Error, match="not recording"):
         loop.stop_recording()
     with pytest.raises(hydra_rt.Error, match="cannot write /nonexistent/ev.jsonl"):

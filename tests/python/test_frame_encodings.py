@@ -1,33 +1,19 @@
 """Camera frames as (frame, encoding) pairs in the binding: every colour
 encoding equals the bare configured-order frame bitwise (which test_binding.py
 holds to PyTorch); mono8 is refused by name; InputSpec reports encoding and crop."""
-import glob
-import os
-import sys
-
 import numpy as np
 import pytest
 
-from exporter.export import export_policy
 from exporter.reference import random_inputs
-from models.config import ModelConfig
-from models.policy import random_policy
+from hydra_binding import export_fixture, hydra_rt
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODULE_DIR = os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "python")
-if not glob.glob(os.path.join(MODULE_DIR, "hydra_rt*.so")):
-    pytest.skip(f"the hydra_rt module is not built in {MODULE_DIR}", allow_module_level=True)
-sys.path.insert(0, MODULE_DIR)
-import hydra_rt  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def policy_and_inputs(tmp_path_factory):
-    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read())
-    blob = tmp_path_factory.mktemp("enc") / "m.hblob"
-    export_policy(random_policy(cfg, seed=3), blob)
+    cfg, blob = export_fixture(tmp_path_factory.mktemp("enc"), "small_two_camera")
     inputs = {k: v[0] for k, v in random_inputs(cfg, 1, seed=4).items()}
-    return hydra_rt.Policy(str(blob)), inputs
+    return hydra_rt.Policy(blob), inputs
 
 
 def encode(frame, frame_order, encoding):

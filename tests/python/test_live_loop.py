@@ -1,24 +1,14 @@
 """hydra_rt.LiveLoop (python/hydra_rt_module.cc over hydra/live_loop.h) with a
 scripted clock: committed ticks equal Policy.step + ModeMachine.tick by hand
 (bitwise), and each hold reason reachable from inputs and the clock."""
-import glob
 import os
-import sys
 
 import numpy as np
 import pytest
 
-from exporter.export import export_policy
 from exporter.reference import random_inputs
-from models.config import ModelConfig
-from models.policy import random_policy
+from hydra_binding import REPO, export_fixture, hydra_rt
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODULE_DIR = os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "python")
-if not glob.glob(os.path.join(MODULE_DIR, "hydra_rt*.so")):
-    pytest.skip(f"the hydra_rt module is not built in {MODULE_DIR}", allow_module_level=True)
-sys.path.insert(0, MODULE_DIR)
-import hydra_rt  # noqa: E402
 
 SCENE = os.path.join(REPO, "tests/c/wall_scene.json")
 
@@ -37,12 +27,10 @@ class ScriptClock:
 
 @pytest.fixture(scope="module")
 def blob_and_inputs(tmp_path_factory):
-    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_two_camera.json")).read())
-    blob = tmp_path_factory.mktemp("live") / "m.hblob"
-    export_policy(random_policy(cfg, seed=3), blob)
+    cfg, blob = export_fixture(tmp_path_factory.mktemp("live"), "small_two_camera")
     inputs = random_inputs(cfg, 12, seed=4)
     inputs["ee_orientation"] = np.tile(np.float32([0, 0, 0, 1]), (12, 1))  # a unit pose
-    return str(blob), inputs
+    return blob, inputs
 
 
 def set_all(loop, inputs, t, stamp):

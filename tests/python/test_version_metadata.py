@@ -1,32 +1,20 @@
 """The binding's version, metadata, log callback and the options it shares
 with the C++ API: lock_memory, CPU pinning, stage times, controller parameters."""
-import glob
 import os
 import re
-import sys
 
 import numpy as np
 import pytest
 
-from exporter.export import export_policy
 from exporter.reference import random_inputs
-from models.config import ModelConfig
-from models.policy import random_policy
+from hydra_binding import REPO, export_fixture, hydra_rt
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODULE_DIR = os.path.join(os.environ.get("HYDRA_BUILD_DIR", os.path.join(REPO, "build")), "python")
-if not glob.glob(os.path.join(MODULE_DIR, "hydra_rt*.so")):
-    pytest.skip(f"the hydra_rt module is not built in {MODULE_DIR}", allow_module_level=True)
-sys.path.insert(0, MODULE_DIR)
-import hydra_rt  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def blob(tmp_path_factory):
-    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/tiny.json")).read())
-    path = tmp_path_factory.mktemp("meta") / "tiny.hblob"
-    export_policy(random_policy(cfg, seed=1), path)
-    return str(path), {k: v[0] for k, v in random_inputs(cfg, 1, seed=2).items()}
+    cfg, path = export_fixture(tmp_path_factory.mktemp("meta"), "tiny", seed=1)
+    return path, {k: v[0] for k, v in random_inputs(cfg, 1, seed=2).items()}
 
 
 def test_version_is_the_headers():
