@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "control/event_json.h"
 #include "hydra/control_clock.h"
 #include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
@@ -30,7 +31,6 @@
 #include "hydra/segment_checker.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "control/event_json.h"
 #include "tools/npz.h"
 
 namespace hydra::tools {

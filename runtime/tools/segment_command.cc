@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "control/event_json.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "control/event_json.h"
 
 namespace hydra::tools {
 namespace {
