@@ -7,11 +7,13 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
 #include "arena/arena.h"
 #include "hydra/blob.h"
+#include "hydra/log.h"
 #include "kernels/kernel_table.h"
 #include "net/op_evaluators.h"
 #include "net/program.h"
@@ -66,10 +68,25 @@ Status NonFinite(const char* what, int i) {
 std::vector<InputSpec> Specs(const ModelConfig& c) {
   std::vector<InputSpec> specs;
   for (const CameraConfig& cam : c.cameras)
-    specs.push_back({InputSpec::Kind::kImage, cam.name, {cam.height, cam.width, 3}});
+    specs.push_back({InputSpec::Kind::kImage,
+                     cam.name,
+                     {cam.height, cam.width, 3},
+                     cam.frame_bgr ? "bgr8" : "rgb8",
+                     cam.crop_height,
+                     cam.crop_width});
   for (const LowDimConfig& d : c.low_dim)
-    specs.push_back({InputSpec::Kind::kLowDim, d.name, {d.dim}});
+    specs.push_back({InputSpec::Kind::kLowDim, d.name, {d.dim}, "", 0, 0});
   return specs;
+}
+
+std::string MetadataJson(const Blob& blob) {
+  char checksum[16];
+  std::snprintf(checksum, sizeof checksum, "%08x", blob.checksum());
+  const std::string_view meta = blob.metadata_json();
+  return "{\"blob_version\": " + std::to_string(blob.version()) +
+         ", \"bytes\": " + std::to_string(blob.size()) + ", \"checksum\": \"crc32:" + checksum +
+         "\", \"config\": " + std::string(blob.config_json()) +
+         ", \"metadata\": " + (meta.empty() ? std::string("null") : std::string(meta)) + "}";
 }
 
 }  // namespace
@@ -104,7 +121,28 @@ class Policy::Impl {
   StepContext ctx_;
   const float* gmm_means_ = nullptr;
   const float* gmm_logits_ = nullptr;
+  std::string metadata_;  // Policy::metadata()
+  int workers_ = 1;
+  bool reference_ = false;
+
+  void LogLoad(const std::string& what) const;
 };
+
+// One line for the load, then one per op: its stage and kernel.
+void Policy::Impl::LogLoad(const std::string& what) const {
+  char ms[32];
+  std::snprintf(ms, sizeof ms, "%.1f ms", load_ms_);
+  LogMessage(LogLevel::kInfo,
+             what + " in " + ms + ": blob version " + std::to_string(blob_->version()) +
+                 ", weights " + std::to_string(program_.weight_bytes) + " bytes, arena " +
+                 std::to_string(arena_bytes_) + " bytes, " + std::to_string(workers_) +
+                 " thread(s), " +
+                 (reference_ ? std::string("reference kernels")
+                             : std::string("fast kernels, CPU level ") + CpuLevelName(cpu_level_)));
+  for (size_t i = 0; i < kernels_.size(); ++i)
+    LogMessage(LogLevel::kInfo,
+               "  op " + std::to_string(i) + " " + kernels_[i].stage + ": " + kernels_[i].kernel);
+}
 
 Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& options) {
   blob_ = std::move(blob);
@@ -117,6 +155,9 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
   const KernelTable& kernels = KernelsFor(cpu_level_);
   const bool reference = options.reference_kernels;
   const int workers = reference ? 1 : options.threads;  // the reference kernels run on one
+  reference_ = reference;
+  workers_ = workers;
+  metadata_ = MetadataJson(*blob_);
   ProgramOptions program_options;
   program_options.workers = workers;
   program_options.fast_kernels = !reference;
@@ -350,6 +391,7 @@ Status Policy::Load(const std::string& path, const PolicyOptions& options,
   const Status s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), path + ": " + s.message());
   impl->load_ms_ = MillisecondsSince(start);
+  impl->LogLoad("loaded " + path);
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -367,6 +409,7 @@ Status Policy::LoadFromMemory(const void* data, size_t bytes, const PolicyOption
   if (s.ok()) s = impl->Init(std::move(blob), options);
   if (!s.ok()) return Status(s.code(), "blob in memory: " + s.message());
   impl->load_ms_ = MillisecondsSince(start);
+  impl->LogLoad("loaded a blob from memory");
   out->reset(new Policy(std::move(impl)));
   return Status::Ok();
 }
@@ -397,6 +440,24 @@ Status Policy::Bind(const InputMap& inputs, Observation* obs) const {
 }
 
 void Policy::Reset() { impl_->Reset(); }
+
+void Policy::SaveState(PolicyState* state) const {
+  state->h.assign(impl_->h_.begin(), impl_->h_.end());
+  state->c.assign(impl_->c_.begin(), impl_->c_.end());
+  state->tick = impl_->tick_;
+}
+
+Status Policy::RestoreState(const PolicyState& state) {
+  if (state.h.size() != impl_->h_.size() || state.c.size() != impl_->c_.size())
+    return Status(StatusCode::kInvalidArgument,
+                  "policy state has " + std::to_string(state.h.size()) + " + " +
+                      std::to_string(state.c.size()) + " values, this policy's has " +
+                      std::to_string(impl_->h_.size()) + " + " + std::to_string(impl_->c_.size()));
+  std::copy(state.h.begin(), state.h.end(), impl_->h_.begin());
+  std::copy(state.c.begin(), state.c.end(), impl_->c_.begin());
+  impl_->tick_ = state.tick;
+  return Status::Ok();
+}
 const ModelConfig& Policy::config() const { return impl_->config_; }
 const std::vector<InputSpec>& Policy::inputs() const { return impl_->inputs_; }
 int Policy::CameraIndex(std::string_view name) const { return impl_->CameraIndex(name); }
@@ -405,6 +466,7 @@ int64_t Policy::tick() const { return impl_->tick_; }
 size_t Policy::arena_bytes() const { return impl_->arena_bytes_; }
 size_t Policy::weight_bytes() const { return impl_->program_.weight_bytes; }
 const std::vector<std::string>& Policy::stage_names() const { return impl_->program_.stage_names; }
+const std::string& Policy::metadata() const { return impl_->metadata_; }
 const char* Policy::cpu_level() const { return CpuLevelName(impl_->cpu_level_); }
 const std::vector<Policy::OpKernel>& Policy::kernels() const { return impl_->kernels_; }
 double Policy::load_ms() const { return impl_->load_ms_; }

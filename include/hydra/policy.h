@@ -12,7 +12,8 @@
 // against the config, picks the kernels for this CPU (capped by the
 // environment variable HYDRA_CPU; an unknown level is an error naming the
 // accepted ones), packs the weights for them, plans one arena for all
-// activations and starts the worker threads. Step() allocates no heap
+// activations and starts the worker threads; it reports the arena, threads
+// and kernels through hydra/log.h. Step() allocates no heap
 // memory, takes no lock and creates no thread. The LSTM state lives in the
 // Policy and is reset to zeros when tick() % config().reset_every == 0, as in
 // training.
@@ -68,6 +69,20 @@ struct InputSpec {
   std::string name;
   // Image: {height, width, 3} (uint8 frame at native size); low-dim: {dim}.
   std::vector<int> shape;
+  // Images: what a PixelEncoding::kConfigured frame is ("rgb8" or "bgr8", the
+  // config's frame_channels; ImageView::encoding may name another) and the
+  // center crop the network sees. Empty and 0 for low-dim inputs.
+  std::string encoding;
+  int crop_height = 0, crop_width = 0;
+};
+
+// The recurrent state of a policy: LSTM h and c (layers x hidden each) and
+// the tick counter. Policy::SaveState then RestoreState undoes the steps in
+// between (LiveLoop does when it drops a tick). Saving into the same
+// PolicyState again allocates nothing.
+struct PolicyState {
+  std::vector<float> h, c;
+  int64_t tick = 0;
 };
 
 // Inputs by config name, so a caller need not order them by hand. Build it
@@ -119,6 +134,9 @@ class HYDRA_API Policy {
 
   // Zeros the LSTM state and the tick counter (start of an episode).
   void Reset();
+  void SaveState(PolicyState* state) const;
+  // kInvalidArgument (state untouched) unless `state` has this policy's sizes.
+  Status RestoreState(const PolicyState& state);
 
   const ModelConfig& config() const;
   // Cameras first (config order), then low-dim inputs (config order).
@@ -130,6 +148,10 @@ class HYDRA_API Policy {
   // Bytes of weights a step reads: packed at load plus read from the blob.
   size_t weight_bytes() const;
   const std::vector<std::string>& stage_names() const;
+  // The blob as one JSON object: {"blob_version": n, "bytes": n, "checksum":
+  // "crc32:8 hex digits", "config": the model config, "metadata": the blob's
+  // metadata document (the exporter's accuracy table) or null}.
+  const std::string& metadata() const;
   // The CPU level the fast kernels run at (e.g. "avx512vnni"), and what runs
   // each op of a step, in order, e.g. {"encoder:agentview",
   // "conv f32 winograd (avx512)"}.

@@ -15,6 +15,7 @@
 #include "kernels/packing/weight_packing.h"
 #include "net/program.h"
 #include "net/tensor_names.h"
+#include "preprocess/frame_preprocess.h"
 #include "util/status_macros.h"
 
 namespace hydra {
@@ -433,7 +434,7 @@ class Builder {
       PreprocessOp op;
       op.camera = cams[b];
       op.out = Slot{image.buffer, static_cast<int>(b * 3 * plane)};
-      op.scratch = NewBuffer(3 * plane);
+      op.scratch = NewBuffer(PreprocessScratchFloats(cc));
       Emit(op);
     }
     stage_ = Stage("encoder:" + names);

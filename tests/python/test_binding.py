@@ -245,7 +245,7 @@ def test_mode_machine_rejects_a_waypoint_behind_the_wall_and_bad_input():
         machine.tick(output(1, [0, 0, 0]), [0, 0, 0.3], 0.3)
     with pytest.raises(ValueError, match="timeout_s must be finite and > 0"):
         hydra_rt.ModeMachine(timeout_s=0)
-    with pytest.raises(ValueError, match="controller: expected 'real_robot' or 'sim'"):
+    with pytest.raises(ValueError, match="controller: expected 'real_robot', 'sim' or a dict"):
         hydra_rt.ModeMachine(controller="ur5")
 
 
