@@ -34,8 +34,8 @@ def test_top_level_help_lists_every_command(args):
 
 
 def test_version_is_the_project_version_and_the_blob_formats():
-    cmake = open("CMakeLists.txt").read()
-    version = re.search(r"project\(hydra_rt VERSION ([0-9.]+)", cmake).group(1)
+    header = open("include/hydra/version.h").read()  # CMake's project version reads it too
+    version = re.search(r'#define HYDRA_VERSION_STRING "([0-9.]+)"', header).group(1)
     r = hydra_rt("--version")
     assert r.returncode == 0
     assert r.stdout == f"hydra-rt {version}, reads blob format versions 1..3\n"
