@@ -23,6 +23,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_direct.cc
   kernels/fast/conv2d_winograd.cc
   kernels/fast/conv2d_f16_neon.cc
+  kernels/fast/conv2d_bf16.cc
   kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
@@ -56,6 +57,7 @@ add_library(hydra_rt_objects OBJECT
   arena/arena_planner.cc
   kernels/reference/conv2d_reference.cc
   kernels/reference/conv2d_f16_reference.cc
+  kernels/reference/conv2d_bf16_reference.cc
   kernels/reference/maxpool2d_reference.cc
   kernels/reference/spatial_softmax_reference.cc
   kernels/reference/linear_reference.cc

@@ -25,7 +25,7 @@
 
 namespace hydra {
 
-enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4 };
+enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4, kBf16 = 5 };
 
 HYDRA_API const char* DTypeName(DType dtype);
 HYDRA_API size_t DTypeSize(DType dtype);

@@ -57,6 +57,8 @@ const char* DTypeName(DType dtype) {
       return "i8";
     case DType::kU8:
       return "u8";
+    case DType::kBf16:
+      return "bf16";
   }
   return "?";
 }
@@ -66,6 +68,7 @@ size_t DTypeSize(DType dtype) {
     case DType::kF32:
       return 4;
     case DType::kF16:
+    case DType::kBf16:
       return 2;
     case DType::kI8:
     case DType::kU8:
@@ -276,7 +279,7 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
     const std::string tw = "tensor '" + t.name + "'";
     if (!names.insert(t.name).second) return Corrupt(tw + " appears twice in the table");
     const uint32_t dtype = Load<uint32_t>(e + kEntDtype);
-    if (dtype < 1 || dtype > 4) return Corrupt(tw + ": unknown dtype " + U64(dtype));
+    if (dtype < 1 || dtype > 5) return Corrupt(tw + ": unknown dtype " + U64(dtype));
     t.dtype = static_cast<DType>(dtype);
     const uint32_t rank = Load<uint32_t>(e + kEntRank);
     if (rank > 4) return Corrupt(tw + ": rank " + U64(rank) + " > 4");

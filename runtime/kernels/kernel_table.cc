@@ -13,15 +13,23 @@
 namespace hydra {
 namespace {
 
-constexpr std::array<CpuLevel, 6> kAll = {CpuLevel::kBaseline, CpuLevel::kAvx2,
-                                          CpuLevel::kAvx512,   CpuLevel::kAvx512Vnni,
-                                          CpuLevel::kDotprod,  CpuLevel::kFp16};
+// In enum order: KernelsFor indexes its tables by the enum's value.
+constexpr std::array<CpuLevel, 7> kAll = {
+    CpuLevel::kBaseline, CpuLevel::kAvx2, CpuLevel::kAvx512,    CpuLevel::kAvx512Vnni,
+    CpuLevel::kDotprod,  CpuLevel::kFp16, CpuLevel::kAvx512Bf16};
 
 #if defined(__x86_64__) && defined(__GNUC__)
 // F16C from CPUID leaf 1 (clang's __builtin_cpu_supports does not know it).
 bool HasF16c() {
   unsigned a = 0, b = 0, c = 0, d = 0;
   return __get_cpuid(1, &a, &b, &c, &d) && (c & bit_F16C) != 0;
+}
+
+// AVX512_BF16 from CPUID leaf 7 subleaf 1, EAX bit 5 (GCC 12's
+// __builtin_cpu_supports does not know it).
+bool HasAvx512Bf16Cpuid() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  return __get_cpuid_count(7, 1, &a, &b, &c, &d) && (a & (1u << 5)) != 0;
 }
 #endif
 
@@ -31,7 +39,9 @@ CpuLevel Detect() {
   const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && HasF16c();
   const bool avx512 = avx2 && __builtin_cpu_supports("avx512f") &&
                       __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
-  if (avx512 && __builtin_cpu_supports("avx512vnni")) return CpuLevel::kAvx512Vnni;
+  const bool vnni = avx512 && __builtin_cpu_supports("avx512vnni");
+  if (vnni && HasAvx512Bf16Cpuid()) return CpuLevel::kAvx512Bf16;
+  if (vnni) return CpuLevel::kAvx512Vnni;
   if (avx512) return CpuLevel::kAvx512;
   if (avx2) return CpuLevel::kAvx2;
 #elif defined(__aarch64__) && defined(__linux__)
@@ -59,6 +69,7 @@ KernelTable Build(CpuLevel level) {
   InitConvDirect(level, &t);
   InitConvWinograd(level, &t);
   InitConvF16(level, &t);
+  InitConvBf16(level, &t);
   InitConvInt8(level, &t);
   InitLinear(level, &t);
   InitLinearF16(level, &t);
@@ -80,6 +91,8 @@ const char* CpuLevelName(CpuLevel level) {
       return "avx512";
     case CpuLevel::kAvx512Vnni:
       return "avx512vnni";
+    case CpuLevel::kAvx512Bf16:
+      return "avx512bf16";
     case CpuLevel::kDotprod:
       return "dotprod";
     case CpuLevel::kFp16:
@@ -94,7 +107,8 @@ const std::vector<CpuLevel>& ArchLevels() {
                                                CpuLevel::kFp16};
 #elif defined(__x86_64__)
   static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline, CpuLevel::kAvx2,
-                                               CpuLevel::kAvx512, CpuLevel::kAvx512Vnni};
+                                               CpuLevel::kAvx512, CpuLevel::kAvx512Vnni,
+                                               CpuLevel::kAvx512Bf16};
 #else
   static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline};
 #endif
@@ -127,6 +141,7 @@ Status ResolveCpuLevel(const char* cap, CpuLevel* level) {
 bool HasAvx2(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx2); }
 bool HasAvx512(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512); }
 bool HasAvx512Vnni(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512Vnni); }
+bool HasAvx512Bf16(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512Bf16); }
 bool HasDotprod(CpuLevel level) { return AtLeast(level, CpuLevel::kDotprod); }
 bool HasFp16(CpuLevel level) { return AtLeast(level, CpuLevel::kFp16); }
 

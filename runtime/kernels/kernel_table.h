@@ -17,9 +17,10 @@
 
 namespace hydra {
 
-// x86-64: baseline < avx2 (AVX2 + FMA + F16C) < avx512 (F/BW/VL) < avx512vnni.
+// x86-64: baseline < avx2 (AVX2 + FMA + F16C) < avx512 (F/BW/VL) < avx512vnni
+// < avx512bf16 (+ AVX512_BF16).
 // aarch64: baseline < dotprod (SDOT/UDOT) < fp16 (FP16 arithmetic).
-enum class CpuLevel { kBaseline, kAvx2, kAvx512, kAvx512Vnni, kDotprod, kFp16 };
+enum class CpuLevel { kBaseline, kAvx2, kAvx512, kAvx512Vnni, kDotprod, kFp16, kAvx512Bf16 };
 
 const char* CpuLevelName(CpuLevel level);
 // The levels of this architecture, lowest first.
@@ -36,6 +37,7 @@ Status ResolveCpuLevel(const char* cap, CpuLevel* level);
 bool HasAvx2(CpuLevel level);
 bool HasAvx512(CpuLevel level);
 bool HasAvx512Vnni(CpuLevel level);
+bool HasAvx512Bf16(CpuLevel level);
 bool HasDotprod(CpuLevel level);
 bool HasFp16(CpuLevel level);
 
@@ -78,6 +80,9 @@ struct KernelTable {
   // f16 compute conv; nullptr where the CPU has no FP16 arithmetic (the
   // reference kernel runs instead).
   ConvF16RangeFn conv_f16 = nullptr;
+  // bf16 compute conv (VDPBF16PS); nullptr below avx512bf16 (the reference
+  // kernel runs instead). Same signature: bf16 bits where f16 has halves.
+  ConvF16RangeFn conv_bf16 = nullptr;
   GemmU8S8Fn gemm_u8s8 = nullptr;
   Im2colU8Fn im2col_u8 = nullptr;
   QuantizePixelsFn quantize_pixels = nullptr;
@@ -94,6 +99,7 @@ struct KernelTable {
   const char* linear_int8_isa = "";
   const char* linear_f16_isa = "";
   const char* conv_f16_isa = "";
+  const char* conv_bf16_isa = "";
 };
 
 // The table of `level` (built once per level; `level` must be one the CPU runs).
@@ -103,6 +109,7 @@ const KernelTable& KernelsFor(CpuLevel level);
 void InitConvDirect(CpuLevel level, KernelTable* t);
 void InitConvWinograd(CpuLevel level, KernelTable* t);
 void InitConvF16(CpuLevel level, KernelTable* t);
+void InitConvBf16(CpuLevel level, KernelTable* t);
 void InitConvInt8(CpuLevel level, KernelTable* t);
 void InitLinear(CpuLevel level, KernelTable* t);
 void InitLinearF16(CpuLevel level, KernelTable* t);

@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/elementwise.h"
@@ -65,6 +66,20 @@ void ConvF16Reference(const Op& op, const StepContext& ctx) {
   ref::RoundToHalf(static_cast<size_t>(p.shape.in_channels) * p.shape.in_pixels(), ctx.Floats(p.in),
                    in_half);
   ref::Conv2dF16(p.shape, in_half, p.hweight, Epilogue(p, ctx), ctx.Floats(p.out));
+}
+
+void ConvBf16(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvBf16(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.bweight, Epilogue(p, ctx),
+                   reinterpret_cast<uint16_t*>(ctx.Bytes(p.scratch)), ctx.Floats(p.out));
+}
+
+void ConvBf16Reference(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  uint16_t* in_bf16 = reinterpret_cast<uint16_t*>(ctx.Bytes(p.scratch));
+  ref::RoundToBf16(static_cast<size_t>(p.shape.in_channels) * p.shape.in_pixels(), ctx.Floats(p.in),
+                   in_bf16);
+  ref::Conv2dBf16(p.shape, in_bf16, p.bweight, Epilogue(p, ctx), ctx.Floats(p.out));
 }
 
 void ConvInt8(const Op& op, const StepContext& ctx) {
@@ -229,6 +244,10 @@ Evaluator ForConv(ConvKernel kernel) {
       return ConvInt8Reference;
     case ConvKernel::kGemmInt8:
       return ConvInt8;
+    case ConvKernel::kReferenceBf16:
+      return ConvBf16Reference;
+    case ConvKernel::kBf16:
+      return ConvBf16;
   }
   return ConvF32Reference;
 }
@@ -254,6 +273,7 @@ std::string KernelDescription(const Op& op, bool reference, const KernelTable& k
           const ConvKernel c = p.kernel;
           const char* isa = c == ConvKernel::kGemmInt8 ? k.gemm_u8s8_isa
                             : c == ConvKernel::kFp16   ? k.conv_f16_isa
+                            : c == ConvKernel::kBf16   ? k.conv_bf16_isa
                             : c == ConvKernel::kDirectF32 || c == ConvKernel::kWinogradF32
                                 ? k.conv_isa
                                 : "reference";

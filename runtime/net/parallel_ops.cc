@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/maxpool2d.h"
@@ -84,18 +85,35 @@ void ParallelConvWinograd(WorkerPool* pool, const KernelTable& k, const ConvShap
   });
 }
 
-void ParallelConvF16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
-                     const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_half, float* out) {
+namespace {
+
+// The input rounded to 16 bits by `round`, then `conv` split like ParallelConv.
+void RoundedConv(WorkerPool* pool, void (*round)(size_t, const float*, uint16_t*),
+                 ConvF16RangeFn conv, const ConvShape& s, const float* in, const uint16_t* weight,
+                 const ConvEpilogue& e, uint16_t* rounded, float* out) {
   ParallelFor(pool, [&](int i, int n) {
     int v0, v1;  // 64-value cuts: each worker writes its own cache lines
     SplitRange(static_cast<int>(s.in_channels * s.in_pixels()), 64, i, n, &v0, &v1);
-    ref::RoundToHalf(v1 - v0, in + v0, in_half + v0);
+    round(v1 - v0, in + v0, rounded + v0);
   });
   ParallelFor(pool, [&](int i, int n) {
     int p0, p1, b0, b1;
     ConvPart(s, i, n, &p0, &p1, &b0, &b1);
-    k.conv_f16(s, in_half, weight, e, p0, p1, b0, b1, out);
+    conv(s, rounded, weight, e, p0, p1, b0, b1, out);
   });
+}
+
+}  // namespace
+
+void ParallelConvF16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                     const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_half, float* out) {
+  RoundedConv(pool, ref::RoundToHalf, k.conv_f16, s, in, weight, e, in_half, out);
+}
+
+void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                      const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_bf16,
+                      float* out) {
+  RoundedConv(pool, ref::RoundToBf16, k.conv_bf16, s, in, weight, e, in_bf16, out);
 }
 
 void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,

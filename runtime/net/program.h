@@ -61,21 +61,25 @@ enum class ConvKernel {
   kFp16,           // blocked halves, the table's conv_f16
   kReferenceInt8,  // canonical int8
   kGemmInt8,       // [Cout][k][k][Cin4] int8
+  kReferenceBf16,  // canonical bf16
+  kBf16,           // bf16 row pairs (PackConvBf16Pairs), the table's conv_bf16
 };
 const char* ConvKernelName(ConvKernel kernel);
 
-// conv + bias [+ residual] [+ ReLU] with f32, f16 (f16 compute) or int8
-// (per output channel `scale`) weights in `kernel`'s layout.
+// conv + bias [+ residual] [+ ReLU] with f32, f16 (f16 compute), bf16 (bf16
+// compute) or int8 (per output channel `scale`) weights in `kernel`'s layout.
 struct ConvOp {
   ConvShape shape{};
   ConvKernel kernel = ConvKernel::kReferenceF32;
   const float* weight = nullptr;
   const uint16_t* hweight = nullptr;
+  const uint16_t* bweight = nullptr;  // bf16 bit patterns
   const int8_t* qweight = nullptr;
   const float* scale = nullptr;
   const float* bias = nullptr;
   bool relu = false;
-  // scratch: int8, fast::ConvInt8ScratchBytes; f16, the input rounded to half;
+  // scratch: int8, fast::ConvInt8ScratchBytes; f16 / bf16, the input rounded
+  // to half / bf16;
   // Winograd, fast::WinogradScratchFloats per worker.
   Slot in, residual, out, scratch;
   auto Slots() const { return std::array{in, residual, out, scratch}; }

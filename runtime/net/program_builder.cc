@@ -145,6 +145,8 @@ class Builder {
     if (t.dtype == DType::kF32) return CheckFinite(t.name, t.f32(), t.numel());
     if (t.dtype == DType::kF16)
       return CheckFiniteHalf(t.name, static_cast<const uint16_t*>(t.data), t.numel());
+    if (t.dtype == DType::kBf16)
+      return CheckFiniteBf16(t.name, static_cast<const uint16_t*>(t.data), t.numel());
     return Status::Ok();
   }
 
@@ -163,6 +165,16 @@ class Builder {
       if ((v[i] & 0x7C00u) == 0x7C00u)
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
                                                         ((v[i] & 0x3FFu) ? "NaN" : "Inf") +
+                                                        " at element " + std::to_string(i));
+    return Status::Ok();
+  }
+
+  // bf16: an exponent of all ones is Inf (zero mantissa) or NaN.
+  static Status CheckFiniteBf16(const std::string& name, const uint16_t* v, int64_t n) {
+    for (int64_t i = 0; i < n; ++i)
+      if ((v[i] & 0x7F80u) == 0x7F80u)
+        return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
+                                                        ((v[i] & 0x7Fu) ? "NaN" : "Inf") +
                                                         " at element " + std::to_string(i));
     return Status::Ok();
   }
@@ -202,17 +214,20 @@ class Builder {
   // where it is used (InPlace, or packing).
   // `gemv_columns`: the row length the kernel multiplies (an LSTM half's
   // joined row); 0: the tensor's own.
+  // `bf16`: bf16 is accepted too (a format 3 conv weight).
   Status WeightTensor(const std::string& name, std::vector<int64_t> dims, const TensorView** out,
-                      int64_t gemv_columns = 0) {
+                      int64_t gemv_columns = 0, bool bf16 = false) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
     if (t->dtype == DType::kI8 && t->quant_axis == 0) {
       HYDRA_RETURN_IF_ERROR(
           CheckScales(name, *t, gemv_columns ? gemv_columns : t->numel() / t->dims[0]));
-    } else if (t->dtype != DType::kF32 && t->dtype != DType::kF16) {
+    } else if (t->dtype != DType::kF32 && t->dtype != DType::kF16 &&
+               !(bf16 && t->dtype == DType::kBf16)) {
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
-                        "; weight matrices must be f32, f16 or int8 per row");
+                        "; weight matrices must be f32, f16 or int8 per row (conv weights also "
+                        "bf16)");
     }
     *out = t;
     return Status::Ok();
@@ -269,8 +284,8 @@ class Builder {
   // [Cout / 16, k, k, Cin * 16], int8 [Cout, k, k, Cin4]).
   Status ConvWeights(const std::string& name, const ConvShape& s, Canonical* w) {
     if (!legacy_) {
-      HYDRA_RETURN_IF_ERROR(
-          WeightTensor(name, {s.out_channels, s.in_channels, s.kernel, s.kernel}, &w->tensor));
+      HYDRA_RETURN_IF_ERROR(WeightTensor(name, {s.out_channels, s.in_channels, s.kernel, s.kernel},
+                                         &w->tensor, 0, true));
       w->data = w->tensor->data;
       return Status::Ok();
     }
@@ -304,6 +319,8 @@ class Builder {
     if (dtype == DType::kI8) return fast ? ConvKernel::kGemmInt8 : ConvKernel::kReferenceInt8;
     if (dtype == DType::kF16)
       return fast && o_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
+    if (dtype == DType::kBf16)
+      return fast && o_.kernels->conv_bf16 ? ConvKernel::kBf16 : ConvKernel::kReferenceBf16;
     if (!fast) return ConvKernel::kReferenceF32;
     return fast::WinogradSuits(s) ? ConvKernel::kWinogradF32 : ConvKernel::kDirectF32;
   }
@@ -316,6 +333,7 @@ class Builder {
       ConvOp& op = OpAt<ConvOp>(at);
       if (op.weight) op.weight = static_cast<const float*>(d);
       if (op.hweight) op.hweight = static_cast<const uint16_t*>(d);
+      if (op.bweight) op.bweight = static_cast<const uint16_t*>(d);
       if (op.qweight) op.qweight = static_cast<const int8_t*>(d);
     };
     const void* src = w.data;
@@ -324,6 +342,7 @@ class Builder {
       case ConvKernel::kReferenceF32:
       case ConvKernel::kReferenceF16:
       case ConvKernel::kReferenceInt8:
+      case ConvKernel::kReferenceBf16:
         if (w.copy)
           p_->weight_bytes += DTypeSize(w.dtype()) * values;
         else
@@ -354,6 +373,15 @@ class Builder {
             },
             set);
         return Status::Ok();
+      case ConvKernel::kBf16:
+        AddPack(
+            sizeof(uint16_t) * PackedConvBf16Values(s), {w},
+            [=](uint8_t* d) {
+              PackConvBf16Pairs(s, static_cast<const uint16_t*>(src),
+                                reinterpret_cast<uint16_t*>(d));
+            },
+            set);
+        return Status::Ok();
       case ConvKernel::kGemmInt8:
         AddPack(
             PackedConvInt8Bytes(s), {w},
@@ -375,13 +403,15 @@ class Builder {
                     "conv '" + name + "': " + std::to_string(s.in_channels) + " -> " +
                         std::to_string(s.out_channels) + " channels, kernel " +
                         std::to_string(s.kernel) +
-                        "; f32 and f16 convs need Cout a multiple of 16 and kernel * Cin <= 1536");
+                        "; f32, f16 and bf16 convs need Cout a multiple of 16 and kernel * Cin <= "
+                        "1536");
     ConvOp op;
     op.shape = s;
     op.kernel = ChooseConvKernel(w.dtype(), s);
     // Non-null marks the precision until the packed weights are bound.
     op.weight = w.dtype() == DType::kF32 ? static_cast<const float*>(w.data) : nullptr;
     op.hweight = w.dtype() == DType::kF16 ? static_cast<const uint16_t*>(w.data) : nullptr;
+    op.bweight = w.dtype() == DType::kBf16 ? static_cast<const uint16_t*>(w.data) : nullptr;
     op.qweight = w.dtype() == DType::kI8 ? static_cast<const int8_t*>(w.data) : nullptr;
     op.scale = w.dtype() == DType::kI8 ? w.scales() : nullptr;
     HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
@@ -392,7 +422,7 @@ class Builder {
     op.out = *out;
     if (op.kernel == ConvKernel::kGemmInt8)
       op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
-    if (op.hweight)
+    if (op.hweight || op.bweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
     if (op.kernel == ConvKernel::kWinogradF32)
       op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * o_.workers);
@@ -770,6 +800,10 @@ const char* ConvKernelName(ConvKernel kernel) {
       return "conv int8 reference";
     case ConvKernel::kGemmInt8:
       return "conv int8 gemm";
+    case ConvKernel::kReferenceBf16:
+      return "conv bf16 reference";
+    case ConvKernel::kBf16:
+      return "conv bf16";
   }
   return "?";
 }

@@ -11,7 +11,9 @@
 #include <vector>
 
 #include "cpu_levels.h"
+#include "kernels/bfloat16.h"
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/elementwise.h"
@@ -72,6 +74,7 @@ TEST(KernelTable, EveryLevelFillsEveryMember) {
           (const void*)k.linear_int8, (const void*)k.softmax_logits, (const void*)k.fma_chains})
       EXPECT_NE(fn, nullptr) << CpuLevelName(level);
     EXPECT_EQ(k.conv_f16 != nullptr, HasFp16(level)) << CpuLevelName(level);
+    EXPECT_EQ(k.conv_bf16 != nullptr, HasAvx512Bf16(level)) << CpuLevelName(level);
   }
 }
 
@@ -260,6 +263,130 @@ TEST_P(ConvF16Test, NeonMatchesReferenceBitwise) {
 }
 
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvF16Test, ::testing::ValuesIn(kOddConvCases));
+
+std::vector<uint16_t> Bf16s(const std::vector<float>& v) {
+  std::vector<uint16_t> b(v.size());
+  ref::RoundToBf16(v.size(), v.data(), b.data());
+  return b;
+}
+
+class ConvBf16Test : public ::testing::TestWithParam<ConvCase> {
+ protected:
+  void SetUp() override {
+    const ConvCase c = GetParam();
+    const ConvShape& s = c.shape;
+    in = Random(size_t(s.in_channels) * s.in_pixels(), 1);
+    w = Random(size_t(s.out_channels) * s.patch(), 2);
+    bias = Random(s.out_channels, 3);
+    res = Random(size_t(s.out_channels) * s.out_columns(), 4);
+    e.bias = bias.data();
+    e.residual = c.residual ? res.data() : nullptr;
+    e.relu = c.relu;
+    in_b = Bf16s(in);
+    w_b = Bf16s(w);
+    want.assign(res.size(), NAN);
+    ref::Conv2dBf16(s, in_b.data(), w_b.data(), e, want.data());
+  }
+  std::vector<float> in, w, bias, res, want;
+  std::vector<uint16_t> in_b, w_b;
+  ConvEpilogue e;
+};
+
+// bf16 inputs and weights (relative error <= u = 2^-8 each: products within
+// (2u + u^2) of |w x|), exact products and n f32 steps (each <= 2^-24 of its
+// partial sum): the error is at most (2u + u^2 + n 2^-24) * sum |w x|, n the
+// steps per output. The rms error must stay well below that worst case.
+TEST_P(ConvBf16Test, EmulationIsWithinBf16PrecisionOfF32) {
+  const ConvShape& s = GetParam().shape;
+  std::vector<float> f32(want.size()), magnitude(want.size());
+  ref::Conv2d(s, in.data(), w.data(), e, f32.data());
+  std::vector<float> abs_in(in), abs_w(w);
+  for (auto& v : abs_in) v = std::fabs(v);
+  for (auto& v : abs_w) v = std::fabs(v);
+  ref::Conv2d(s, abs_in.data(), abs_w.data(), ConvEpilogue{}, magnitude.data());
+  const double u = std::ldexp(1.0, -8), steps = s.kernel * s.in_channels + s.kernel + 2;
+  const double bound = 2 * u + u * u + steps * std::ldexp(1.0, -24);
+  double err2 = 0, mag2 = 0;
+  for (size_t i = 0; i < want.size(); ++i) {
+    const double err = std::fabs(double(want[i]) - f32[i]);
+    ASSERT_LE(err, bound * magnitude[i] + 1e-6 * std::fabs(f32[i])) << "element " << i;
+    err2 += err * err;
+    mag2 += double(magnitude[i]) * magnitude[i];
+  }
+  EXPECT_LT(std::sqrt(err2 / mag2), u / 2);
+}
+
+// VDPBF16PS's lane steps are DotBf16Pair's, in the same order, so the
+// native kernel must match the emulation bitwise, for any pixel x block split.
+TEST_P(ConvBf16Test, NativeMatchesEmulationBitwise) {
+  HYDRA_KERNELS_OR_SKIP(CpuLevel::kAvx512Bf16);
+  const ConvShape& s = GetParam().shape;
+  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  std::vector<uint16_t> packed(PackedConvBf16Values(s));
+  PackConvBf16Pairs(s, w_b.data(), packed.data());
+  std::vector<float> got(want.size(), NAN);
+  kernels.conv_bf16(s, in_b.data(), packed.data(), e, 0, pixels, 0, blocks, got.data());
+  EXPECT_EQ(Bits(got), Bits(want));
+  std::vector<float> pieces(want.size(), NAN);
+  for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
+    for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
+      kernels.conv_bf16(s, in_b.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
+  EXPECT_EQ(Bits(pieces), Bits(want));
+}
+
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvBf16Test, ::testing::ValuesIn(kOddConvCases));
+
+// Values where the instruction's order, rounding and denormal handling show
+// (each also probed on the AVX512_BF16 hardware of this suite's Zen 5).
+TEST(Bf16, DotStepFollowsTheInstruction) {
+  auto bf = [](float x) { return FloatToBf16(x); };
+  const uint16_t one = bf(1.f), half_ulp = bf(std::ldexp(1.f, -24));
+  // Two half-ulps added one at a time, each a tie to even: 1, not 1 + 2^-23.
+  const uint16_t a[] = {half_ulp, half_ulp}, b[] = {one, one};
+  EXPECT_EQ(DotBf16Pair(1.f, a, b), 1.f);
+  // The odd element first: (1 - 1) + 2^-30, not (1 + 2^-30) - 1.
+  const uint16_t c[] = {bf(std::ldexp(1.f, -30)), bf(-1.f)};
+  EXPECT_EQ(DotBf16Pair(1.f, c, b), std::ldexp(1.f, -30));
+  // A denormal accumulator reads as zero; a denormal result is flushed.
+  const uint16_t d[] = {bf(std::ldexp(1.f, -63)), 0}, e[] = {bf(std::ldexp(1.f, -63)), 0};
+  EXPECT_EQ(DotBf16Pair(std::ldexp(1.f, -130), d, e), std::ldexp(1.f, -126));
+  EXPECT_EQ(DotBf16Step(std::ldexp(1.f, -125), bf(-1.f), bf(std::ldexp(0.75f, -125))), 0.f);
+  // Tininess after rounding: 2^-126 - 2^-151 rounds up to 2^-126 and stays;
+  // 2^-126 - 2^-150 is representable at 24 bits, tiny, and flushed.
+  EXPECT_EQ(DotBf16Step(std::ldexp(1.f, -126), bf(-std::ldexp(1.f, -76)), bf(std::ldexp(1.f, -75))),
+            std::ldexp(1.f, -126));
+  EXPECT_EQ(DotBf16Step(std::ldexp(1.f, -126), bf(-std::ldexp(1.f, -75)), bf(std::ldexp(1.f, -75))),
+            0.f);
+  // A denormal bf16 input reads as zero.
+  EXPECT_EQ(DotBf16Step(0.f, 0x0001, bf(0x1p100f)), 0.f);
+}
+
+TEST(Bf16, NarrowsToNearestEven) {
+  EXPECT_EQ(FloatToBf16(1.f), 0x3F80);
+  EXPECT_EQ(FloatToBf16(1.f + std::ldexp(1.f, -8)), 0x3F80);      // tie: to even
+  EXPECT_EQ(FloatToBf16(1.f + 3 * std::ldexp(1.f, -8)), 0x3F82);  // tie: to even (up)
+  EXPECT_EQ(FloatToBf16(std::nextafter(1.f + std::ldexp(1.f, -8), 2.f)), 0x3F81);
+  EXPECT_EQ(FloatToBf16(-0.f), 0x8000);
+  EXPECT_EQ(FloatToBf16(3.4e38f), 0x7F80);  // past the largest bf16: Inf
+  EXPECT_TRUE(std::isnan(Bf16ToFloat(FloatToBf16(NAN))));
+  for (uint32_t h = 0; h < 0x7F80; ++h) ASSERT_EQ(FloatToBf16(Bf16ToFloat(h)), h) << h;
+}
+
+TEST(Bf16, PairPackingHoldsEveryRowValueOnce) {
+  const ConvShape s{3, 5, 5, 32, 7, 2, 3};  // rows of 21 values: 11 pairs, the last half zero
+  std::vector<uint16_t> w(size_t(s.out_channels) * s.patch());
+  for (size_t i = 0; i < w.size(); ++i) w[i] = static_cast<uint16_t>(i + 1);
+  std::vector<uint16_t> packed(PackedConvBf16Values(s), 0xFFFF);
+  PackConvBf16Pairs(s, w.data(), packed.data());
+  ASSERT_EQ(packed.size(), size_t(2) * 7 * 11 * 32);
+  // Block 1, row ky 2, pair 4 (values 8, 9: tap 2 channels 2 and tap 3 channel 0), channel 17.
+  const size_t at = ((size_t(1) * 7 + 2) * 11 + 4) * 32 + 1 * 2;
+  EXPECT_EQ(packed[at], w[OihwIndex(s, 17, 2, 2, 2)]);
+  EXPECT_EQ(packed[at + 1], w[OihwIndex(s, 17, 0, 2, 3)]);
+  EXPECT_EQ(packed[((size_t(0) * 7 + 6) * 11 + 10) * 32 + 5 * 2 + 1], 0);  // past the row
+  EXPECT_EQ(std::count(packed.begin(), packed.end(), 0),
+            2 * 7 * 16);  // one per block row x channel
+}
 
 class LevelTest : public ::testing::TestWithParam<CpuLevel> {};
 

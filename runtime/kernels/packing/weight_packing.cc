@@ -27,6 +27,22 @@ template void PackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
 template void UnpackConvBlocked(const ConvShape&, const float*, float*);
 template void UnpackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
 
+size_t PackedConvBf16Values(const ConvShape& s) {
+  return static_cast<size_t>(s.out_channels) * s.kernel * Bf16RowPairs(s) * 2;
+}
+
+void PackConvBf16Pairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
+  const int pairs = Bf16RowPairs(s), row = s.kernel * s.in_channels;
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int ky = 0; ky < s.kernel; ++ky)
+      for (int v = 0; v < 2 * pairs; ++v) {
+        const size_t at = ((static_cast<size_t>(o / kConvBlock) * s.kernel + ky) * pairs + v / 2) *
+                              2 * kConvBlock +
+                          (o % kConvBlock) * 2 + v % 2;
+        packed[at] = v < row ? oihw[OihwIndex(s, o, v % s.in_channels, ky, v / s.in_channels)] : 0;
+      }
+}
+
 namespace {
 
 size_t Int8Index(const ConvShape& s, int o, int i, int ky, int kx) {

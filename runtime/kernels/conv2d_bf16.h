@@ -1,0 +1,44 @@
+// bf16 compute conv (one definition; the reference emulates it, the
+// AVX512_BF16 kernel is held bitwise to it):
+//  - the weights are bf16 (canonical OIHW for the reference, channel pairs
+//    for the native kernel, PackConvBf16Pairs, packed at load);
+//  - the input map is rounded to bf16 first (RoundToBf16, ties to even);
+//  - each output (pixel, channel) starts from +0 and, per kernel row ky in
+//    order, takes the k * Cin contiguous NHWC values of that row (padding taps
+//    0; one zero value with a zero weight appended when k * Cin is odd) in
+//    pairs (v[2j], v[2j + 1]), j in order, each pair one VDPBF16PS lane step
+//    against its weights: DotBf16Pair (kernels/bfloat16.h: the odd element's
+//    product first, one fp32 FMA rounding each, denormals read as zero,
+//    tiny results flushed);
+//  - then + bias [+ residual] [ReLU] in f32; the output is f32 NHWC.
+// bf16 keeps f32's exponent range, so no input overflows; each product is
+// exact and the sums are f32, so the error is the inputs' and weights'
+// rounding (2^-8 relative each) plus f32 accumulation.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "kernels/conv_shape.h"
+
+namespace hydra {
+
+namespace ref {
+void RoundToBf16(size_t n, const float* in, uint16_t* out);
+// `in` is the input already rounded to bf16 ([batch][H][W][Cin]); `weight`
+// canonical, [Cout][Cin][k][k] bf16.
+void Conv2dBf16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                const ConvEpilogue& e, float* out);
+}  // namespace ref
+
+namespace fast {
+// ref::Conv2dBf16 with VDPBF16PS (the kernel table's conv_bf16 at the
+// avx512bf16 level), bitwise, on PackConvBf16Pairs weights: a tile of output
+// pixels x two 16-channel blocks accumulates in registers, one instruction per
+// pixel, block and value pair. Ranges as in fast::Conv2dRange; any split
+// gives bitwise the same output. x86-64 only.
+void Conv2dBf16Range(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                     const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out);
+}  // namespace fast
+
+}  // namespace hydra

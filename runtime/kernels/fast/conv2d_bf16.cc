@@ -1,0 +1,145 @@
+// bf16 compute conv with AVX512_BF16, bitwise ref::Conv2dBf16
+// (kernels/conv2d_bf16.h). A tile of R output pixels x NB 16-channel blocks
+// keeps R x NB fp32 vectors: per value pair of a kernel row, NB weight
+// vectors (16 channels x the pair) are loaded once and each pixel's pair is
+// broadcast against them by VDPBF16PS, whose lane steps are DotBf16Pair's.
+// An odd row's last pair is its last value and a zero, as the packed weights'
+// zero. Windows, border rows and pixel chunks are conv_window.h's, as in the
+// fp32 direct conv. The functions carry the AVX512_BF16 target themselves;
+// the kernel table holds them only at the avx512bf16 level.
+#include "kernels/conv2d_bf16.h"
+#include "kernels/kernel_table.h"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "kernels/fast/conv_window.h"
+#include "kernels/packing/weight_packing.h"
+
+#define HYDRA_BF16_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16")))
+#define HYDRA_BF16 HYDRA_BF16_TARGET __attribute__((always_inline)) inline
+
+namespace hydra::fast {
+namespace {
+
+constexpr int kTilePixels = 12;              // 24 accumulators + 2 weight vectors + a broadcast
+constexpr int kPairValues = 2 * kConvBlock;  // one pair's weights for a block
+
+// The pair at p as one dword (the even element in its low half).
+HYDRA_BF16 __m512bh Broadcast(const uint16_t* p) {
+  uint32_t pair;
+  std::memcpy(&pair, p, sizeof pair);
+  return (__m512bh)_mm512_set1_epi32(static_cast<int>(pair));
+}
+
+// acc[r][v] = DotBf16Pair steps over pairs [0, n) of each pixel's row.
+template <int R, int NB>
+HYDRA_BF16 void Pairs(int n, const uint16_t* const (&w)[NB], const uint16_t* const (&x)[R],
+                      __m512 (&acc)[R][NB]) {
+  for (int j = 0; j < n; ++j) {
+    __m512bh wv[NB];
+    for (int v = 0; v < NB; ++v)
+      wv[v] = (__m512bh)_mm512_loadu_si512(w[v] + static_cast<size_t>(j) * kPairValues);
+    for (int r = 0; r < R; ++r) {
+      const __m512bh xr = Broadcast(x[r] + 2 * j);
+      for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_dpbf16_ps(acc[r][v], wv[v], xr);
+    }
+  }
+}
+
+template <int R, int NB>
+HYDRA_BF16 void Tile(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
+                     int block, const ConvEpilogue& e, float* out) {
+  const int k = s.kernel, row = k * s.in_channels, pairs = Bf16RowPairs(s);
+  const TileWindows<uint16_t, R> windows(s, in, p0);
+  const uint16_t* w[NB];
+  for (int v = 0; v < NB; ++v)
+    w[v] = weight + static_cast<size_t>(block + v) * k * pairs * kPairValues;
+  __m512 acc[R][NB];
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_setzero_ps();
+  alignas(64) uint16_t buffer[R][kDirectConvMaxRow];
+  for (int ky = 0; ky < k; ++ky) {
+    const uint16_t* x[R];
+    windows.Rows(s, ky, buffer, x);
+    const uint16_t* wrow[NB];
+    for (int v = 0; v < NB; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * pairs * kPairValues;
+    Pairs<R, NB>(row / 2, wrow, x, acc);
+    if (row % 2 != 0) {  // the last value and an appended zero (not read: it may lie past the map)
+      const uint16_t* last[R];
+      uint16_t tail[R][2] = {};
+      for (int r = 0; r < R; ++r) {
+        tail[r][0] = x[r][row - 1];
+        last[r] = tail[r];
+      }
+      const uint16_t* wlast[NB];
+      for (int v = 0; v < NB; ++v) wlast[v] = wrow[v] + static_cast<size_t>(row / 2) * kPairValues;
+      Pairs<R, NB>(1, wlast, last, acc);
+    }
+  }
+  const int oc0 = block * kConvBlock;
+  const __m512 zero = _mm512_setzero_ps();
+  for (int r = 0; r < R; ++r) {
+    const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
+    for (int v = 0; v < NB; ++v) {
+      __m512 y = acc[r][v];
+      if (e.bias) y = _mm512_add_ps(y, _mm512_loadu_ps(e.bias + oc0 + v * kConvBlock));
+      if (e.residual) y = _mm512_add_ps(y, _mm512_loadu_ps(e.residual + o + v * kConvBlock));
+      if (e.relu) y = _mm512_mask_mov_ps(y, _mm512_cmp_ps_mask(y, zero, _CMP_LT_OQ), zero);
+      _mm512_storeu_ps(out + o + v * kConvBlock, y);
+    }
+  }
+}
+
+// Pixels [p0, p1) of blocks [block, block + NB) as R-pixel tiles, then one
+// shorter tile for the rest.
+template <int R, int NB>
+HYDRA_BF16 void Pixels(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
+                       int p1, int block, const ConvEpilogue& e, float* out) {
+  int p = p0;
+  for (; p + R <= p1; p += R) Tile<R, NB>(s, in, weight, p, block, e, out);
+  if constexpr (R > 1) {
+    if (p < p1) Pixels<R - 1, NB>(s, in, weight, p, p1, block, e, out);
+  }
+}
+
+// Each NB its own function (inlined into one, the tiles' accumulators spill).
+template <int NB>
+HYDRA_BF16_TARGET void Blocks(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                              int p0, int p1, int block, const ConvEpilogue& e, float* out) {
+  Pixels<kTilePixels, NB>(s, in, weight, p0, p1, block, e, out);
+}
+
+}  // namespace
+
+HYDRA_BF16_TARGET void Conv2dBf16Range(const ConvShape& s, const uint16_t* in,
+                                       const uint16_t* weight, const ConvEpilogue& e, int p0,
+                                       int p1, int block0, int block1, float* out) {
+  for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
+    const int c1 = std::min(p1, c0 + kConvChunkPixels);
+    int b = block0;
+    for (; b + 2 <= block1; b += 2) Blocks<2>(s, in, weight, c0, c1, b, e, out);
+    if (b < block1) Blocks<1>(s, in, weight, c0, c1, b, e, out);
+  }
+}
+
+}  // namespace hydra::fast
+#endif  // x86-64
+
+namespace hydra {
+
+void InitConvBf16(CpuLevel level, KernelTable* t) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  t->conv_bf16 = HasAvx512Bf16(level) ? fast::Conv2dBf16Range : nullptr;
+  t->conv_bf16_isa = HasAvx512Bf16(level) ? "avx512bf16" : "reference";
+#else
+  (void)level;
+  t->conv_bf16 = nullptr;
+  t->conv_bf16_isa = "reference";
+#endif
+}
+
+}  // namespace hydra
