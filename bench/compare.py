@@ -2,7 +2,8 @@
 
 usage: /usr/bin/python3 bench/compare.py (MODEL REFERENCE | --preset NAME) [--hydra-rt PATH]
                                          [--ticks N] [--ort] [--also BLOB]... [--json]
-MODEL is an f32 blob; its f16 and int8 twins (exporter/quantize.py) are
+MODEL is an f32 blob; its f16 and int8 twins (exporter/quantize.py), and a
+bf16-conv twin (conv=bf16) where hydra-rt runs at the avx512bf16 level, are
 written to a temporary folder. --preset exports the seeded preset NAME
 (authors_84, authors_real: the robot's 216x288 crop, ...) to out/NAME.hblob
 and .href first unless they exist. Prints hydra-rt's per-stage table, the
@@ -25,7 +26,8 @@ sys.path.insert(0, REPO)
 
 from bench.conv_flops import conv_flops  # noqa: E402
 from exporter.blob_format import read_blob  # noqa: E402
-from exporter.quantize import quantize_blob  # noqa: E402
+from exporter.quantize import fast_options, quantize_blob  # noqa: E402
+from exporter.runtime_cli import cpu_level  # noqa: E402
 from models.errors import error_message  # noqa: E402
 ORT_RUNS = ("fp32_1t", "fp32_2t", "int8_1t", "int8_2t")  # keys of bench/ort/peer.py's JSON
 
@@ -123,6 +125,10 @@ def compare(args, tmp):
         twins[dtype] = os.path.join(tmp, f"model.{dtype}.hblob")
         quantize_blob(args.model, twins[dtype], dtype)
     int8_model = twins["int8"]
+    bf16 = "bf16" in fast_options("conv", cpu_level(args.model, args.hydra_rt))
+    if bf16:
+        twins["bf16"] = os.path.join(tmp, "model.bf16.hblob")
+        quantize_blob(args.model, twins["bf16"], "f32", "conv=bf16")
 
     def bench(model, threads, json_out=True):
         progress(f"hydra-rt bench {os.path.basename(model)} on {threads} thread(s)")
@@ -184,7 +190,7 @@ def compare(args, tmp):
                peers[2]["dynamic_int8_jit_ofi"]),
               ("hydra-rt fp32 2T / hydra-rt fp32 1T", ours["fp32_2t"], ours["fp32_1t"]["tick_ms"]),
               ("hydra-rt int8 2T / hydra-rt int8 1T", ours["int8_2t"], ours["int8_1t"]["tick_ms"])]
-    for name in also:
+    for name in (["bf16"] if bf16 else []) + list(also):
         ratios += [(f"hydra-rt {name} {t}T / hydra-rt fp32 {t}T", ours[f"{name}_{t}t"],
                     ours[f"fp32_{t}t"]["tick_ms"]) for t in (1, 2)]
     if args.ort:
@@ -200,6 +206,8 @@ def compare(args, tmp):
                          ort[key]["tick_ms"], ort[key]["peak_rss_mb"]))
             ratios.append((f"hydra-rt {dtype} {threads.upper()} / ORT {dtype} {threads.upper()}",
                            ours[key], ort[key]["tick_ms"]))
+        ratios += [(f"hydra-rt bf16 {t}T / ORT fp32 {t}T", ours[f"bf16_{t}t"],
+                    ort[f"fp32_{t}t"]["tick_ms"]) for t in (1, 2) if bf16]
         ratios += [(f"hydra-rt {name} {t}T / ORT int8 {t}T", ours[f"{name}_{t}t"],
                     ort[f"int8_{t}t"]["tick_ms"]) for name in also for t in (1, 2)]
     if args.json:

@@ -5,6 +5,8 @@
 // the runtime does with two threads. f32/winograd[2t] runs the 3x3 / 1 convs
 // as Winograd F(2x2, 3x3) (including layer4, which the runtime keeps
 // direct); its GMAC/s counts the direct conv's MACs, so the rates compare.
+// bf16/conv[2t] runs the bf16 compute conv (input rounding included) where
+// the CPU has AVX512_BF16.
 //   build/bench/conv_kernels_bench [--benchmark_filter=int8]
 #include <benchmark/benchmark.h>
 
@@ -14,7 +16,9 @@
 
 #include "encoder_conv_shapes.h"
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_int8.h"
+#include "kernels/packing/weight_packing.h"
 #include "kernels/quantize.h"
 #include "net/parallel_ops.h"
 #include "util/worker_pool.h"
@@ -93,6 +97,20 @@ void ConvWinograd(benchmark::State& state, ConvShape s, int threads) {
   SetRate(state, s);
 }
 
+void ConvBf16(benchmark::State& state, ConvShape s, int threads) {
+  Data d = MakeData(s);
+  const ConvEpilogue e = d.Epilogue();
+  std::vector<uint16_t> oihw(d.weight.size()), packed(PackedConvBf16Values(s));
+  std::vector<uint16_t> in_bf16(d.in.size());
+  ref::RoundToBf16(oihw.size(), d.weight.data(), oihw.data());
+  PackConvBf16Pairs(s, oihw.data(), packed.data());
+  WorkerPool pool(threads);
+  for (auto _ : state)
+    ParallelConvBf16(&pool, Kernels(), s, d.in.data(), packed.data(), e, in_bf16.data(),
+                     d.out.data());
+  SetRate(state, s);
+}
+
 void ConvInt8(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
@@ -139,6 +157,11 @@ int Register() {
     if (n.shape.kernel == 3 && n.shape.stride == 1) {
       benchmark::RegisterBenchmark(("f32/winograd/" + name).c_str(), ConvWinograd, n.shape, 1);
       benchmark::RegisterBenchmark(("f32/winograd2t/" + name).c_str(), ConvWinograd, n.shape, 2)
+          ->UseRealTime();
+    }
+    if (Kernels().conv_bf16) {
+      benchmark::RegisterBenchmark(("bf16/conv/" + name).c_str(), ConvBf16, n.shape, 1);
+      benchmark::RegisterBenchmark(("bf16/conv2t/" + name).c_str(), ConvBf16, n.shape, 2)
           ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);

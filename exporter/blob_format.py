@@ -14,7 +14,7 @@ runtime/blob/blob_reader.cc; keep the two in step.
 
 Header (offsets in bytes)                 Tensor entry
   0  magic "HYDRARTB"                        0  name, NUL-padded (<= 63 bytes)
-  8  u32 format version (1 to 3)             64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8)
+  8  u32 format version (1 to 3)             64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8, 5 bf16)
  12  u32 header size (128)                  68  u32 rank (0..4)
  16  u64 file size                          72  u32 dims[4] (unused = 0)
  24  u32 endian tag 0x01020304              88  u64 data offset (from data start)
@@ -46,13 +46,31 @@ FLAG_CANONICAL = 1  # set exactly in version 3: a flipped version bit cannot pas
 CHECKSUM_CRC32 = 1
 NAME_BYTES = 64
 
+# bfloat16 (a float32's top 16 bits; numpy has no such type): arrays of this
+# one-field dtype hold the bit patterns (to_bf16, bf16_to_f32).
+BF16 = np.dtype([("bf16", "<u2")])
 DTYPES = {np.dtype(np.float32): 1, np.dtype(np.float16): 2, np.dtype(np.int8): 3,
-          np.dtype(np.uint8): 4}
-DTYPE_NAMES = {1: "f32", 2: "f16", 3: "i8", 4: "u8"}
+          np.dtype(np.uint8): 4, BF16: 5}
+DTYPE_NAMES = {1: "f32", 2: "f16", 3: "i8", 4: "u8", 5: "bf16"}
 
 _HEADER = struct.Struct("<8sIIQIIQQQIIQQIIIQQ20x")
 _ENTRY = struct.Struct("<64sII4IQQQIIQ")
 assert _HEADER.size == HEADER_SIZE and _ENTRY.size == ENTRY_SIZE
+
+
+def to_bf16(array):
+    """float32 array -> BF16 array, each value rounded to nearest, ties to even
+    (as the runtime's FloatToBf16; NaN stays NaN)."""
+    bits = np.ascontiguousarray(array, dtype=np.float32).view(np.uint32)
+    rounded = ((bits + 0x7FFF + ((bits >> 16) & 1)) >> 16).astype(np.uint16)
+    nan = (bits & 0x7FFFFFFF) > 0x7F800000
+    rounded[nan] = (bits[nan] >> 16).astype(np.uint16) | 0x40
+    return rounded.view(BF16)
+
+
+def bf16_to_f32(array):
+    """BF16 array -> the float32 values it holds (exactly)."""
+    return (np.ascontiguousarray(array).view(np.uint16).astype(np.uint32) << 16).view(np.float32)
 
 
 def _align(n, a=ALIGN):

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from exporter.accuracy import DEFAULT_BOUNDS, SAFETY, failures, measure
-from exporter.blob_format import read_blob_tensors, write_blob
+from exporter.blob_format import BF16, read_blob_tensors, write_blob
 from exporter.blob_to_torch import load_blob_policy
 from exporter.fold import policy_tensors
 from exporter.observations import load_observations
@@ -53,7 +53,7 @@ BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
 MIN_BENCH_TICKS = 10
 TIMING_ROUNDS = 3
 BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
-                        np.dtype(np.int8): "int8"}
+                        np.dtype(np.int8): "int8", BF16: "bf16"}
 
 
 def parse_bounds(text):

@@ -18,6 +18,12 @@ fast only on aarch64 CPUs with FP16 arithmetic, elsewhere the runtime runs its
 reference kernel, so the gate offers it only where the runtime reports that
 CPU level (CPU_OPTIONS).
 
+bf16 (convs only): the weights rounded to bfloat16 (nearest, ties to even);
+bf16 compute, the input rounded to bf16 and each pair of products
+accumulated in f32 as AVX512_BF16's VDPBF16PS does
+(runtime/kernels/conv2d_bf16.h); fast only at the runtime's avx512bf16 CPU
+level (CPU_OPTIONS), elsewhere its exact emulation runs (correct, slow).
+
 int8: weights symmetric per output channel (row), zero point 0, scale =
 max|w_row| / 127. Activations are quantized per tensor at run time by the
 runtime (dynamic), so no calibration data is needed. An LSTM layer's
@@ -33,12 +39,12 @@ import re
 
 import numpy as np
 
-from exporter.blob_format import Tensor, write_blob
+from exporter.blob_format import Tensor, to_bf16, write_blob
 from exporter.legacy_layout import read_canonical
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
-    "conv": ("f32", "f16", "int8"),
+    "conv": ("f32", "f16", "bf16", "int8"),
     "linear": ("f32", "f16", "int8"),
 }
 # (kind, option) -> the runtime CPU levels (`hydra-rt bench --json` "cpu") where
@@ -48,7 +54,8 @@ KIND_OPTIONS = {
 # below the f32 Winograd convs: authors_real at 216x288 on AVX2 (Zen 3), one
 # compare.py run, int8 1T 171 ms against fp32 95 ms.
 CPU_OPTIONS = {("conv", "f16"): ("fp16",),
-               ("conv", "int8"): ("avx512", "avx512vnni", "dotprod", "fp16")}
+               ("conv", "bf16"): ("avx512bf16",),
+               ("conv", "int8"): ("avx512", "avx512vnni", "avx512bf16", "dotprod", "fp16")}
 
 
 def fast_options(kind, cpu):
@@ -137,6 +144,8 @@ def _encode(name, arr, option, tensors):
         return Tensor(name, arr)
     if option == "f16":
         return Tensor(name, arr.astype(np.float16))
+    if option == "bf16":
+        return Tensor(name, to_bf16(arr))
     partner = _lstm_partner(name)
     peak = None if partner is None else np.maximum(_row_peak(arr), _row_peak(tensors[partner]))
     q, scales = quantize_per_row(arr, peak)

@@ -24,11 +24,12 @@ inline float Bf16ToFloat(uint16_t b) {
 }
 
 // x rounded to the nearest bf16, ties to even (denormals kept, NaN stays NaN).
+// Branch-free, so loops of it vectorize.
 inline uint16_t FloatToBf16(float x) {
   uint32_t u;
   std::memcpy(&u, &x, 4);
-  if ((u & 0x7FFFFFFFu) > 0x7F800000u) return static_cast<uint16_t>((u >> 16) | 0x40u);  // NaN
-  return static_cast<uint16_t>((u + 0x7FFFu + ((u >> 16) & 1u)) >> 16);
+  const bool nan = (u & 0x7FFFFFFFu) > 0x7F800000u;  // kept NaN (quiet), not rounded to Inf
+  return static_cast<uint16_t>(nan ? (u >> 16) | 0x40u : (u + 0x7FFFu + ((u >> 16) & 1u)) >> 16);
 }
 
 // Denormals read as zero (of their sign), as the instruction reads its inputs.

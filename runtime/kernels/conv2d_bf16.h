@@ -32,6 +32,9 @@ void Conv2dBf16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
 }  // namespace ref
 
 namespace fast {
+// ref::RoundToBf16, bitwise, vectorized for AVX-512 on x86-64 (the
+// conv_bf16 kernel's CPUs); the reference elsewhere.
+void RoundToBf16(size_t n, const float* in, uint16_t* out);
 // ref::Conv2dBf16 with VDPBF16PS (the kernel table's conv_bf16 at the
 // avx512bf16 level), bitwise, on PackConvBf16Pairs weights: a tile of output
 // pixels x two 16-channel blocks accumulates in registers, one instruction per

@@ -113,7 +113,7 @@ void ParallelConvF16(WorkerPool* pool, const KernelTable& k, const ConvShape& s,
 void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                       const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_bf16,
                       float* out) {
-  RoundedConv(pool, ref::RoundToBf16, k.conv_bf16, s, in, weight, e, in_bf16, out);
+  RoundedConv(pool, fast::RoundToBf16, k.conv_bf16, s, in, weight, e, in_bf16, out);
 }
 
 void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,

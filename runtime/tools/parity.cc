@@ -137,7 +137,7 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
 }
 
 double DefaultTolerance(const Blob& blob, std::string* precision) {
-  bool f16 = false, f16_conv = false;
+  bool f16 = false, f16_conv = false, bf16_conv = false;
   for (const TensorView& t : blob.tensors()) {
     if (t.dtype == DType::kI8) {
       *precision = "int8";
@@ -145,9 +145,14 @@ double DefaultTolerance(const Blob& blob, std::string* precision) {
     }
     f16 = f16 || t.dtype == DType::kF16;
     f16_conv = f16_conv || (t.dtype == DType::kF16 && t.name.find(".trunk.") != std::string::npos);
+    bf16_conv = bf16_conv || t.dtype == DType::kBf16;  // only conv weights may be bf16
   }
-  *precision = f16_conv ? "f16-compute convs" : f16 ? "f16" : "f32";
-  return f16_conv ? 2e-2 : f16 ? 1e-3 : 1e-4;
+  if (f16_conv || bf16_conv) {
+    *precision = f16_conv ? "f16-compute convs" : "bf16-compute convs";
+    return 2e-2;
+  }
+  *precision = f16 ? "f16" : "f32";
+  return f16 ? 1e-3 : 1e-4;
 }
 
 std::string FormatParityTable(const ParityReport& r) {

@@ -370,6 +370,18 @@ TEST(Bf16, NarrowsToNearestEven) {
   EXPECT_EQ(FloatToBf16(3.4e38f), 0x7F80);  // past the largest bf16: Inf
   EXPECT_TRUE(std::isnan(Bf16ToFloat(FloatToBf16(NAN))));
   for (uint32_t h = 0; h < 0x7F80; ++h) ASSERT_EQ(FloatToBf16(Bf16ToFloat(h)), h) << h;
+  // The vectorized rounding is bitwise the reference, ties, denormals and NaN included.
+  std::vector<float> v = Random(1000, 11);
+  for (uint32_t bits : {0x3F808000u, 0x3F818000u, 0x007FFFFFu, 0x80000001u, 0x7F7FFFFFu,
+                        0x7FC00001u, 0xFF800000u}) {
+    float f;
+    std::memcpy(&f, &bits, 4);
+    v.push_back(f);
+  }
+  std::vector<uint16_t> want(v.size()), got(v.size());
+  ref::RoundToBf16(v.size(), v.data(), want.data());
+  fast::RoundToBf16(v.size(), v.data(), got.data());
+  EXPECT_EQ(got, want);
 }
 
 TEST(Bf16, PairPackingHoldsEveryRowValueOnce) {

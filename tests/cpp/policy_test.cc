@@ -96,13 +96,14 @@ TEST_P(PolicyFixtures, OutputsAreBitwiseIdenticalForAnyThreadCount) {
   }
 }
 
-// fp32 blobs match PyTorch to 1e-4; f16, int8 and mixed blobs to their
+// fp32 blobs match PyTorch to 1e-4; f16, bf16, int8 and mixed blobs to their
 // documented bounds (README; mixed: its loosest group's), with every mode
 // decision equal.
 double Tolerance(const std::string& fixture) {
   if (fixture.find("_int8") != std::string::npos || fixture.find("_mixed") != std::string::npos)
     return 5e-2;
   if (fixture.find("_f16") != std::string::npos) return 1e-3;
+  if (fixture.find("_bf16") != std::string::npos) return 2e-2;
   return 1e-4;
 }
 
@@ -203,7 +204,8 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
                          ::testing::Values("small_two_camera", "small_gmm", "low_dim",
                                            "low_dim_normalized", "small_two_camera_f16",
                                            "small_gmm_f16", "small_two_camera_int8",
-                                           "small_gmm_int8", "small_two_camera_mixed",
+                                           "small_gmm_int8", "small_two_camera_bf16",
+                                           "small_gmm_bf16", "small_two_camera_mixed",
                                            "small_gmm_mixed"));
 
 TEST(PolicyInput, WrongImageSizeIsRejectedByName) {

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from exporter.blob_format import read_blob
+from exporter.blob_format import BF16, bf16_to_f32, read_blob, to_bf16
 from exporter.export import export_policy, main
 from exporter.fold import policy_tensors
 from exporter.quantize import (GROUPS, KIND_OPTIONS, fast_options, resolve_precision,
@@ -49,7 +49,7 @@ def test_presets_and_spec_overrides():
 
 @pytest.mark.parametrize("spec,message", [
     ("layer9=int8", "unknown group 'layer9'"),
-    ("stem=bf16", "stem (conv) takes f32 / f16 / int8, not 'bf16'"),
+    ("stem=fp8", "stem (conv) takes f32 / f16 / bf16 / int8, not 'fp8'"),
     ("lstm=bf16", "lstm (linear) takes f32 / f16 / int8, not 'bf16'"),
     ("feature=f16", "this policy has no 'feature' group"),
     ("lstm", "lstm (linear) takes f32 / f16 / int8, not ''")])
@@ -65,13 +65,15 @@ def test_options_table_is_the_one_place():
 
 
 def test_conv_options_are_offered_only_where_they_beat_f32():
-    # f16 convs need FP16 arithmetic; int8 convs an int8 dot product (or AVX-512).
+    # f16 convs need FP16 arithmetic, bf16 convs AVX512_BF16; int8 convs an
+    # int8 dot product (or AVX-512).
     assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
+    assert fast_options("conv", "avx512bf16") == ("f32", "bf16", "int8")
     for cpu in ("avx512", "avx512vnni", "dotprod"):
         assert fast_options("conv", cpu) == ("f32", "int8")
     for cpu in ("avx2", "baseline"):
         assert fast_options("conv", cpu) == ("f32",)
-    for cpu in ("avx2", "avx512vnni", "dotprod", "baseline", "fp16"):
+    for cpu in ("avx2", "avx512vnni", "avx512bf16", "dotprod", "baseline", "fp16"):
         assert fast_options("linear", cpu) == KIND_OPTIONS["linear"]
 
 
@@ -118,3 +120,36 @@ def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
     r = hydra_rt("check", blob, ref, "--atol", 1e-3)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "tolerance 1.0e-03 (--atol)" in r.stdout and "4/4 ticks agree" in r.stdout
+
+
+def test_bf16_rounds_to_nearest_even_like_the_runtime():
+    x = np.array([1.0, 1 + 2.0 ** -8, 1 + 3 * 2.0 ** -8, np.nextafter(1 + 2.0 ** -8, 2), -0.0,
+                  3.4e38, np.nan], np.float32)
+    bits = to_bf16(x).view(np.uint16)
+    assert bits[:6].tolist() == [0x3F80, 0x3F80, 0x3F82, 0x3F81, 0x8000, 0x7F80]
+    assert np.isnan(bf16_to_f32(to_bf16(x))[6])
+    every = np.arange(0x7F80, dtype=np.uint16).view(BF16)
+    assert np.array_equal(to_bf16(bf16_to_f32(every)).view(np.uint16), every.view(np.uint16))
+
+
+@needs_hydra_rt
+def test_bf16_convs_end_to_end_match_the_float_policy(tmp_path):
+    """conv=bf16: canonical bf16 weights, bf16 compute (the AVX512_BF16 kernel
+    where the CPU has it, else its emulation; --reference-kernels runs the
+    emulation everywhere). Within check's default bound for bf16 convs, with
+    every decision kept, by both kernel sets."""
+    blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
+    policy = random_policy(cfg, seed=5)
+    export_policy(policy, blob, ref, ticks=4, seed=6, precision="conv=bf16")
+    _, tensors = read_blob(blob)
+    w = tensors["encoder1.trunk.layer2.0.conv1.weight"]  # [64 -> 128, 3x3], OIHW
+    assert w.dtype == BF16 and w.shape == (128, 64, 3, 3)
+    f32 = policy_tensors(policy)["encoder1.trunk.layer2.0.conv1.weight"]
+    assert np.array_equal(w.view(np.uint16), to_bf16(f32).view(np.uint16))
+    assert tensors["lstm.0.weight_ih"].dtype == np.float32
+    for kernels in ([], ["--reference-kernels"]):
+        r = hydra_rt("check", blob, ref, *kernels)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert "(the documented bound of the blob's loosest precision, bf16-compute convs;" \
+            in r.stdout and "4/4 ticks agree" in r.stdout

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "kernels/bfloat16.h"
 #include "kernels/fast/conv_window.h"
 #include "kernels/packing/weight_packing.h"
 
@@ -115,6 +116,11 @@ HYDRA_BF16_TARGET void Blocks(const ConvShape& s, const uint16_t* in, const uint
 
 }  // namespace
 
+__attribute__((target("avx512f,avx512bw,avx512vl"))) void RoundToBf16(size_t n, const float* in,
+                                                                      uint16_t* out) {
+  for (size_t i = 0; i < n; ++i) out[i] = FloatToBf16(in[i]);
+}
+
 HYDRA_BF16_TARGET void Conv2dBf16Range(const ConvShape& s, const uint16_t* in,
                                        const uint16_t* weight, const ConvEpilogue& e, int p0,
                                        int p1, int block0, int block1, float* out) {
@@ -126,6 +132,10 @@ HYDRA_BF16_TARGET void Conv2dBf16Range(const ConvShape& s, const uint16_t* in,
   }
 }
 
+}  // namespace hydra::fast
+#else
+namespace hydra::fast {
+void RoundToBf16(size_t n, const float* in, uint16_t* out) { ref::RoundToBf16(n, in, out); }
 }  // namespace hydra::fast
 #endif  // x86-64
 
