@@ -37,9 +37,9 @@ namespace fast {
 void RoundToBf16(size_t n, const float* in, uint16_t* out);
 // ref::Conv2dBf16 with VDPBF16PS (the kernel table's conv_bf16 at the
 // avx512bf16 level), bitwise, on PackConvBf16Pairs weights: a tile of output
-// pixels x two 16-channel blocks accumulates in registers, one instruction per
-// pixel, block and value pair. Ranges as in fast::Conv2dRange; any split
-// gives bitwise the same output. x86-64 only.
+// pixels x 16-channel blocks (6 x 4, else 12 x 2 or 12 x 1) accumulates in
+// registers, one instruction per pixel, block and value pair. Ranges as in fast::Conv2dRange; any
+// split gives bitwise the same output. x86-64 only.
 void Conv2dBf16Range(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                      const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out);
 }  // namespace fast

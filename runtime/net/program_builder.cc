@@ -144,9 +144,9 @@ class Builder {
     const TensorView& t = *c.tensor;
     if (t.dtype == DType::kF32) return CheckFinite(t.name, t.f32(), t.numel());
     if (t.dtype == DType::kF16)
-      return CheckFiniteHalf(t.name, static_cast<const uint16_t*>(t.data), t.numel());
+      return CheckFinite16(t.name, static_cast<const uint16_t*>(t.data), t.numel(), 0x7C00);
     if (t.dtype == DType::kBf16)
-      return CheckFiniteBf16(t.name, static_cast<const uint16_t*>(t.data), t.numel());
+      return CheckFinite16(t.name, static_cast<const uint16_t*>(t.data), t.numel(), 0x7F80);
     return Status::Ok();
   }
 
@@ -159,22 +159,15 @@ class Builder {
     return Status::Ok();
   }
 
-  // IEEE half: an exponent of all ones is Inf (zero mantissa) or NaN.
-  static Status CheckFiniteHalf(const std::string& name, const uint16_t* v, int64_t n) {
+  // 16-bit floats (IEEE half: exponent 0x7C00; bf16: 0x7F80): an exponent of
+  // all ones is Inf (zero mantissa) or NaN.
+  static Status CheckFinite16(const std::string& name, const uint16_t* v, int64_t n,
+                              uint16_t exponent) {
+    const uint16_t mantissa = static_cast<uint16_t>((exponent & -exponent) - 1);
     for (int64_t i = 0; i < n; ++i)
-      if ((v[i] & 0x7C00u) == 0x7C00u)
+      if ((v[i] & exponent) == exponent)
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
-                                                        ((v[i] & 0x3FFu) ? "NaN" : "Inf") +
-                                                        " at element " + std::to_string(i));
-    return Status::Ok();
-  }
-
-  // bf16: an exponent of all ones is Inf (zero mantissa) or NaN.
-  static Status CheckFiniteBf16(const std::string& name, const uint16_t* v, int64_t n) {
-    for (int64_t i = 0; i < n; ++i)
-      if ((v[i] & 0x7F80u) == 0x7F80u)
-        return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
-                                                        ((v[i] & 0x7Fu) ? "NaN" : "Inf") +
+                                                        ((v[i] & mantissa) ? "NaN" : "Inf") +
                                                         " at element " + std::to_string(i));
     return Status::Ok();
   }

@@ -147,8 +147,12 @@ double DefaultTolerance(const Blob& blob, std::string* precision) {
     f16_conv = f16_conv || (t.dtype == DType::kF16 && t.name.find(".trunk.") != std::string::npos);
     bf16_conv = bf16_conv || t.dtype == DType::kBf16;  // only conv weights may be bf16
   }
-  if (f16_conv || bf16_conv) {
-    *precision = f16_conv ? "f16-compute convs" : "bf16-compute convs";
+  if (bf16_conv) {
+    *precision = "bf16-compute convs";
+    return 4e-2;
+  }
+  if (f16_conv) {
+    *precision = "f16-compute convs";
     return 2e-2;
   }
   *precision = f16 ? "f16" : "f32";

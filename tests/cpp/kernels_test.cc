@@ -195,10 +195,9 @@ std::vector<uint32_t> Bits(const std::vector<float>& v) {
   return b;
 }
 
-class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
- protected:
-  void SetUp() override {
-    const ConvCase c = GetParam();
+// A conv case's seeded input, weights, bias and residual, and its epilogue.
+struct ConvData {
+  explicit ConvData(const ConvCase& c) {
     const ConvShape& s = c.shape;
     in = Random(size_t(s.in_channels) * s.in_pixels(), 1);
     w = Random(size_t(s.out_channels) * s.patch(), 2);
@@ -207,14 +206,46 @@ class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
     e.bias = bias.data();
     e.residual = c.residual ? res.data() : nullptr;
     e.relu = c.relu;
-    in_h = Halves(in);
-    w_h = Halves(w);
-    want.assign(res.size(), NAN);
-    ref::Conv2dF16(s, in_h.data(), w_h.data(), e, want.data());
   }
-  std::vector<float> in, w, bias, res, want;
-  std::vector<uint16_t> in_h, w_h;
+  std::vector<float> in, w, bias, res;
   ConvEpilogue e;
+};
+
+// Fails unless each output of `got` is within bound * sum |w x| (+ 1e-6 |f32
+// output|) of ref::Conv2d on the f32 data; the rms error over the rms sum |w x|.
+double RmsErrorWithin(const ConvShape& s, const ConvData& d, const std::vector<float>& got,
+                      double bound) {
+  std::vector<float> f32(got.size()), magnitude(got.size());
+  ref::Conv2d(s, d.in.data(), d.w.data(), d.e, f32.data());
+  std::vector<float> abs_in(d.in), abs_w(d.w);
+  for (auto& v : abs_in) v = std::fabs(v);
+  for (auto& v : abs_w) v = std::fabs(v);
+  ref::Conv2d(s, abs_in.data(), abs_w.data(), ConvEpilogue{}, magnitude.data());
+  double err2 = 0, mag2 = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    const double err = std::fabs(double(got[i]) - f32[i]);
+    const double allowed = bound * magnitude[i] + 1e-6 * std::fabs(f32[i]);
+    if (err > allowed) {
+      ADD_FAILURE() << "element " << i << ": error " << err << " > " << allowed;
+      return INFINITY;
+    }
+    err2 += err * err;
+    mag2 += double(magnitude[i]) * magnitude[i];
+  }
+  return std::sqrt(err2 / mag2);
+}
+
+class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
+ protected:
+  void SetUp() override {
+    in_h = Halves(d.in);
+    w_h = Halves(d.w);
+    want.assign(d.res.size(), NAN);
+    ref::Conv2dF16(GetParam().shape, in_h.data(), w_h.data(), d.e, want.data());
+  }
+  ConvData d{GetParam()};
+  std::vector<float> want;
+  std::vector<uint16_t> in_h, w_h;
 };
 
 // Half inputs and weights (relative error <= u = 2^-11 each) and chunks of
@@ -222,23 +253,8 @@ class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
 // most (kF16ConvChunk + 2) u * sum |w x| (to first order). The rms error must
 // also stay near the random-walk size, far below that worst case.
 TEST_P(ConvF16Test, ReferenceIsWithinHalfPrecisionOfF32) {
-  const ConvShape& s = GetParam().shape;
-  std::vector<float> f32(want.size()), magnitude(want.size());
-  ref::Conv2d(s, in.data(), w.data(), e, f32.data());
-  std::vector<float> abs_in(in), abs_w(w);
-  for (auto& v : abs_in) v = std::fabs(v);
-  for (auto& v : abs_w) v = std::fabs(v);
-  ref::Conv2d(s, abs_in.data(), abs_w.data(), ConvEpilogue{}, magnitude.data());
   const double u = std::ldexp(1.0, -11);
-  double err2 = 0, mag2 = 0;
-  for (size_t i = 0; i < want.size(); ++i) {
-    const double err = std::fabs(double(want[i]) - f32[i]);
-    ASSERT_LE(err, (kF16ConvChunk + 2) * u * magnitude[i] + 1e-6 * std::fabs(f32[i]))
-        << "element " << i;
-    err2 += err * err;
-    mag2 += double(magnitude[i]) * magnitude[i];
-  }
-  EXPECT_LT(std::sqrt(err2 / mag2), 2 * u);
+  EXPECT_LT(RmsErrorWithin(GetParam().shape, d, want, (kF16ConvChunk + 2) * u), 2 * u);
 }
 
 // The NEON kernel's fused half FMAs are the reference's FmaHalf steps in the
@@ -253,12 +269,12 @@ TEST_P(ConvF16Test, NeonMatchesReferenceBitwise) {
   std::vector<uint16_t> packed(w_h.size());
   PackConvBlocked(s, w_h.data(), packed.data());
   std::vector<float> got(want.size(), NAN);
-  kernels.conv_f16(s, in_h.data(), packed.data(), e, 0, pixels, 0, blocks, got.data());
+  kernels.conv_f16(s, in_h.data(), packed.data(), d.e, 0, pixels, 0, blocks, got.data());
   EXPECT_EQ(Bits(got), Bits(want));
   std::vector<float> pieces(want.size(), NAN);
   for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
     for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      kernels.conv_f16(s, in_h.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
+      kernels.conv_f16(s, in_h.data(), packed.data(), d.e, p0, p1, b0, b1, pieces.data());
   EXPECT_EQ(Bits(pieces), Bits(want));
 }
 
@@ -273,23 +289,14 @@ std::vector<uint16_t> Bf16s(const std::vector<float>& v) {
 class ConvBf16Test : public ::testing::TestWithParam<ConvCase> {
  protected:
   void SetUp() override {
-    const ConvCase c = GetParam();
-    const ConvShape& s = c.shape;
-    in = Random(size_t(s.in_channels) * s.in_pixels(), 1);
-    w = Random(size_t(s.out_channels) * s.patch(), 2);
-    bias = Random(s.out_channels, 3);
-    res = Random(size_t(s.out_channels) * s.out_columns(), 4);
-    e.bias = bias.data();
-    e.residual = c.residual ? res.data() : nullptr;
-    e.relu = c.relu;
-    in_b = Bf16s(in);
-    w_b = Bf16s(w);
-    want.assign(res.size(), NAN);
-    ref::Conv2dBf16(s, in_b.data(), w_b.data(), e, want.data());
+    in_b = Bf16s(d.in);
+    w_b = Bf16s(d.w);
+    want.assign(d.res.size(), NAN);
+    ref::Conv2dBf16(GetParam().shape, in_b.data(), w_b.data(), d.e, want.data());
   }
-  std::vector<float> in, w, bias, res, want;
+  ConvData d{GetParam()};
+  std::vector<float> want;
   std::vector<uint16_t> in_b, w_b;
-  ConvEpilogue e;
 };
 
 // bf16 inputs and weights (relative error <= u = 2^-8 each: products within
@@ -298,22 +305,9 @@ class ConvBf16Test : public ::testing::TestWithParam<ConvCase> {
 // steps per output. The rms error must stay well below that worst case.
 TEST_P(ConvBf16Test, EmulationIsWithinBf16PrecisionOfF32) {
   const ConvShape& s = GetParam().shape;
-  std::vector<float> f32(want.size()), magnitude(want.size());
-  ref::Conv2d(s, in.data(), w.data(), e, f32.data());
-  std::vector<float> abs_in(in), abs_w(w);
-  for (auto& v : abs_in) v = std::fabs(v);
-  for (auto& v : abs_w) v = std::fabs(v);
-  ref::Conv2d(s, abs_in.data(), abs_w.data(), ConvEpilogue{}, magnitude.data());
   const double u = std::ldexp(1.0, -8), steps = s.kernel * s.in_channels + s.kernel + 2;
   const double bound = 2 * u + u * u + steps * std::ldexp(1.0, -24);
-  double err2 = 0, mag2 = 0;
-  for (size_t i = 0; i < want.size(); ++i) {
-    const double err = std::fabs(double(want[i]) - f32[i]);
-    ASSERT_LE(err, bound * magnitude[i] + 1e-6 * std::fabs(f32[i])) << "element " << i;
-    err2 += err * err;
-    mag2 += double(magnitude[i]) * magnitude[i];
-  }
-  EXPECT_LT(std::sqrt(err2 / mag2), u / 2);
+  EXPECT_LT(RmsErrorWithin(s, d, want, bound), u / 2);
 }
 
 // VDPBF16PS's lane steps are DotBf16Pair's, in the same order, so the
@@ -325,12 +319,12 @@ TEST_P(ConvBf16Test, NativeMatchesEmulationBitwise) {
   std::vector<uint16_t> packed(PackedConvBf16Values(s));
   PackConvBf16Pairs(s, w_b.data(), packed.data());
   std::vector<float> got(want.size(), NAN);
-  kernels.conv_bf16(s, in_b.data(), packed.data(), e, 0, pixels, 0, blocks, got.data());
+  kernels.conv_bf16(s, in_b.data(), packed.data(), d.e, 0, pixels, 0, blocks, got.data());
   EXPECT_EQ(Bits(got), Bits(want));
   std::vector<float> pieces(want.size(), NAN);
   for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
     for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      kernels.conv_bf16(s, in_b.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
+      kernels.conv_bf16(s, in_b.data(), packed.data(), d.e, p0, p1, b0, b1, pieces.data());
   EXPECT_EQ(Bits(pieces), Bits(want));
 }
 

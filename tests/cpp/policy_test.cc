@@ -96,14 +96,15 @@ TEST_P(PolicyFixtures, OutputsAreBitwiseIdenticalForAnyThreadCount) {
   }
 }
 
-// fp32 blobs match PyTorch to 1e-4; f16, bf16, int8 and mixed blobs to their
-// documented bounds (README; mixed: its loosest group's), with every mode
+// fp32 blobs match PyTorch to 1e-4; f16, int8 and mixed blobs to their
+// documented bounds (README; mixed: its loosest group's), bf16-conv blobs to
+// 1e-2 (their largest error, the waypoint's, is 6.3e-3), with every mode
 // decision equal.
 double Tolerance(const std::string& fixture) {
   if (fixture.find("_int8") != std::string::npos || fixture.find("_mixed") != std::string::npos)
     return 5e-2;
   if (fixture.find("_f16") != std::string::npos) return 1e-3;
-  if (fixture.find("_bf16") != std::string::npos) return 2e-2;
+  if (fixture.find("_bf16") != std::string::npos) return 1e-2;  // measured: 6.3e-3
   return 1e-4;
 }
 

@@ -26,7 +26,11 @@
 namespace hydra::fast {
 namespace {
 
-constexpr int kTilePixels = 12;              // 24 accumulators + 2 weight vectors + a broadcast
+// Tiles: 6 pixels x 4 blocks (24 accumulators, 4 weight vectors and a
+// broadcast: each pixel's row and broadcasts serve 64 channels), then 12 x 2
+// and 12 x 1 for the blocks left.
+constexpr int kTilePixels = 6, kTileBlocks = 4;
+constexpr int kNarrowTilePixels = 12;
 constexpr int kPairValues = 2 * kConvBlock;  // one pair's weights for a block
 
 // The pair at p as one dword (the even element in its low half).
@@ -70,15 +74,13 @@ HYDRA_BF16 void Tile(const ConvShape& s, const uint16_t* in, const uint16_t* wei
     for (int v = 0; v < NB; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * pairs * kPairValues;
     Pairs<R, NB>(row / 2, wrow, x, acc);
     if (row % 2 != 0) {  // the last value and an appended zero (not read: it may lie past the map)
-      const uint16_t* last[R];
-      uint16_t tail[R][2] = {};
+      __m512bh wv[NB];
+      for (int v = 0; v < NB; ++v)
+        wv[v] = (__m512bh)_mm512_loadu_si512(wrow[v] + static_cast<size_t>(row / 2) * kPairValues);
       for (int r = 0; r < R; ++r) {
-        tail[r][0] = x[r][row - 1];
-        last[r] = tail[r];
+        const __m512bh xr = (__m512bh)_mm512_set1_epi32(x[r][row - 1]);
+        for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_dpbf16_ps(acc[r][v], wv[v], xr);
       }
-      const uint16_t* wlast[NB];
-      for (int v = 0; v < NB; ++v) wlast[v] = wrow[v] + static_cast<size_t>(row / 2) * kPairValues;
-      Pairs<R, NB>(1, wlast, last, acc);
     }
   }
   const int oc0 = block * kConvBlock;
@@ -107,11 +109,12 @@ HYDRA_BF16 void Pixels(const ConvShape& s, const uint16_t* in, const uint16_t* w
   }
 }
 
-// Each NB its own function (inlined into one, the tiles' accumulators spill).
-template <int NB>
+// Each tile shape its own function (inlined into one, the tiles'
+// accumulators spill).
+template <int R, int NB>
 HYDRA_BF16_TARGET void Blocks(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                               int p0, int p1, int block, const ConvEpilogue& e, float* out) {
-  Pixels<kTilePixels, NB>(s, in, weight, p0, p1, block, e, out);
+  Pixels<R, NB>(s, in, weight, p0, p1, block, e, out);
 }
 
 }  // namespace
@@ -127,8 +130,10 @@ HYDRA_BF16_TARGET void Conv2dBf16Range(const ConvShape& s, const uint16_t* in,
   for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
     const int c1 = std::min(p1, c0 + kConvChunkPixels);
     int b = block0;
-    for (; b + 2 <= block1; b += 2) Blocks<2>(s, in, weight, c0, c1, b, e, out);
-    if (b < block1) Blocks<1>(s, in, weight, c0, c1, b, e, out);
+    for (; b + kTileBlocks <= block1; b += kTileBlocks)
+      Blocks<kTilePixels, kTileBlocks>(s, in, weight, c0, c1, b, e, out);
+    for (; b + 2 <= block1; b += 2) Blocks<kNarrowTilePixels, 2>(s, in, weight, c0, c1, b, e, out);
+    if (b < block1) Blocks<kNarrowTilePixels, 1>(s, in, weight, c0, c1, b, e, out);
   }
 }
 
