@@ -123,8 +123,9 @@ def test_f16_convs_end_to_end_match_the_float_policy(tmp_path):
 
 
 def test_bf16_rounds_to_nearest_even_like_the_runtime():
-    x = np.array([1.0, 1 + 2.0 ** -8, 1 + 3 * 2.0 ** -8, np.nextafter(1 + 2.0 ** -8, 2), -0.0,
-                  3.4e38, np.nan], np.float32)
+    tie = np.float32(1 + 2.0 ** -8)
+    x = np.array([1.0, tie, 1 + 3 * 2.0 ** -8, np.nextafter(tie, np.float32(2)), -0.0, 3.4e38,
+                  np.nan], np.float32)
     bits = to_bf16(x).view(np.uint16)
     assert bits[:6].tolist() == [0x3F80, 0x3F80, 0x3F82, 0x3F81, 0x8000, 0x7F80]
     assert np.isnan(bf16_to_f32(to_bf16(x))[6])
