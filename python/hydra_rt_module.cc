@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -22,12 +23,16 @@
 #include <vector>
 
 #include "hydra/control_clock.h"
+#include "hydra/episode_recorder.h"
+#include "hydra/live_loop.h"
+#include "hydra/log.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
 #include "hydra/pose.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
 #include "hydra/status.h"
+#include "hydra/version.h"
 
 namespace py = pybind11;
 using namespace pybind11::literals;
@@ -180,26 +185,32 @@ struct PyPolicy {
   std::mutex mutex;  // Step and Reset run without the GIL
 };
 
-hydra::PolicyOptions Options(int threads, bool reference_kernels) {
+hydra::PolicyOptions Options(int threads, bool reference_kernels, bool lock_memory,
+                             int pin_first_cpu) {
   hydra::PolicyOptions options;
   options.threads = threads;
   options.reference_kernels = reference_kernels;
+  options.lock_memory = lock_memory;
+  options.pin_first_cpu = pin_first_cpu;
   return options;
 }
 
-std::unique_ptr<PyPolicy> LoadPolicy(const std::string& path, int threads, bool reference_kernels) {
+std::unique_ptr<PyPolicy> LoadPolicy(const std::string& path, int threads, bool reference_kernels,
+                                     bool lock_memory, int pin_first_cpu) {
   auto p = std::make_unique<PyPolicy>();
   hydra::Status s;
   {
     py::gil_scoped_release nogil;
-    s = hydra::Policy::Load(path, Options(threads, reference_kernels), &p->policy);
+    s = hydra::Policy::Load(path, Options(threads, reference_kernels, lock_memory, pin_first_cpu),
+                            &p->policy);
   }
   ThrowIfError(s);
   return p;
 }
 
 std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
-                                          bool reference_kernels) {
+                                          bool reference_kernels, bool lock_memory,
+                                          int pin_first_cpu) {
   const py::buffer_info info = data.request();
   if (info.ndim != 1 || info.itemsize != 1 || info.strides[0] != 1)
     throw py::value_error("from_bytes: expected a contiguous bytes-like object");
@@ -207,8 +218,9 @@ std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
   hydra::Status s;
   {
     py::gil_scoped_release nogil;
-    s = hydra::Policy::LoadFromMemory(info.ptr, static_cast<size_t>(info.size),
-                                      Options(threads, reference_kernels), &p->policy);
+    s = hydra::Policy::LoadFromMemory(
+        info.ptr, static_cast<size_t>(info.size),
+        Options(threads, reference_kernels, lock_memory, pin_first_cpu), &p->policy);
   }
   ThrowIfError(s);
   return p;
@@ -231,17 +243,27 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
               std::vector<py::array>* keep) {
   const std::string& name = spec.name;
   if (spec.kind == hydra::InputSpec::Kind::kImage) {
-    py::array a = py::array::ensure(value);
+    // A frame, or (frame, encoding) with encoding "rgb8", "bgr8", "rgba8", "bgra8", "mono8".
+    py::handle frame = value;
+    hydra::PixelEncoding encoding = hydra::PixelEncoding::kConfigured;
+    if (py::isinstance<py::tuple>(value) && py::len(value) == 2) {
+      const py::tuple pair = py::reinterpret_borrow<py::tuple>(value);
+      frame = pair[0];
+      ThrowIfError(hydra::ParsePixelEncoding(py::str(pair[1]).cast<std::string>(), &encoding));
+    }
+    const int channels = hydra::PixelEncodingChannels(encoding);
+    py::array a = py::array::ensure(frame);
     if (!a || a.dtype().kind() != 'u' || a.itemsize() != 1) {
       throw py::value_error(
           "input '" + name + "': expected a uint8 frame" +
           (a ? ", got dtype " + py::str(a.dtype()).cast<std::string>() : std::string()));
     }
-    if (a.ndim() != 3 || a.shape(2) != 3) {
-      throw py::value_error("input '" + name + "': expected shape (height, width, 3), got " +
-                            ShapeOf(a));
+    if (a.ndim() == 2 && channels == 1) a = a.reshape({a.shape(0), a.shape(1), py::ssize_t{1}});
+    if (a.ndim() != 3 || a.shape(2) != channels) {
+      throw py::value_error("input '" + name + "': expected shape (height, width, " +
+                            std::to_string(channels) + "), got " + ShapeOf(a));
     }
-    if (a.strides(2) != 1 || a.strides(1) != 3 || a.strides(0) < 3 * a.shape(1)) {
+    if (a.strides(2) != 1 || a.strides(1) != channels || a.strides(0) < channels * a.shape(1)) {
       a = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
     }
     keep->push_back(a);
@@ -249,8 +271,9 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
     view.data = static_cast<const uint8_t*>(a.data());
     view.height = static_cast<int>(a.shape(0));
     view.width = static_cast<int>(a.shape(1));
-    view.channels = 3;
+    view.channels = channels;
     view.row_stride = static_cast<size_t>(a.strides(0));
+    view.encoding = encoding;
     map->SetImage(name, view);
     return;
   }
@@ -264,7 +287,8 @@ void AddInput(const hydra::InputSpec& spec, const py::handle& value, hydra::Inpu
   map->SetLowDim(name, a.data(), static_cast<int>(a.shape(0)));
 }
 
-Output Step(PyPolicy& p, const py::dict& inputs) {
+// One step; with stage_times, (output, {stage name: seconds}).
+py::object Step(PyPolicy& p, const py::dict& inputs, bool stage_times) {
   hydra::InputMap map;
   std::vector<py::array> keep;  // the arrays viewed, alive through the step
   for (const auto& item : inputs) {
@@ -272,16 +296,21 @@ Output Step(PyPolicy& p, const py::dict& inputs) {
     AddInput(FindInput(*p.policy, name), item.second, &map, &keep);
   }
   hydra::PolicyOutput out;
+  hydra::StageTimes times;
   hydra::Status s;
   Output result;
   {
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(p.mutex);
-    s = p.policy->Step(map, &out);
+    s = p.policy->Step(map, &out, stage_times ? &times : nullptr);
     if (s.ok()) result = Output::From(out, *p.policy);
   }
   ThrowIfError(s);
-  return result;
+  if (!stage_times) return py::cast(result);
+  py::dict seconds;
+  const std::vector<std::string>& names = p.policy->stage_names();
+  for (size_t i = 0; i < names.size(); ++i) seconds[py::str(names[i])] = times.seconds[i];
+  return py::make_tuple(result, seconds);
 }
 
 const char* KindName(hydra::InputSpec::Kind kind) {
@@ -332,20 +361,48 @@ struct PyModeMachine {
   std::unique_ptr<hydra::ModeMachine> machine;
 };
 
-std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::string& controller,
-                                               const py::object& checker,
-                                               const std::string& mode_rule, double enter_sparse,
-                                               double exit_sparse, const std::string& unsafe,
-                                               bool recheck_while_following) {
+// 'real_robot', 'sim', or a dict of WaypointControllerParams fields over the
+// real robot's (max_pos_step, max_rot_step, pos_tolerance, rot_tolerance,
+// normalized_output, pos_scale, rot_scale).
+hydra::WaypointControllerParams ControllerParams(const py::object& controller) {
+  hydra::WaypointControllerParams p = hydra::WaypointControllerParams::RealRobot();
+  if (py::isinstance<py::str>(controller)) {
+    const std::string name = controller.cast<std::string>();
+    if (name == "sim") return hydra::WaypointControllerParams::Sim();
+    if (name != "real_robot")
+      throw py::value_error("controller: expected 'real_robot', 'sim' or a dict, got '" + name +
+                            "'");
+    return p;
+  }
+  if (!py::isinstance<py::dict>(controller))
+    throw py::value_error("controller: expected 'real_robot', 'sim' or a dict");
+  const std::pair<const char*, double*> numbers[] = {
+      {"max_pos_step", &p.max_pos_step},   {"max_rot_step", &p.max_rot_step},
+      {"pos_tolerance", &p.pos_tolerance}, {"rot_tolerance", &p.rot_tolerance},
+      {"pos_scale", &p.pos_scale},         {"rot_scale", &p.rot_scale}};
+  for (const auto& item : controller.cast<py::dict>()) {
+    const std::string key = py::str(item.first);
+    const auto* n = std::find_if(std::begin(numbers), std::end(numbers),
+                                 [&](const auto& f) { return key == f.first; });
+    if (n != std::end(numbers)) {
+      *n->second = item.second.cast<double>();
+    } else if (key == "normalized_output") {
+      p.normalized_output = item.second.cast<bool>();
+    } else {
+      throw py::value_error("controller: unknown parameter '" + key + "'");
+    }
+  }
+  return p;
+}
+
+// A mode machine's config from the keyword arguments ModeMachine and LiveLoop take.
+hydra::ModeMachineConfig MachineConfig(double timeout_s, const py::object& controller,
+                                       const std::string& mode_rule, double enter_sparse,
+                                       double exit_sparse, const std::string& unsafe,
+                                       bool recheck_while_following) {
   hydra::ModeMachineConfig c;
   c.timeout_s = timeout_s;
-  if (controller == "real_robot") {
-    c.controller = hydra::WaypointControllerParams::RealRobot();
-  } else if (controller == "sim") {
-    c.controller = hydra::WaypointControllerParams::Sim();
-  } else {
-    throw py::value_error("controller: expected 'real_robot' or 'sim', got '" + controller + "'");
-  }
+  c.controller = ControllerParams(controller);
   if (mode_rule == "hysteresis") {
     c.mode_rule.kind = hydra::ModeRuleConfig::Kind::kHysteresis;
   } else if (mode_rule != "argmax") {
@@ -359,6 +416,16 @@ std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::stri
     throw py::value_error("unsafe: expected 'reject' or 'shorten', got '" + unsafe + "'");
   }
   c.recheck_while_following = recheck_while_following;
+  return c;
+}
+
+std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const py::object& controller,
+                                               const py::object& checker,
+                                               const std::string& mode_rule, double enter_sparse,
+                                               double exit_sparse, const std::string& unsafe,
+                                               bool recheck_while_following) {
+  const hydra::ModeMachineConfig c = MachineConfig(timeout_s, controller, mode_rule, enter_sparse,
+                                                   exit_sparse, unsafe, recheck_while_following);
   auto m = std::make_unique<PyModeMachine>();
   m->checker = checker;
   const hydra::SegmentChecker* raw =
@@ -367,17 +434,8 @@ std::unique_ptr<PyModeMachine> MakeModeMachine(double timeout_s, const std::stri
   return m;
 }
 
-py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current, double time_s) {
-  const hydra::PolicyOutput policy = output.ToPolicyOutput();
-  const hydra::Pose pose = ToPose(current, "current");
-  hydra::TickResult r;
-  hydra::Status s;
-  {
-    py::gil_scoped_release nogil;
-    m.clock.Set(time_s);
-    s = m.machine->Tick(policy, pose, &r);
-  }
-  ThrowIfError(s);
+// A tick's command and event: source, action, mode, latched, ..., segment_seconds.
+py::dict TickDict(const hydra::TickResult& r) {
   const hydra::StepEvent& e = r.event;
   const bool has_waypoint = e.latched || e.release != hydra::ReleaseReason::kNone;
   return py::dict(
@@ -392,11 +450,150 @@ py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current,
       "segment_seconds"_a = e.segment_seconds);
 }
 
+py::dict Tick(PyModeMachine& m, const Output& output, const py::object& current, double time_s) {
+  const hydra::PolicyOutput policy = output.ToPolicyOutput();
+  const hydra::Pose pose = ToPose(current, "current");
+  hydra::TickResult r;
+  hydra::Status s;
+  {
+    py::gil_scoped_release nogil;
+    m.clock.Set(time_s);
+    s = m.machine->Tick(policy, pose, &r);
+  }
+  ThrowIfError(s);
+  return TickDict(r);
+}
+
+// ---- LiveLoop ----
+
+// A ControlClock over a Python callable; a call that raises or returns a
+// non-number reads as NaN (the loop then holds).
+class PyClock : public hydra::ControlClock {
+ public:
+  explicit PyClock(py::object fn) : fn_(std::move(fn)) {}
+  double Now() override {
+    py::gil_scoped_acquire gil;
+    try {
+      return fn_().cast<double>();
+    } catch (const std::exception&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+
+ private:
+  py::object fn_;
+};
+
+// Every call locks `mutex` with the GIL released (the clock takes the GIL
+// inside a tick, so waiting for the mutex with it held could deadlock).
+struct PyLiveLoop {
+  std::unique_ptr<PyClock> clock;  // null: the loop's SteadyClock
+  std::unique_ptr<hydra::LiveLoop> loop;
+  std::unique_ptr<hydra::EpisodeRecorder> recorder;  // while recording
+  std::mutex mutex;
+
+  template <typename Body>
+  auto Locked(Body&& body) {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(mutex);
+    return body(*loop);
+  }
+};
+
+std::unique_ptr<PyLiveLoop> MakeLiveLoop(const std::string& path, const py::object& scene,
+                                         double margin, int threads, double tick_seconds,
+                                         double max_age_s, double max_skew_s, double deadline_s,
+                                         const py::object& clock, double timeout_s,
+                                         const py::object& controller, const std::string& mode_rule,
+                                         double enter_sparse, double exit_sparse,
+                                         const std::string& unsafe, bool recheck_while_following) {
+  hydra::LiveLoopOptions options;
+  options.machine = MachineConfig(timeout_s, controller, mode_rule, enter_sparse, exit_sparse,
+                                  unsafe, recheck_while_following);
+  options.tick_seconds = tick_seconds;
+  options.max_age_s = max_age_s;
+  options.max_skew_s = max_skew_s;
+  options.deadline_s = deadline_s;
+  auto l = std::make_unique<PyLiveLoop>();
+  if (!clock.is_none()) {
+    l->clock = std::make_unique<PyClock>(clock);
+    options.clock = l->clock.get();
+  }
+  std::unique_ptr<hydra::SegmentChecker> checker;
+  if (!scene.is_none())
+    ThrowIfError(hydra::SegmentChecker::Create(scene.cast<const hydra::Scene&>(),
+                                               hydra::SegmentCheckerOptions{margin}, &checker));
+  std::unique_ptr<PyPolicy> policy = LoadPolicy(path, threads, false, false, -1);
+  ThrowIfError(
+      hydra::LiveLoop::Create(std::move(policy->policy), std::move(checker), options, &l->loop));
+  return l;
+}
+
+void LiveSet(PyLiveLoop& l, const std::string& name, const py::handle& value, double stamp_s) {
+  hydra::InputMap map;
+  std::vector<py::array> keep;  // the converted array, alive through the copy
+  AddInput(FindInput(l.loop->policy(), name), value, &map, &keep);
+  ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
+    if (!map.images().empty()) return loop.SetImage(name, map.images()[0].view, stamp_s);
+    const hydra::InputMap::LowDimEntry& e = map.low_dim()[0];
+    return loop.SetLowDim(name, e.data, e.size, stamp_s);
+  }));
+}
+
+py::dict LiveTickDict(PyLiveLoop& l) {
+  hydra::LiveTick t;
+  Output output;
+  ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
+    loop.Tick(&t);
+    if (t.hold == hydra::HoldReason::kNone) output = Output::From(t.output, loop.policy());
+    return l.recorder ? l.recorder->Record(loop, t) : hydra::Status::Ok();
+  }));
+  py::dict d = TickDict(t.result);
+  d["hold"] = hydra::HoldReasonName(t.hold);
+  d["hold_detail"] = t.detail;
+  d["tick"] = t.tick;
+  d["start_s"] = t.start_s;
+  d["elapsed_s"] = t.elapsed_s;
+  d["output"] = t.hold == hydra::HoldReason::kNone ? py::cast(output) : py::object(py::none());
+  return d;
+}
+
+py::dict CountersDict(const hydra::LiveCounters& c) {
+  py::dict d("ticks"_a = c.ticks);
+  for (int r = 0; r < hydra::kHoldReasons; ++r)
+    d[hydra::HoldReasonName(static_cast<hydra::HoldReason>(r))] = c.by[r];
+  return d;
+}
+
+// The Python log callback: leaked on purpose, so no Python object is
+// destroyed after the interpreter is gone.
+py::object* log_callback = new py::object();
+
+void SetPyLogCallback(const py::object& callback) {
+  *log_callback = callback;
+  if (callback.is_none()) return hydra::SetLogCallback(nullptr, nullptr);
+  hydra::SetLogCallback(
+      [](hydra::LogLevel level, const char* message, void*) {
+        py::gil_scoped_acquire gil;
+        try {
+          (*log_callback)(level == hydra::LogLevel::kWarning ? "warning" : "info", message);
+        } catch (py::error_already_set& e) {
+          e.discard_as_unraisable("hydra_rt log callback");
+        }
+      },
+      nullptr);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(hydra_rt, module) {
   module.doc() = "hydra-rt: HYDRA policies, the mode machine and the FCL segment checker.";
   py::register_exception<HydraError>(module, "Error", PyExc_RuntimeError);
+  module.attr("__version__") = hydra::Version();
+  module.def("set_log_callback", &SetPyLogCallback, "callback"_a,
+             "callback(level, message) for what the runtime reports (level 'info' or "
+             "'warning'; at load: blob version, weight and arena bytes, threads, the kernels' CPU "
+             "level); None stops it.");
 
   py::class_<hydra::InputSpec>(module, "InputSpec",
                                "One input a policy reads, named as in its config.")
@@ -406,6 +603,12 @@ PYBIND11_MODULE(hydra_rt, module) {
           "'image' (uint8 (H, W, 3)) or 'low_dim' (float (dim,))")
       .def_property_readonly("shape",
                              [](const hydra::InputSpec& s) { return py::tuple(py::cast(s.shape)); })
+      .def_readonly("encoding", &hydra::InputSpec::encoding,
+                    "images: what a bare (H, W, 3) frame is, 'rgb8' or 'bgr8'; '' for low-dim")
+      .def_property_readonly(
+          "crop",
+          [](const hydra::InputSpec& s) { return py::make_tuple(s.crop_height, s.crop_width); },
+          "images: the center crop (height, width) the network sees; (0, 0) for low-dim")
       .def("__repr__", [](const hydra::InputSpec& s) {
         return "InputSpec(" + py::repr(py::str(s.name)).cast<std::string>() + ", " +
                KindName(s.kind) + ", " +
@@ -465,20 +668,31 @@ PolicyOutput(action, mode_logits=None, waypoint=None) builds one by hand
 A HYDRA policy loaded from a blob: Policy(path, threads=1, reference_kernels=False).
 
 step(inputs) takes a dict {input name: numpy array} with every input in
-`inputs`: uint8 frames (H, W, 3) at the camera's native size and float
-low-dim vectors (dim,). Frames with packed pixels (any positive row stride,
+`inputs`: uint8 frames (H, W, 3) at the camera's native size in the
+input's `encoding`, or (frame, encoding) pairs ('rgb8', 'bgr8', (H, W, 3);
+'rgba8', 'bgra8', (H, W, 4); 'mono8' is refused: models read colour), and
+float low-dim vectors (dim,). Frames with packed pixels (any positive row stride,
 e.g. a crop of a larger C-contiguous image) and C-contiguous float32 vectors
 are read in place, without a copy; other layouts and dtypes (float64
 low-dim, a non-contiguous frame) are converted once per call. Non-uint8
 frames are refused. The GIL is released while the network runs.)doc")
-      .def(py::init(&LoadPolicy), "path"_a, "threads"_a = 1, "reference_kernels"_a = false)
+      .def(py::init(&LoadPolicy), "path"_a, "threads"_a = 1, "reference_kernels"_a = false,
+           "lock_memory"_a = false, "pin_first_cpu"_a = -1)
       .def_static("from_bytes", &PolicyFromBytes, "data"_a, "threads"_a = 1,
-                  "reference_kernels"_a = false,
+                  "reference_kernels"_a = false, "lock_memory"_a = false, "pin_first_cpu"_a = -1,
                   "Loads a blob held in memory (bytes, bytearray, a uint8 array); it is copied.")
       .def_property_readonly(
           "inputs", [](const PyPolicy& p) { return p.policy->inputs(); },
           "InputSpecs: cameras first, then low-dim inputs, each in config order.")
-      .def("step", &Step, "inputs"_a, "One control tick; returns a PolicyOutput.")
+      .def("step", &Step, "inputs"_a, "stage_times"_a = false,
+           "One control tick; returns a PolicyOutput, or with stage_times=True "
+           "(PolicyOutput, {stage: seconds}) (stages as in `hydra-rt bench`).")
+      .def_property_readonly(
+          "metadata",
+          [](const PyPolicy& p) {
+            return py::module_::import("json").attr("loads")(p.policy->metadata());
+          },
+          "The blob: blob_version, bytes, checksum, config, metadata (accuracy table or None).")
       .def(
           "reset",
           [](PyPolicy& p) {
@@ -573,4 +787,72 @@ any waypoint, and the robot should hold.)doc")
       .def("reset", [](PyModeMachine& m) { m.machine->Reset(); })
       .def_property_readonly("latched",
                              [](const PyModeMachine& m) { return m.machine->latched(); });
+
+  py::class_<PyLiveLoop>(module, "LiveLoop", R"doc(
+The robot-side loop (hydra/live_loop.h): a policy, its mode machine and an
+optional segment checker; observations kept with their stamps as they
+arrive; one tick per control period.
+
+LiveLoop(path, scene=None, margin=0.0, threads=1, tick_seconds=0.1,
+         max_age_s=0.15, max_skew_s=0.1, deadline_s=0.08, clock=None,
+         timeout_s=5.0, controller='real_robot', mode_rule='argmax',
+         enter_sparse=0.6, exit_sparse=0.4, unsafe='reject',
+         recheck_while_following=True)
+clock: a callable returning seconds (default: a monotonic clock); stamps
+must be in its time base. A clock that raises reads as NaN (the tick holds).
+set(name, value, stamp_s) copies an input (the values Policy.step takes).
+tick() -> the ModeMachine.tick dict plus hold ('none', 'stale', 'skewed',
+'deadline_missed', 'invalid_input', 'unsafe'), hold_detail, tick (the
+committed tick's index, -1 on hold), start_s, elapsed_s and output (the
+PolicyOutput, None on hold). A hold's action is a zero delta with the last
+command's gripper.)doc")
+      .def(py::init(&MakeLiveLoop), "path"_a, "scene"_a = py::none(), "margin"_a = 0.0,
+           "threads"_a = 1, "tick_seconds"_a = 0.1, "max_age_s"_a = 0.15, "max_skew_s"_a = 0.1,
+           "deadline_s"_a = 0.08, "clock"_a = py::none(), "timeout_s"_a = 5.0,
+           "controller"_a = "real_robot", "mode_rule"_a = "argmax", "enter_sparse"_a = 0.6,
+           "exit_sparse"_a = 0.4, "unsafe"_a = "reject", "recheck_while_following"_a = true)
+      .def("set", &LiveSet, "name"_a, "value"_a, "stamp_s"_a)
+      .def("tick", &LiveTickDict)
+      .def(
+          "record",
+          [](PyLiveLoop& l, const std::string& npz, const std::string& events) {
+            ThrowIfError(l.Locked([&](hydra::LiveLoop& loop) {
+              if (l.recorder)
+                return hydra::Status(hydra::StatusCode::kFailedPrecondition, "already recording");
+              return hydra::EpisodeRecorder::Open(npz, events, loop, &l.recorder);
+            }));
+          },
+          "npz"_a, "events"_a,
+          "Record every committed tick from now on (hydra/episode_recorder.h): obs/<input> "
+          "arrays into `npz`, `hydra-rt run --events` lines into `events`.")
+      .def(
+          "stop_recording",
+          [](PyLiveLoop& l) {
+            ThrowIfError(l.Locked([&](hydra::LiveLoop&) {
+              if (!l.recorder)
+                return hydra::Status(hydra::StatusCode::kFailedPrecondition, "not recording");
+              const hydra::Status s = l.recorder->Close();
+              l.recorder.reset();
+              return s;
+            }));
+          },
+          "Finish the recording (writes the npz); returns nothing.")
+      .def("reset",
+           [](PyLiveLoop& l) {
+             l.Locked([](hydra::LiveLoop& loop) {
+               loop.Reset();
+               return 0;
+             });
+           })
+      .def_property_readonly("inputs",
+                             [](const PyLiveLoop& l) { return l.loop->policy().inputs(); })
+      .def_property_readonly(
+          "counters",
+          [](PyLiveLoop& l) {
+            return CountersDict(l.Locked([](hydra::LiveLoop& loop) { return loop.counters(); }));
+          },
+          "{'ticks': n, 'none': committed, 'stale': n, 'skewed': n, ...}")
+      .def_property_readonly("policy_tick", [](PyLiveLoop& l) {
+        return l.Locked([](hydra::LiveLoop& loop) { return loop.policy().tick(); });
+      });
 }

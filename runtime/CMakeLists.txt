@@ -13,6 +13,9 @@ add_library(hydra_util_objects OBJECT
   util/json_fields.cc
   util/regular_file.cc
   util/crc32.cc
+  util/npz_writer.cc
+  util/log.cc
+  util/version.cc
 )
 target_include_directories(hydra_util_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(hydra_util STATIC)
@@ -71,6 +74,7 @@ add_library(hydra_rt_objects OBJECT
   kernels/kernel_table.cc
   kernels/packing/weight_packing.cc
   net/program_builder.cc
+  net/tensor_names.cc
   net/op_evaluators.cc
   net/parallel_ops.cc
   util/worker_pool.cc
@@ -79,7 +83,7 @@ add_library(hydra_rt_objects OBJECT
 )
 target_include_directories(hydra_rt_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(hydra_rt_objects SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(hydra_rt_objects PUBLIC opencv_core Threads::Threads)
+target_link_libraries(hydra_rt_objects PUBLIC opencv_core opencv_imgproc Threads::Threads)
 add_library(hydra_rt_internal STATIC)
 target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 
@@ -110,7 +114,7 @@ add_subdirectory(control)
 # `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
 # their own so tests can call them directly.
 find_package(CLI11 CONFIG REQUIRED)
-add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc tools/event_json.cc)
+add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc)
 target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal CLI11::CLI11)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)
@@ -128,6 +132,7 @@ foreach(lib hydra_rt hydra_control)
                                           SOVERSION ${PROJECT_VERSION_MAJOR})
 endforeach()
 target_link_libraries(hydra_rt PRIVATE opencv_core opencv_imgproc Threads::Threads)
-target_link_libraries(hydra_control PRIVATE fcl)
+# The live loop (in hydra_control) steps a Policy.
+target_link_libraries(hydra_control PUBLIC hydra_rt PRIVATE fcl)
 set_target_properties(hydra_rt PROPERTIES EXPORT_NAME rt)
 set_target_properties(hydra_control PROPERTIES EXPORT_NAME control)

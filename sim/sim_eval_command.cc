@@ -8,7 +8,7 @@
 // the success rate with its 95% interval, episode lengths, waypoint latches
 // and how they ended, episodes voided by a physics instability (failures,
 // each named on a line of its own), and the control loop's per-tick time. --events writes
-// the first blob's first episode, one tools/event_json.h line per tick with
+// the first blob's first episode, one control/event_json.h line per tick with
 // the object's position, for `hydra-rt plot`.
 #include <cstdio>
 #include <memory>
@@ -18,12 +18,12 @@
 #include <mujoco/mujoco.h>
 #include <CLI/CLI.hpp>
 
+#include "control/event_json.h"
 #include "hydra/policy.h"
 #include "sim/closed_loop.h"
 #include "sim/eval_summary.h"
 #include "sim/sim_command.h"
 #include "tools/cli.h"
-#include "tools/event_json.h"
 
 namespace hydra::sim {
 namespace {
@@ -88,7 +88,7 @@ TickObserver EventWriter(FILE* file, const std::string& path) {
   return [file, path](const TickRecord& r) {
     const std::array<double, 3> object = {r.observation->object[0], r.observation->object[1],
                                           r.observation->object[2]};
-    const std::string line = tools::TickEventJson(r.tick, r.observation->ee, *r.result, &object);
+    const std::string line = TickEventJson(r.tick, r.observation->ee, *r.result, &object);
     if (std::fprintf(file, "%s\n", line.c_str()) < 0)
       return Status(StatusCode::kIoError, "cannot write " + path);
     return Status::Ok();
@@ -144,12 +144,10 @@ int Eval(const EvalArgs& args) {
     if (json) {
       std::string line = SummaryJson(summary);
       line.pop_back();
-      line += ", \"task\": " + tools::JsonString(env->name()) +
-              ", \"blob\": " + tools::JsonString(blob) +
-              ", \"perturbation\": " + tools::JsonString(PerturbationText(args.perturbation)) +
+      line += ", \"task\": " + JsonString(env->name()) + ", \"blob\": " + JsonString(blob) +
+              ", \"perturbation\": " + JsonString(PerturbationText(args.perturbation)) +
               ", \"first_seed\": " + std::to_string(args.seed) +
-              ", \"mujoco_version\": " + tools::JsonString(mj_versionString()) +
-              ", \"success_seeds\": [";
+              ", \"mujoco_version\": " + JsonString(mj_versionString()) + ", \"success_seeds\": [";
       bool first = true;
       for (const EpisodeResult& r : results) {
         if (!r.success) continue;

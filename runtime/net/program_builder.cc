@@ -1,18 +1,27 @@
+#include <sys/mman.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <set>
+#include <utility>
 
 #include "blob/blob_format.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/packing/weight_packing.h"
 #include "net/program.h"
+#include "net/tensor_names.h"
+#include "preprocess/frame_preprocess.h"
 #include "util/status_macros.h"
 
 namespace hydra {
 namespace {
+
+using namespace tensor_names;  // NOLINT: the generated name table
 
 // A weight in its canonical layout: the blob's own bytes (format 3), or a
 // format 1/2 blob's kernel layout turned canonical into Program::legacy.
@@ -67,15 +76,15 @@ class Builder {
       offsets.push_back(total);
       total += (job.bytes + kAlign - 1) / kAlign * kAlign;
     }
-    PackedWeights& w = p_->packed;
-    w.owner.reset(new uint8_t[total + kAlign]);
-    w.data =
-        w.owner.get() + (kAlign - reinterpret_cast<uintptr_t>(w.owner.get()) % kAlign) % kAlign;
-    w.bytes = total;
+    p_->packed = PackedWeights(total);
+    uint8_t* data = p_->packed.data();
+    if (total > 0 && data == nullptr)
+      return Status(StatusCode::kIoError,
+                    "cannot map " + std::to_string(total) + " bytes for the packed weights");
     for (size_t i = 0; i < packs_.size(); ++i) {
       for (const Canonical& c : packs_[i].sources) HYDRA_RETURN_IF_ERROR(CheckData(c));
-      packs_[i].fill(w.data + offsets[i]);
-      packs_[i].bind(w.data + offsets[i]);
+      packs_[i].fill(data + offsets[i]);
+      packs_[i].bind(data + offsets[i]);
       for (const Canonical& c : packs_[i].sources)
         if (!c.copy) blob_.ReleasePages(*c.tensor);
     }
@@ -150,7 +159,16 @@ class Builder {
     return Status::Ok();
   }
 
+  // Scans branch-free (an exponent of all ones is Inf or NaN), then names the
+  // first bad element.
   static Status CheckFinite(const std::string& name, const float* v, int64_t n) {
+    uint32_t all_ones = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      uint32_t bits;
+      std::memcpy(&bits, v + i, sizeof bits);
+      all_ones |= static_cast<uint32_t>((bits & 0x7F800000u) == 0x7F800000u);
+    }
+    if (all_ones == 0) return Status::Ok();
     for (int64_t i = 0; i < n; ++i)
       if (!std::isfinite(v[i]))
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' holds " +
@@ -249,8 +267,8 @@ class Builder {
     m->rows = rows;
     m->cols = cols;
     m->unsigned_input = relu_input;
-    HYDRA_RETURN_IF_ERROR(Weights(name + ".weight", {rows, cols}, m));
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {rows}, &m->bias));
+    HYDRA_RETURN_IF_ERROR(Weights(name + kWeightSuffix, {rows, cols}, m));
+    HYDRA_RETURN_IF_ERROR(Weight(name + kBiasSuffix, {rows}, &m->bias));
     if (m->i8) m->quant_scratch = NewBuffer(FloatsFor(cols));
     return Status::Ok();
   }
@@ -389,7 +407,7 @@ class Builder {
 
   Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
     Canonical w;
-    HYDRA_RETURN_IF_ERROR(ConvWeights(name + ".weight", s, &w));
+    HYDRA_RETURN_IF_ERROR(ConvWeights(name + kWeightSuffix, s, &w));
     if (w.dtype() != DType::kI8 &&
         (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
       return Status(StatusCode::kUnsupported,
@@ -407,7 +425,7 @@ class Builder {
     op.bweight = w.dtype() == DType::kBf16 ? static_cast<const uint16_t*>(w.data) : nullptr;
     op.qweight = w.dtype() == DType::kI8 ? static_cast<const int8_t*>(w.data) : nullptr;
     op.scale = w.dtype() == DType::kI8 ? w.scales() : nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight(name + ".bias", {s.out_channels}, &op.bias));
+    HYDRA_RETURN_IF_ERROR(Weight(name + kBiasSuffix, {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
     op.relu = relu;
     op.in = in;
@@ -429,7 +447,6 @@ class Builder {
   Status EncoderPass(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset) {
     const int nb = static_cast<int>(cams.size());
     const CameraConfig& c0 = c_.cameras[cams[0]];
-    const std::string p = "encoder" + std::to_string(trunk);
     const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
     const Slot image = NewBuffer(3 * nb * plane);  // NHWC, like every feature map
     std::string names;
@@ -440,14 +457,15 @@ class Builder {
       PreprocessOp op;
       op.camera = cams[b];
       op.out = Slot{image.buffer, static_cast<int>(b * 3 * plane)};
-      op.scratch = NewBuffer(3 * plane);
+      op.scratch = NewBuffer(PreprocessScratchFloats(cc));
       Emit(op);
     }
     stage_ = Stage("encoder:" + names);
     int h = c0.crop_height, w = c0.crop_width;
     Slot cur;
     ConvShape s{3, h, w, 64, 7, 2, 3, nb};
-    HYDRA_RETURN_IF_ERROR(Conv(p + ".trunk.conv1", s, image, Slot{}, true, &cur));
+    HYDRA_RETURN_IF_ERROR(
+        Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur));
     h = s.out_height();
     w = s.out_width();
     {
@@ -469,19 +487,21 @@ class Builder {
     for (int layer = 1; layer <= 4; ++layer) {
       const int out_ch = 64 << (layer - 1);
       for (int block = 0; block < 2; ++block) {
-        const std::string bp =
-            p + ".trunk.layer" + std::to_string(layer) + "." + std::to_string(block);
+        auto conv_name = [&](std::string_view conv) {
+          return TensorName(kBlockConv,
+                            {{"trunk", trunk}, {"stage", layer}, {"block", block}, {"conv", conv}});
+        };
         const int stride = (layer > 1 && block == 0) ? 2 : 1;
         Slot shortcut = cur;
         ConvShape s1{ch, h, w, out_ch, 3, stride, 1, nb};
         if (stride != 1 || ch != out_ch) {
           ConvShape sd{ch, h, w, out_ch, 1, stride, 0, nb};
-          HYDRA_RETURN_IF_ERROR(Conv(bp + ".downsample", sd, cur, Slot{}, false, &shortcut));
+          HYDRA_RETURN_IF_ERROR(Conv(conv_name("downsample"), sd, cur, Slot{}, false, &shortcut));
         }
         Slot mid, out;
-        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv1", s1, cur, Slot{}, true, &mid));
+        HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv1"), s1, cur, Slot{}, true, &mid));
         ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1, nb};
-        HYDRA_RETURN_IF_ERROR(Conv(bp + ".conv2", s2, mid, shortcut, true, &out));
+        HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv2"), s2, mid, shortcut, true, &out));
         cur = out;
         ch = out_ch;
         h = s2.out_height();
@@ -490,8 +510,9 @@ class Builder {
     }
     const int k = c_.num_keypoints;
     const float *kw = nullptr, *kb = nullptr;
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.weight", {k, 512}, &kw));
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".keypoints.bias", {k}, &kb));
+    const std::string keypoints = TensorName(kKeypoints, {{"trunk", trunk}});
+    HYDRA_RETURN_IF_ERROR(Weight(keypoints + kWeightSuffix, {k, 512}, &kw));
+    HYDRA_RETURN_IF_ERROR(Weight(keypoints + kBiasSuffix, {k}, &kb));
     const bool feature = c_.keypoint_feature_dim > 0;
     for (int b = 0; b < nb; ++b) {
       const Slot x_slot{x_.buffer, x_offset[cams[b]]};
@@ -508,8 +529,9 @@ class Builder {
       op.scratch = NewBuffer(static_cast<size_t>(k) * h * w);
       Emit(op);
       if (feature)
-        HYDRA_RETURN_IF_ERROR(
-            Linear(p + ".feature", c_.keypoint_feature_dim, 2 * k, kp, x_slot, Activation::kRelu));
+        HYDRA_RETURN_IF_ERROR(Linear(TensorName(kFeature, {{"trunk", trunk}}),
+                                     c_.keypoint_feature_dim, 2 * k, kp, x_slot,
+                                     Activation::kRelu));
     }
     return Status::Ok();
   }
@@ -528,19 +550,21 @@ class Builder {
   }
 
   // Linear layers with ReLU between them; the last layer gets `last_act`.
-  Status Mlp(const std::string& prefix, int in_dim, const std::vector<int>& hidden, int out_dim,
+  // `head`'s MLP ({head}.{index} in the name table).
+  Status Mlp(std::string_view head, int in_dim, const std::vector<int>& hidden, int out_dim,
              Slot in, Slot out, Activation last_act) {
     int d = in_dim;
     Slot cur = in;
-    for (size_t j = 0; j < hidden.size(); ++j) {
+    const int n = static_cast<int>(hidden.size());
+    for (int j = 0; j < n; ++j) {
       const Slot next = NewBuffer(hidden[j]);
-      HYDRA_RETURN_IF_ERROR(Linear(prefix + "." + std::to_string(j), hidden[j], d, cur, next,
-                                   Activation::kRelu, j > 0));
+      HYDRA_RETURN_IF_ERROR(Linear(TensorName(kMlp, {{"head", head}, {"index", j}}), hidden[j], d,
+                                   cur, next, Activation::kRelu, j > 0));
       cur = next;
       d = hidden[j];
     }
-    return Linear(prefix + "." + std::to_string(hidden.size()), out_dim, d, cur, out, last_act,
-                  !hidden.empty());
+    return Linear(TensorName(kMlp, {{"head", head}, {"index", n}}), out_dim, d, cur, out, last_act,
+                  n > 0);
   }
 
   Status Encoders() {
@@ -588,7 +612,7 @@ class Builder {
     const int hdim = c_.lstm_hidden;
     for (int l = 0; l < c_.lstm_layers; ++l) {
       const int in_dim = l == 0 ? c_.input_dim() : hdim;
-      const std::string p = "lstm." + std::to_string(l);
+      const std::string p = TensorName(kLstm, {{"layer", l}});
       LstmOp op;
       op.layer = l;
       op.hidden = hdim;
@@ -608,7 +632,7 @@ class Builder {
     stage_ = Stage("heads");
     if (c_.post_lstm_dim > 0) {
       const Slot pe = NewBuffer(c_.post_lstm_dim);
-      HYDRA_RETURN_IF_ERROR(Linear("post_lstm", c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
+      HYDRA_RETURN_IF_ERROR(Linear(kPostLstm, c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
       e = pe;
     }
     const int ed = c_.embed_dim(), a = c_.action_dim;
@@ -629,10 +653,10 @@ class Builder {
       p_->gmm_logits = NewBuffer(k);
       const bool relu_z = !c_.action_hidden.empty();
       const Slot means = am.empty() ? p_->gmm_means : NewBuffer(static_cast<size_t>(k) * a);
-      HYDRA_RETURN_IF_ERROR(Linear("action.mean", k * a, zd, z, means, Activation::kTanh, relu_z));
+      HYDRA_RETURN_IF_ERROR(Linear(kGmmMean, k * a, zd, z, means, Activation::kTanh, relu_z));
       if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, k, means, p_->gmm_means);
       HYDRA_RETURN_IF_ERROR(
-          Linear("action.logits", k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
+          Linear(kGmmLogits, k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
       GmmSelectOp op;
       op.means = p_->gmm_means;
       op.logits = p_->gmm_logits;
@@ -661,8 +685,8 @@ class Builder {
     const int rows = 4 * op->hidden, hidden = op->hidden;
     const TensorView *ih = nullptr, *hh = nullptr;
     const float *b_ih = nullptr, *b_hh = nullptr;
-    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_ih", {rows, in_dim}, &ih, in_dim + hidden));
-    HYDRA_RETURN_IF_ERROR(WeightTensor(p + ".weight_hh", {rows, hidden}, &hh, in_dim + hidden));
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + kWeightIhSuffix, {rows, in_dim}, &ih, in_dim + hidden));
+    HYDRA_RETURN_IF_ERROR(WeightTensor(p + kWeightHhSuffix, {rows, hidden}, &hh, in_dim + hidden));
     if (ih->dtype != hh->dtype)
       return Status(StatusCode::kUnsupported, "LSTM '" + p + "': weight_ih is " +
                                                   DTypeName(ih->dtype) + ", weight_hh " +
@@ -673,8 +697,8 @@ class Builder {
           return Status(StatusCode::kUnsupported,
                         "LSTM '" + p + "': int8 weight_ih and weight_hh scales differ at row " +
                             std::to_string(r) + "; the joined gate rows need one scale each");
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_ih", {rows}, &b_ih));
-    HYDRA_RETURN_IF_ERROR(Weight(p + ".bias_hh", {rows}, &b_hh));
+    HYDRA_RETURN_IF_ERROR(Weight(p + kBiasIhSuffix, {rows}, &b_ih));
+    HYDRA_RETURN_IF_ERROR(Weight(p + kBiasHhSuffix, {rows}, &b_hh));
     Matrix& m = op->w;
     m.rows = rows;
     m.cols = in_dim + hidden;
@@ -686,7 +710,7 @@ class Builder {
     const size_t elem = DTypeSize(dtype);
     AddPack(
         elem * rows * m.cols, {Canonical{ih, ih->data}, Canonical{hh, hh->data}},
-        [=](uint8_t* d) { JoinGateRows(dtype, rows, in_dim, ih->data, hidden, hh->data, d); },
+        [=](uint8_t* d) { JoinGateRows(dtype, rows, *ih, *hh, d); },
         [=](uint8_t* d) {
           Matrix& w = OpAt<LstmOp>(at).w;
           SetWeights(dtype, d, w.scale, &w);
@@ -702,17 +726,31 @@ class Builder {
     return Status::Ok();
   }
 
-  static void JoinGateRows(DType dtype, int rows, int a_cols, const void* a, int b_cols,
-                           const void* b, uint8_t* out) {
-    if (dtype == DType::kF32)
-      JoinRows(rows, a_cols, static_cast<const float*>(a), b_cols, static_cast<const float*>(b),
-               reinterpret_cast<float*>(out));
-    else if (dtype == DType::kF16)
-      JoinRows(rows, a_cols, static_cast<const uint16_t*>(a), b_cols,
-               static_cast<const uint16_t*>(b), reinterpret_cast<uint16_t*>(out));
-    else
-      JoinRows(rows, a_cols, static_cast<const int8_t*>(a), b_cols, static_cast<const int8_t*>(b),
-               reinterpret_cast<int8_t*>(out));
+  // [a | b] row by row, in chunks whose source pages are given back as they
+  // are copied (the joined gates are the largest packed weights).
+  void JoinGateRows(DType dtype, int rows, const TensorView& a, const TensorView& b,
+                    uint8_t* out) const {
+    constexpr int kChunkRows = 256;
+    const size_t elem = DTypeSize(dtype);
+    const int a_cols = static_cast<int>(a.dims[1]), b_cols = static_cast<int>(b.dims[1]);
+    const size_t a_row = elem * a_cols, b_row = elem * b_cols;
+    for (int r0 = 0; r0 < rows; r0 += kChunkRows) {
+      const int n = std::min(kChunkRows, rows - r0);
+      const uint8_t* pa = static_cast<const uint8_t*>(a.data) + r0 * a_row;
+      const uint8_t* pb = static_cast<const uint8_t*>(b.data) + r0 * b_row;
+      uint8_t* po = out + r0 * (a_row + b_row);
+      if (dtype == DType::kF32)
+        JoinRows(n, a_cols, reinterpret_cast<const float*>(pa), b_cols,
+                 reinterpret_cast<const float*>(pb), reinterpret_cast<float*>(po));
+      else if (dtype == DType::kF16)
+        JoinRows(n, a_cols, reinterpret_cast<const uint16_t*>(pa), b_cols,
+                 reinterpret_cast<const uint16_t*>(pb), reinterpret_cast<uint16_t*>(po));
+      else
+        JoinRows(n, a_cols, reinterpret_cast<const int8_t*>(pa), b_cols,
+                 reinterpret_cast<const int8_t*>(pb), reinterpret_cast<int8_t*>(po));
+      blob_.ReleasePages(a, r0 * a_row, n * a_row);
+      blob_.ReleasePages(b, r0 * b_row, n * b_row);
+    }
   }
 
   Status SparseNet() {
@@ -746,10 +784,11 @@ class Builder {
       *scale = m.scale.data();
       return Status::Ok();
     }
-    if (blob_.Find("waypoint.mean") == nullptr && blob_.Find("waypoint.std") == nullptr)
-      return Status::Ok();
-    HYDRA_RETURN_IF_ERROR(Weight("waypoint.mean", {wd}, offset));
-    return Weight("waypoint.std", {wd}, scale);
+    const std::string mean = std::string(kWaypointStats) + kMeanSuffix,
+                      std = std::string(kWaypointStats) + kStdSuffix;
+    if (blob_.Find(mean) == nullptr && blob_.Find(std) == nullptr) return Status::Ok();
+    HYDRA_RETURN_IF_ERROR(Weight(mean, {wd}, offset));
+    return Weight(std, {wd}, scale);
   }
 
   // An output into robot units (AffineOp).
@@ -776,6 +815,35 @@ class Builder {
 };
 
 }  // namespace
+
+PackedWeights::PackedWeights(size_t bytes) : bytes_(bytes) {
+  constexpr size_t kHuge = size_t{2} << 20;
+  if (bytes == 0) return;
+  mapped_ = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = mmap(nullptr, mapped_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) {
+    mapped_ = bytes_ = 0;
+    return;
+  }
+  madvise(p, mapped_, MADV_HUGEPAGE);  // a hint: fine to fail
+  data_ = static_cast<uint8_t*>(p);
+}
+
+PackedWeights::PackedWeights(PackedWeights&& other) noexcept { *this = std::move(other); }
+
+PackedWeights& PackedWeights::operator=(PackedWeights&& other) noexcept {
+  if (this != &other) {
+    if (data_ != nullptr) munmap(data_, mapped_);
+    data_ = std::exchange(other.data_, nullptr);
+    bytes_ = std::exchange(other.bytes_, 0);
+    mapped_ = std::exchange(other.mapped_, 0);
+  }
+  return *this;
+}
+
+PackedWeights::~PackedWeights() {
+  if (data_ != nullptr) munmap(data_, mapped_);
+}
 
 const char* ConvKernelName(ConvKernel kernel) {
   switch (kernel) {

@@ -11,38 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-
-#define CHECK(cond)                                                            \
-  do {                                                                         \
-    if (!(cond)) {                                                             \
-      fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                                              \
-    }                                                                          \
-  } while (0)
-
-/* A call that must succeed; on failure prints the last error. */
-#define CHECK_OK(call)                                                    \
-  do {                                                                    \
-    hydra_status check_ok_status_ = (call);                               \
-    if (check_ok_status_ != HYDRA_OK) {                                   \
-      fprintf(stderr, "%s:%d: %s -> %s: %s\n", __FILE__, __LINE__, #call, \
-              hydra_status_name(check_ok_status_), hydra_last_error());   \
-      ++failures;                                                         \
-    }                                                                     \
-  } while (0)
-
-/* A call that must fail with `code` and an error message containing `text`. */
-#define CHECK_FAILS(call, code, text)                                                          \
-  do {                                                                                         \
-    hydra_status check_fails_status_ = (call);                                                 \
-    if (check_fails_status_ != (code) || strstr(hydra_last_error(), (text)) == NULL) {         \
-      fprintf(stderr, "%s:%d: %s -> %s \"%s\", expected %s with \"%s\"\n", __FILE__, __LINE__, \
-              #call, hydra_status_name(check_fails_status_), hydra_last_error(),               \
-              hydra_status_name(code), (text));                                                \
-      ++failures;                                                                              \
-    }                                                                                          \
-  } while (0)
+#include "check.h"
 
 /* PyTorch's outputs vs the runtime's: the f32 parity bound (hydra-rt check). */
 #define PARITY_TOLERANCE 1e-4
@@ -188,6 +157,13 @@ static hydra_tick_result tick(hydra_mode_machine* machine, const hydra_policy_ou
 /* small_two_camera: two cameras, three low-dim inputs, mode + waypoint
  * heads. Every tick of its reference through the C API, then reset, load
  * from memory, and the mode machine fed with its real outputs. */
+/* Keeps the first log line, "level: message", in `user` (512 bytes, "" at first). */
+static void copy_log(hydra_log_level level, const char* message, void* user) {
+  char* line = (char*)user;
+  if (line[0] == '\0')
+    snprintf(line, 512, "%s: %s", level == HYDRA_LOG_INFO ? "info" : "warning", message);
+}
+
 static void test_policy_parity(const char* dir) {
   char* blob = join(dir, "small_two_camera.hblob");
   char* ref_path = join(dir, "small_two_camera.cref");
@@ -196,7 +172,22 @@ static void test_policy_parity(const char* dir) {
   hydra_policy_options options;
   hydra_policy_options_init(&options);
   CHECK(options.threads == 1 && !options.reference_kernels && options.pin_first_cpu == -1);
+  CHECK(options.struct_size == sizeof(options));
+  CHECK(strcmp(hydra_version(), HYDRA_VERSION_STRING) == 0);
+  options.struct_size = 3;
+  CHECK_FAILS(hydra_policy_load(blob, &options, &policy), HYDRA_INVALID_ARGUMENT,
+              "options struct_size 3 is not one this library");
+  options.struct_size = sizeof(options);
+  char log[512] = "";
+  hydra_set_log_callback(copy_log, log);
   CHECK_OK(hydra_policy_load(blob, &options, &policy));
+  hydra_set_log_callback(NULL, NULL);
+  CHECK(strstr(log, "info: loaded ") == log && strstr(log, ", 1 thread(s), fast kernels") != NULL);
+  if (policy != NULL) {
+    const char* meta = hydra_policy_metadata(policy);
+    CHECK(strncmp(meta, "{\"blob_version\": ", 17) == 0 && strstr(meta, ", \"bytes\": ") != NULL);
+    CHECK(strstr(meta, "\"checksum\": \"crc32:") != NULL && strstr(meta, "\"config\": {") != NULL);
+  }
   if (policy == NULL || !read_reference(ref_path, &ref)) return;
 
   static const char* names[] = {"image", "ego_image", "ee_position", "ee_orientation",
@@ -210,6 +201,8 @@ static void test_policy_parity(const char* dir) {
     if (i < 2) {
       CHECK(in.kind == HYDRA_INPUT_IMAGE && in.rank == 3);
       CHECK(in.shape[0] == 48 && in.shape[1] == 64 && in.shape[2] == 3);
+      CHECK(strcmp(in.encoding, i == 0 ? "rgb8" : "bgr8") == 0);
+      CHECK(in.crop_height == 40 && in.crop_width == 56);
     } else {
       CHECK(in.kind == HYDRA_INPUT_LOW_DIM && in.rank == 1 && in.shape[0] == dims[i]);
     }
