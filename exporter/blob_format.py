@@ -4,7 +4,8 @@
 
 Every tensor's data starts on a 64-byte boundary. The header's CRC-32 (zlib
 polynomial) covers every byte after the header. Version 2 added an optional
-metadata JSON section (the accuracy table of exporter/gate.py). Version 3
+metadata JSON section (version 2: the accuracy table of exporter/gate.py;
+version 3: provenance and that table, exporter/provenance.py). Version 3
 stores every weight in its canonical layout (convs [Cout, Cin, kh, kw],
 linears [out, in], the LSTM as PyTorch's weight_ih / weight_hh / bias_ih /
 bias_hh); the runtime packs them at load for the CPU at hand. Versions 1 and 2

@@ -26,6 +26,7 @@ from exporter.gate import choose, describe, parse_bounds, print_document
 from exporter.import_muse import import_muse
 from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
+from exporter.provenance import metadata_document, provenance
 from exporter.quantize import DTYPES, blob_tensors, resolve_precision
 from exporter.reference import random_inputs, write_reference
 from exporter.runtime_cli import HydraRtError, hydra_rt_path
@@ -36,10 +37,12 @@ from models.policy import HydraPolicy, random_policy
 
 
 def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observations=None,
-                  ticks=24, seed=0, source=None, dtype="f32", precision="", metadata=None):
+                  ticks=24, seed=0, source=None, dtype="f32", precision="", accuracy=None,
+                  origin=("python", None)):
     """Write the blob (weights per group: the `dtype` preset f32, f16 or int8
-    overridden by the `precision` spec, see exporter/quantize.py; `metadata`:
-    the gate's accuracy document);
+    overridden by the `precision` spec, see exporter/quantize.py) with its
+    metadata (exporter/provenance.py): `origin` (family, checkpoint path or
+    None) and `accuracy`, the gate's table;
     with reference_path also record a reference of the float PyTorch policy
     over `observations` ({input: [T, ...] numpy}, described by `source`) or
     over `ticks` seeded random ticks."""
@@ -49,6 +52,7 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
     groups = resolve_precision(tensors, dtype, precision)
+    metadata = metadata_document(provenance(origin[0], groups, checkpoint=origin[1]), accuracy)
     size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, groups), metadata)
     ref = None
     if reference_path is not None:
@@ -127,17 +131,18 @@ def main(argv=None):
         return 2
     if args.ticks < 1:
         ap.error("--ticks must be >= 1")
-    dtype, precision, metadata = args.dtype, args.precision, None
+    dtype, precision, accuracy = args.dtype, args.precision, None
     try:
         if auto:
-            chosen, metadata, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
+            chosen, accuracy, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
                                                threads=args.threads or 1)
             dtype, precision = "f32", describe(chosen)
-            print_document(metadata, reasons)
+            print_document(accuracy, reasons)
         size, ref = export_policy(policy, args.out, args.reference, observations=observations,
                                   ticks=args.ticks, seed=args.seed,
                                   source=args.observations and f"observations {args.observations}",
-                                  dtype=dtype, precision=precision, metadata=metadata)
+                                  dtype=dtype, precision=precision, accuracy=accuracy,
+                                  origin=_origin(args))
     except (OSError, ValueError, HydraRtError) as e:
         print(f"export: {error_message(e)}", file=sys.stderr)
         return 2
@@ -167,6 +172,15 @@ def set_camera_sizes(cfg, text):
                       "interpolation": interpolation or "linear"}
         cam.height, cam.width = int(h), int(w)
     cfg.validate()
+
+
+def _origin(args):
+    """(provenance family, checkpoint path or None) of the policy being exported."""
+    if args.source:
+        return args.source[0], args.source[1]
+    if args.checkpoint:
+        return "hydra", args.checkpoint
+    return ("preset", None) if args.preset else ("config", None)
 
 
 def _source_policy(ap, args):

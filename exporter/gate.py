@@ -39,6 +39,7 @@ import torch
 
 from exporter.accuracy import DEFAULT_BOUNDS, SAFETY, failures, measure
 from exporter.blob_format import BF16, read_blob_tensors, write_blob
+from exporter.provenance import with_accuracy
 from exporter.blob_to_torch import load_blob_policy
 from exporter.fold import policy_tensors
 from exporter.observations import load_observations
@@ -293,7 +294,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
-        config, tensors, _ = read_blob_tensors(args.blob)
+        config, tensors, stored = read_blob_tensors(args.blob)
         policy = _float_policy(args.float_source or args.blob, args.trust_checkpoint)
         if policy.cfg.to_dict() != config:
             raise ValueError(f"the float policy's config differs from {args.blob}'s")
@@ -315,7 +316,7 @@ def main(argv=None):
     print_document(doc)
     print("gate: " + ("FAIL: " + "; ".join(why) if why else "PASS"))
     if args.write:
-        write_blob(args.blob, config, tensors, doc)
+        write_blob(args.blob, config, tensors, with_accuracy(stored, doc))
         print(f"gate: stored the table in {args.blob}")
     return 1 if why else 0
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from exporter.blob_format import Tensor, to_bf16, write_blob
 from exporter.legacy_layout import read_canonical
+from exporter.provenance import requantized_metadata
 from exporter.tensor_names import tensor_group
 
 # Each kind of group and the precisions its kernels run, slowest first.
@@ -147,9 +148,12 @@ def blob_tensors(tensors, precision):
 
 
 def quantize_blob(src, dst, dtype="int8", spec=""):
-    """Rewrites an f32 blob with the `dtype` preset (+ spec) weights (same config and tensors)."""
-    config, canonical, _ = read_canonical(src)
+    """Rewrites an f32 blob with the `dtype` preset (+ spec) weights (same config
+    and tensors; the source's provenance with the new precision, no accuracy table)."""
+    config, canonical, metadata = read_canonical(src)
     if any(t.array.dtype != np.float32 for t in canonical):
         raise ValueError(f"{src}: already quantized")
     tensors = {t.name: np.array(t.array) for t in canonical}
-    return write_blob(dst, config, blob_tensors(tensors, resolve_precision(tensors, dtype, spec)))
+    precision = resolve_precision(tensors, dtype, spec)
+    return write_blob(dst, config, blob_tensors(tensors, precision),
+                      requantized_metadata(metadata, precision))

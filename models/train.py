@@ -289,10 +289,12 @@ def train(cfg: ModelConfig, episodes, opts: TrainOptions, valid_episodes=None):
         plot_losses(os.path.join(opts.out_dir, "loss.png"), history)
     if opts.out_dir and dist.main and opts.export:
         from exporter.export import export_policy
+        final = os.path.join(opts.out_dir, f"checkpoint_{opts.steps}.pt")
         export_policy(policy, os.path.join(opts.out_dir, "policy.hblob"),
                       os.path.join(opts.out_dir, "policy.href"),
                       observations=reference_observations(labeled, opts.reference_ticks),
-                      ticks=opts.reference_ticks, seed=opts.seed)
+                      ticks=opts.reference_ticks, seed=opts.seed,
+                      origin=("hydra", final if os.path.exists(final) else None))
     return policy, history
 
 

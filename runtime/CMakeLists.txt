@@ -93,6 +93,7 @@ add_library(hydra_tools STATIC
   tools/parity.cc
   tools/npz.cc
   tools/accuracy_table.cc
+  tools/blob_metadata.cc
 )
 target_link_libraries(hydra_tools PUBLIC hydra_rt_internal)
 add_executable(hydra-rt

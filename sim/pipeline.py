@@ -196,12 +196,13 @@ def export_all(hydra_rt, run_dir, step, label):
     """{precision: blob} of a run's checkpoint at `step`; fp32 with a parity reference, checked."""
     from exporter.export import export_policy
     from models.checkpoint import read_policy_checkpoint
-    policy, _ = read_policy_checkpoint(os.path.join(run_dir, f"checkpoint_{step}.pt"))
+    ckpt = os.path.join(run_dir, f"checkpoint_{step}.pt")
+    policy, _ = read_policy_checkpoint(ckpt)
     blobs = {}
     for name, kw in PRECISIONS:
         blobs[name] = os.path.join(run_dir, f"{label.replace(' ', '_')}_{name}.hblob")
         reference = os.path.join(run_dir, "policy.href") if name == "fp32" else None
-        export_policy(policy, blobs[name], reference, **kw)
+        export_policy(policy, blobs[name], reference, origin=("hydra", ckpt), **kw)
     check = run([hydra_rt, "check", blobs["fp32"], os.path.join(run_dir, "policy.href")],
                 capture=True)
     log(f"  check {label} fp32: " + check.strip().splitlines()[-1])

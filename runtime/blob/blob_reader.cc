@@ -11,6 +11,7 @@
 #include "blob/blob_format.h"
 #include "hydra/blob.h"
 #include "util/crc32.h"
+#include "util/json.h"
 #include "util/regular_file.h"
 
 namespace hydra {
@@ -254,6 +255,13 @@ Status Blob::Parse(const uint8_t* p, size_t size) {
   for (const auto& gap : gaps)
     if (const uint64_t at = FirstNonZero(p, gap[0], gap[1]); at != gap[1])
       return Corrupt("padding byte " + U64(at) + " between sections is not zero");
+  if (meta_size > 0) {
+    json::Value document;
+    const Status parsed = json::Parse(
+        std::string_view(reinterpret_cast<const char*>(p) + meta_offset, meta_size), &document);
+    if (!parsed.ok()) return Corrupt("metadata section: " + parsed.message());
+    if (!document.is_object()) return Corrupt("metadata section is not a JSON object");
+  }
 
   config_ = std::string_view(reinterpret_cast<const char*>(p + config_offset), config_size);
   metadata_ = std::string_view(reinterpret_cast<const char*>(p + meta_offset), meta_size);

@@ -42,13 +42,30 @@ Status ParseDecision(const std::string& where, const json::Value& v, AccuracyTab
 
 }  // namespace
 
+Status ReadPrecision(json::Fields& f, const std::string& document,
+                     std::vector<std::pair<std::string, std::string>>* out) {
+  return Members(f, "precision", [&](const std::string& where, const auto& m) {
+    if (!m.second.is_string() || m.second.as_string().empty() || m.second.as_string().size() > 16)
+      return json::FieldError(where, "must be a precision name (1..16 characters)", document);
+    out->emplace_back(m.first, m.second.as_string());
+    return Status::Ok();
+  });
+}
+
 Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
   json::Value root;
   Status s = json::Parse(text, &root);
   if (!s.ok()) return Status(StatusCode::kInvalidArgument, "accuracy table: " + s.message());
-  if (!root.is_object()) return json::FieldError("(root)", "must be an object", kDocument);
+  return FromValue(root, "", out);
+}
+
+Status AccuracyTable::FromValue(const json::Value& root, const std::string& prefix,
+                                AccuracyTable* out) {
+  if (!root.is_object())
+    return json::FieldError(prefix.empty() ? "(root)" : prefix.substr(0, prefix.size() - 1),
+                            "must be an object", kDocument);
   AccuracyTable t;
-  json::Fields f(root, "", kDocument);
+  json::Fields f(root, prefix, kDocument);
   std::string format;
   HYDRA_RETURN_IF_ERROR(f.String("format", &format));
   if (format != "hydra-accuracy")
@@ -57,12 +74,7 @@ Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
   HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &t.ticks));
   HYDRA_RETURN_IF_ERROR(f.Number("safety", 1, 1e6, &t.safety));
   HYDRA_RETURN_IF_ERROR(f.Int("candidates", 1, 1000000, &t.candidates));
-  HYDRA_RETURN_IF_ERROR(Members(f, "precision", [&](const std::string& where, const auto& m) {
-    if (!m.second.is_string() || m.second.as_string().empty() || m.second.as_string().size() > 16)
-      return json::FieldError(where, "must be a precision name (1..16 characters)", kDocument);
-    t.precision.emplace_back(m.first, m.second.as_string());
-    return Status::Ok();
-  }));
+  HYDRA_RETURN_IF_ERROR(ReadPrecision(f, kDocument, &t.precision));
   for (const auto& field : {std::pair{"max_abs_error", &t.max_abs_error}, {"bounds", &t.bounds}}) {
     auto* list = field.second;  // a plain variable: C++17 lambdas cannot capture a binding
     HYDRA_RETURN_IF_ERROR(Members(f, field.first, [&](const std::string& where, const auto& m) {
@@ -81,7 +93,7 @@ Status AccuracyTable::FromJson(std::string_view text, AccuracyTable* out) {
   }));
   const json::Value* tick = f.Get("tick_ms");
   if (tick == nullptr || !tick->is_object()) return f.Error("tick_ms", "must be an object");
-  json::Fields tf(*tick, "tick_ms.", kDocument);
+  json::Fields tf(*tick, f.Name("tick_ms."), kDocument);
   HYDRA_RETURN_IF_ERROR(tf.Number("blob", 0, 1e9, &t.tick_ms));
   HYDRA_RETURN_IF_ERROR(tf.Number("f32", 0, 1e9, &t.f32_tick_ms));
   if (tf.Get("threads") != nullptr) HYDRA_RETURN_IF_ERROR(tf.Int("threads", 1, 64, &t.threads));
@@ -120,12 +132,6 @@ std::string AccuracyTable::Format() const {
                 "\n  tick %.2f ms vs fp32 %.2f ms (measured at export, %d thread%s)\n", tick_ms,
                 f32_tick_ms, threads, threads == 1 ? "" : "s");
   return s + line;
-}
-
-Status ReadAccuracyTable(const Blob& blob, AccuracyTable* out, bool* present) {
-  *present = !blob.metadata_json().empty();
-  if (!*present) return Status::Ok();
-  return AccuracyTable::FromJson(blob.metadata_json(), out);
 }
 
 }  // namespace hydra::tools

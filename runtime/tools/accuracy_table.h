@@ -8,7 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "hydra/blob.h"
+#include "hydra/status.h"
+#include "util/json.h"
+#include "util/json_fields.h"
 
 namespace hydra::tools {
 
@@ -32,10 +34,13 @@ struct AccuracyTable {
 
   // Parses and validates; errors name the field ("accuracy table field 'ticks' ...").
   static Status FromJson(std::string_view json, AccuracyTable* out);
+  // The same of a parsed object; `prefix` ("accuracy.") starts its field names.
+  static Status FromValue(const json::Value& value, const std::string& prefix, AccuracyTable* out);
   std::string Format() const;
 };
 
-// `blob`'s accuracy table; *present = false (and Ok) when it has no metadata.
-Status ReadAccuracyTable(const Blob& blob, AccuracyTable* out, bool* present);
+// The object member "precision" ({group: "f32" | "f16" | "bf16" | "int8"}) of `f`.
+Status ReadPrecision(json::Fields& f, const std::string& document,
+                     std::vector<std::pair<std::string, std::string>>* out);
 
 }  // namespace hydra::tools

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "hydra/policy.h"
-#include "tools/accuracy_table.h"
+#include "tools/blob_metadata.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
 #include "tools/parity.h"
@@ -36,9 +36,8 @@ int Check(const CheckArgs& args) {
   }
   std::unique_ptr<Blob> blob;
   s = Blob::Open(model, &blob);
-  AccuracyTable table;
-  bool has_table = false;
-  if (s.ok()) s = ReadAccuracyTable(*blob, &table, &has_table);
+  BlobMetadata meta;
+  if (s.ok()) s = ReadBlobMetadata(*blob, &meta);
   if (!s.ok()) {
     std::fprintf(stderr, "check: %s: %s\n", model.c_str(), s.message().c_str());
     return 2;
@@ -65,7 +64,7 @@ int Check(const CheckArgs& args) {
   std::printf("%s: %s kernels, arena %zu bytes, tolerance %.1e (%s)\n%s", model.c_str(),
               options.reference_kernels ? "reference" : "fast", policy->arena_bytes(), atol,
               tolerance_source.c_str(), FormatParityTable(report).c_str());
-  if (has_table) std::printf("%s", table.Format().c_str());
+  if (meta.has_accuracy) std::printf("%s", meta.accuracy.Format().c_str());
   return report.passed() ? 0 : 1;
 }
 

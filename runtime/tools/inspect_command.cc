@@ -3,8 +3,8 @@
 // What a blob holds: its config in brief, the inputs a step needs (names,
 // shapes) and the outputs it gives, every tensor with its dtype, shape and
 // bytes, the bytes per dtype, the checksum, the arena a loaded policy plans,
-// the normalization statistics of its inputs and outputs, and the accuracy
-// table when it has one.
+// the normalization statistics of its inputs and outputs, its provenance and
+// accuracy table when it has them.
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -13,7 +13,7 @@
 #include "hydra/blob.h"
 #include "hydra/model_config.h"
 #include "hydra/policy.h"
-#include "tools/accuracy_table.h"
+#include "tools/blob_metadata.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
 
@@ -105,9 +105,8 @@ int Inspect(const std::string& model) {
   Status s = Blob::Open(model, &blob);
   ModelConfig config;
   if (s.ok()) s = ModelConfig::FromJson(blob->config_json(), &config);
-  AccuracyTable table;
-  bool has_table = false;
-  if (s.ok()) s = ReadAccuracyTable(*blob, &table, &has_table);
+  BlobMetadata meta;
+  if (s.ok()) s = ReadBlobMetadata(*blob, &meta);
   if (!s.ok()) {
     std::fprintf(stderr, "inspect: %s: %s\n", model.c_str(), s.message().c_str());
     return 2;
@@ -143,8 +142,11 @@ int Inspect(const std::string& model) {
   std::printf("bytes per dtype:");
   for (const auto& [dtype, d] : per_dtype)
     std::printf(" %s %zu (%d tensors);", dtype.c_str(), d.second, d.first);
-  std::printf("\n%s", has_table ? table.Format().c_str()
-                                : "no accuracy table (export with --dtype auto to measure one)\n");
+  std::printf("\n%s",
+              meta.has_provenance ? meta.provenance.Format().c_str() : "no provenance recorded\n");
+  std::printf("%s", meta.has_accuracy
+                        ? meta.accuracy.Format().c_str()
+                        : "no accuracy table (export with --dtype auto to measure one)\n");
   std::unique_ptr<Policy> policy;
   s = Policy::Load(model, {}, &policy);
   if (!s.ok()) {

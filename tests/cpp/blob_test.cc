@@ -41,6 +41,7 @@ Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
   Bytes out(b.begin(), b.begin() + table);
   out.resize(table + shift, 0);
   out.insert(out.end(), b.begin() + table, b.end());
+  std::fill(out.begin() + config_end, out.begin() + table + shift, 0);  // drops b's metadata
   std::memcpy(out.data() + meta_offset, metadata.data(), metadata.size());
   Put<uint64_t>(out, blob::kOffFileSize, out.size());
   Put<uint64_t>(out, blob::kOffTableOffset, table + shift);
@@ -49,6 +50,15 @@ Bytes WithMetadata(const Bytes& b, const std::string& metadata) {
   Put<uint64_t>(out, blob::kOffMetadataSize, metadata.size());
   Reseal(out);
   return out;
+}
+
+Bytes WithoutMetadata(Bytes b) {
+  const uint64_t offset = Get<uint64_t>(b, blob::kOffMetadataOffset);
+  std::fill(b.begin() + offset, b.begin() + offset + Get<uint64_t>(b, blob::kOffMetadataSize), 0);
+  Put<uint64_t>(b, blob::kOffMetadataOffset, 0);
+  Put<uint64_t>(b, blob::kOffMetadataSize, 0);
+  Reseal(b);
+  return b;
 }
 
 class BadBlob : public ::testing::Test {
@@ -161,9 +171,15 @@ TEST_F(BadBlob, MetadataIsExposedAndTheBlobLoads) {
   std::unique_ptr<Policy> p;
   const Status s = Policy::Load(WriteTemp(b), {}, &p);
   EXPECT_TRUE(s.ok()) << s.message();
+  const Bytes without = WithoutMetadata(good_);
   std::unique_ptr<Blob> none;
-  ASSERT_TRUE(Blob::FromMemory(good_.data(), good_.size(), &none).ok());
+  ASSERT_TRUE(Blob::FromMemory(without.data(), without.size(), &none).ok());
   EXPECT_TRUE(none->metadata_json().empty());
+}
+
+TEST_F(BadBlob, MetadataThatIsNotAJsonObjectIsRejected) {
+  EXPECT_HAS(BlobError(WithMetadata(good_, "{\"a\": 1}x")), "metadata section: bad JSON at byte");
+  EXPECT_HAS(BlobError(WithMetadata(good_, "[1]")), "metadata section is not a JSON object");
 }
 
 TEST_F(BadBlob, VersionOneWithMetadataFieldsIsRejected) {

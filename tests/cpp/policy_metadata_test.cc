@@ -34,7 +34,11 @@ TEST(PolicyMetadata, HoldsTheBlobVersionChecksumAndConfig) {
                     0),
             0u)
       << m.substr(0, 200);
-  EXPECT_EQ(m.substr(m.size() - 19), ", \"metadata\": null}");
+  const std::string meta = ", \"metadata\": " + std::string(blob->metadata_json()) + "}";
+  ASSERT_GT(m.size(), meta.size());
+  EXPECT_EQ(m.substr(m.size() - meta.size()), meta);
+  EXPECT_NE(meta.find("{\"format\": \"hydra-metadata\", \"provenance\": {"), std::string::npos)
+      << meta;
 }
 
 TEST(PolicyLog, ALoadReportsArenaThreadsAndKernels) {

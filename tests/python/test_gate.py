@@ -9,6 +9,7 @@ import torch
 from exporter import export, gate
 from exporter.accuracy import SAFETY, failures, measure
 from exporter.blob_format import read_blob_tensors
+from exporter.provenance import accuracy_of
 from exporter.export import export_policy
 from exporter.reference import random_inputs
 from exporter.runtime_cli import run_episode
@@ -42,7 +43,8 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
                         "--reference", str(ref)]) == 0
     out = capsys.readouterr().out
     print(out)
-    _, tensors, doc = read_blob_tensors(blob)
+    _, tensors, meta = read_blob_tensors(blob)
+    doc = accuracy_of(meta)
     assert doc["precision"] == gate.blob_precision(tensors)
     table = measure(fx.reference, run_episode(blob, fx.episode))
     assert failures(table) == []
@@ -63,6 +65,9 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
     r = hydra_rt("inspect", blob)
     assert r.returncode == 0, r.stderr
     assert "lstm.0.weight_ih" in r.stdout and "kept on 30/30 ticks" in r.stdout
+    assert meta["provenance"]["family"] == "hydra"
+    assert meta["provenance"]["precision"] == doc["precision"]
+    assert "provenance: family hydra" in r.stdout
 
 
 def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys):
@@ -75,9 +80,11 @@ def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys)
     rc = gate.main([str(blob), "--observations", str(new_episode), "--float", ckpt, "--write",
                     "--threads", "2"])
     out = capsys.readouterr().out
-    _, tensors, doc = read_blob_tensors(blob)
+    _, tensors, meta = read_blob_tensors(blob)
+    doc = accuracy_of(meta)
     assert rc == 1 and "gate: FAIL" in out, out
     assert doc["episode"] == "new_episode.npz" and doc["precision"]["layer2"] == "int8"
+    assert meta["provenance"]["family"] == "python"  # --write kept what export wrote
     assert doc["tick_ms"]["threads"] == 2 and "hydra-rt bench on 2 thread(s)" in out
     assert doc["decisions"]["gmm_component"]["kept"] < 30 or \
         doc["max_abs_error"]["action"] > 1e-2
@@ -103,7 +110,8 @@ def test_when_nothing_passes_the_blob_is_fp32_and_says_why(low_dim, capsys):
     assert export.main(args + ["--dtype", "auto", "--bound", "action=1e-9"]) == 0
     out = capsys.readouterr().out
     assert "gate: fp32: even fp32 fails the gate: action error" in out, out
-    _, tensors, doc = read_blob_tensors(blob)
+    _, tensors, meta = read_blob_tensors(blob)
+    doc = accuracy_of(meta)
     assert {t.array.dtype for t in tensors} == {np.dtype(np.float32)}
     assert doc["candidates"] == 1 and doc["bounds"]["action"] == 1e-9
 
@@ -119,7 +127,8 @@ def test_a_mix_that_is_not_faster_steps_back_towards_fp32(low_dim, capsys, monke
     args, blob = low_dim
     assert export.main(args + ["--dtype", "auto"]) == 0
     out = capsys.readouterr().out
-    _, tensors, doc = read_blob_tensors(blob)
+    _, tensors, meta = read_blob_tensors(blob)
+    doc = accuracy_of(meta)
     assert "not faster than fp32: " in out and "int8" in out.split("not faster than fp32: ")[1]
     if faster == "f16":
         assert "f16" in doc["precision"].values(), doc["precision"]

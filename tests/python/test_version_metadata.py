@@ -38,7 +38,12 @@ def test_metadata_and_the_load_log(blob):
     m = policy.metadata
     assert m["blob_version"] >= 1 and m["bytes"] == os.path.getsize(path)
     assert re.fullmatch(r"crc32:[0-9a-f]{8}", m["checksum"])
-    assert m["config"]["lstm_hidden"] == 6 and m["metadata"] is None
+    assert m["config"]["lstm_hidden"] == 6
+    assert m["metadata"]["format"] == "hydra-metadata" and "accuracy" not in m["metadata"]
+    assert m["metadata"]["provenance"]["family"] == "python"
+    assert m["metadata"]["provenance"]["exporter"] == "hydra-rt " + hydra_rt.__version__
+    legacy = hydra_rt.Policy(os.path.join(REPO, "tests/fixtures/legacy/tiny_f32_v1.hblob"))
+    assert legacy.metadata["blob_version"] == 1 and legacy.metadata["metadata"] is None
 
 
 def test_lock_memory_pinning_and_stage_times(blob):
