@@ -5,10 +5,15 @@ chosen GMM component) with their margins.
 A decision is kept with a safety margin when, on every tick, the choice is the
 reference's and the errors in the chosen logit's lead over each other logit
 are at most 1/SAFETY of that lead: the errors could grow SAFETY times before
-any decision flips ("headroom" >= SAFETY)."""
+any decision flips ("headroom" >= SAFETY). A tick not seen can pair a small
+margin with a large error, so the rule also looks at the two distributions
+apart: the largest lead error seen on any tick must not flip the smallest
+margin seen on any tick ("decoupled headroom" = smallest margin / largest
+error >= DECOUPLED_SAFETY)."""
 import numpy as np
 
 SAFETY = 2.0
+DECOUPLED_SAFETY = 1.0
 HEADROOM_CAP = 1e6  # reported when the logits' errors are (near) zero
 DECISIONS = {"mode": "mode_logits", "gmm_component": "gmm_logits"}
 DEFAULT_BOUNDS = {"action": 1e-2, "waypoint": 2e-2}
@@ -28,11 +33,15 @@ def decision_stats(reference, got):
         ratio = np.where(others & (change > 0), lead / np.where(change > 0, change, 1), np.inf)
     headroom = ratio.min(axis=1)
     margin = np.where(others, lead, np.inf).min(axis=1)
+    largest_error = float(np.where(others, change, 0).max())
+    decoupled = margin.min() / largest_error if largest_error > 0 else np.inf
     flipped = np.nonzero(got.argmax(-1) != best)[0]
     return {"ticks": ticks, "kept": ticks - len(flipped), "flipped_ticks": flipped.tolist(),
             "smallest_reference_margin": float(margin.min()),
             "smallest_margin_tick": int(margin.argmin()),
-            "smallest_headroom": float(min(headroom.min(), HEADROOM_CAP))}
+            "smallest_headroom": float(min(headroom.min(), HEADROOM_CAP)),
+            "largest_lead_error": largest_error,
+            "decoupled_headroom": float(min(decoupled, HEADROOM_CAP))}
 
 
 def measure(reference, got, bounds=None):
@@ -58,4 +67,9 @@ def failures(table):
         elif d["smallest_headroom"] < SAFETY:
             why.append(f"{name} headroom {d['smallest_headroom']:.2f} < {SAFETY:g} "
                        f"(smallest reference margin {d['smallest_reference_margin']:.3g})")
+        elif d["decoupled_headroom"] < DECOUPLED_SAFETY:
+            why.append(f"{name} decoupled headroom {d['decoupled_headroom']:.2f} < "
+                       f"{DECOUPLED_SAFETY:g} (smallest reference margin "
+                       f"{d['smallest_reference_margin']:.3g}, largest lead error "
+                       f"{d['largest_lead_error']:.3g})")
     return why

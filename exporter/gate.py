@@ -6,6 +6,12 @@ decisions on the user's own episode, measured with the real C++ runtime.
   python3 -m exporter.gate BLOB --observations EP.npz [--float F32_BLOB|CHECKPOINT] [--write]
                            [--threads N]
 
+The episode's last HELD_OUT_FRACTION of ticks is held out: the search below
+sees only the ticks before them (the calibration ticks); a mix it would pick
+is kept only if it also keeps every decision, with both safety rules
+(exporter/accuracy.py), and the bounds on the held-out ticks, and the
+accuracy table records both.
+
 Search (greedy per group; exporter/accuracy.py defines "kept"):
  1. all f32; if it already fails, the blob is fp32 and the reasons are given;
  2. each group alone at each of its reduced options (KIND_OPTIONS order, most
@@ -21,7 +27,9 @@ each group alone on this shared 2-core machine moved by more than the LSTM's
 whole cost. The final pick is timed against fp32 with `hydra-rt bench` on
 --threads policy threads (the deployment's: an int8 stage that wins on one
 thread can lose on two), about BENCH_MS of ticks each, in turn, the lower of
-TIMING_ROUNDS, and kept only if faster; if it is not, every reduced group
+TIMING_ROUNDS, and kept only if faster by SPEED_TOLERANCE (so timing noise
+decides only between a mix and its safer step back, and only when they are
+within that tolerance of each other); if it is not, every reduced group
 steps back one option (int8 -> f16 -> f32) and that mix is measured and timed,
 until one is faster or all is fp32.
 
@@ -37,7 +45,7 @@ import tempfile
 import numpy as np
 import torch
 
-from exporter.accuracy import DEFAULT_BOUNDS, SAFETY, failures, measure
+from exporter.accuracy import DECOUPLED_SAFETY, DEFAULT_BOUNDS, SAFETY, failures, measure
 from exporter.blob_format import BF16, read_blob_tensors, write_blob
 from exporter.provenance import with_accuracy
 from exporter.blob_to_torch import load_blob_policy
@@ -53,6 +61,8 @@ FORMAT = "hydra-accuracy"
 BENCH_MS = 3000  # per timing; at least MIN_BENCH_TICKS ticks
 MIN_BENCH_TICKS = 10
 TIMING_ROUNDS = 3
+SPEED_TOLERANCE = 0.05  # a mix must beat fp32's tick by 5% to be kept
+HELD_OUT_FRACTION = 1 / 3
 BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
                         np.dtype(np.int8): "int8", BF16: "bf16"}
 
@@ -91,8 +101,20 @@ def severity(table):
     """How far a table is from failing, as one number (>= 1 fails)."""
     worst = max([table["max_abs_error"][k] / b for k, b in table["bounds"].items()] + [0.0])
     for d in table["decisions"].values():
-        worst = max(worst, np.inf if d["flipped_ticks"] else SAFETY / d["smallest_headroom"])
+        worst = max(worst, np.inf if d["flipped_ticks"] else SAFETY / d["smallest_headroom"],
+                    DECOUPLED_SAFETY / d["decoupled_headroom"])
     return worst
+
+
+def split_ticks(ticks):
+    """(calibration ticks, held-out ticks): the last HELD_OUT_FRACTION held out
+    (none for episodes under 3 ticks)."""
+    held = int(round(ticks * HELD_OUT_FRACTION)) if ticks >= 3 else 0
+    return slice(0, ticks - held), slice(ticks - held, ticks)
+
+
+def ticks_of(outputs, ticks):
+    return {k: v[ticks] for k, v in outputs.items()}
 
 
 class Gate:
@@ -101,6 +123,7 @@ class Gate:
     def __init__(self, config, tensors, reference, episode, bounds, binary=None, log=print,
                  threads=1):
         self.config, self.tensors, self.reference = config, tensors, reference
+        self.calibration, self.held_out = split_ticks(len(reference["action"]))
         self.episode, self.bounds, self.binary, self.log = episode, bounds, binary, log
         self.threads = threads  # policy threads of every timing (outputs do not depend on it)
         self.groups = model_groups(tensors)
@@ -120,11 +143,22 @@ class Gate:
             self._written[name] = dict(precision)
         return path
 
-    def evaluate(self, precision):
+    def evaluate(self, precision, final=True):
+        """(table of the calibration ticks with the held-out ticks' table under
+        "held_out", reasons it fails); a `final` mix must pass on the held-out
+        ticks and on the whole episode too."""
         self.candidates += 1
         got = run_episode(self.blob(precision), self.episode, self.binary)
-        table = measure(self.reference, got, self.bounds)
+        table = measure(ticks_of(self.reference, self.calibration),
+                        ticks_of(got, self.calibration), self.bounds)
         why = failures(table)
+        if self.held_out.stop > self.held_out.start:
+            table["held_out"] = measure(ticks_of(self.reference, self.held_out),
+                                        ticks_of(got, self.held_out), self.bounds)
+            if final:
+                whole = failures(measure(self.reference, got, self.bounds))
+                why = why + [f"held-out ticks: {w}" for w in failures(table["held_out"])] + \
+                    [f"whole episode: {w}" for w in whole if w not in why]
         changed = {g: o for g, o in precision.items() if o != "f32"} or {"all": "f32"}
         self.log(f"  candidate {self.candidates}: {describe(changed)}: {summary(table)}"
                  f" -> {'ok' if not why else 'FAIL: ' + '; '.join(why)}")
@@ -141,7 +175,7 @@ class Gate:
         cost = {}  # (group, option) -> accuracy cost alone per unit of work
         for g in self.groups:
             for option in fast_options(GROUPS[g], self.cpu)[1:]:
-                table, why = self.evaluate({**self.f32, g: option})
+                table, why = self.evaluate({**self.f32, g: option}, final=False)
                 if why:
                     break
                 cost[g, option] = severity(table) / work[g]
@@ -204,13 +238,22 @@ def group_work(config, tensors):
 
 def document(table, precision, episode, tick_ms, candidates):
     """The accuracy table as stored in the blob's metadata (tools/accuracy_table.h)."""
-    decisions = {k: {f: d[f] for f in ("ticks", "kept", "smallest_reference_margin",
-                                       "smallest_margin_tick", "smallest_headroom")}
-                 for k, d in table["decisions"].items()}
-    return {"format": FORMAT, "episode": os.path.basename(episode), "ticks": table["ticks"],
-            "safety": SAFETY, "precision": precision, "max_abs_error": table["max_abs_error"],
-            "bounds": table["bounds"], "decisions": decisions, "tick_ms": tick_ms,
-            "candidates": candidates}
+    doc = {"format": FORMAT, "episode": os.path.basename(episode), "ticks": table["ticks"],
+           "safety": SAFETY, "decoupled_safety": DECOUPLED_SAFETY, "precision": precision,
+           "max_abs_error": table["max_abs_error"], "bounds": table["bounds"],
+           "decisions": _decisions(table), "tick_ms": tick_ms, "candidates": candidates}
+    if "held_out" in table:
+        held = table["held_out"]
+        doc["held_out"] = {"ticks": held["ticks"], "max_abs_error": held["max_abs_error"],
+                           "decisions": _decisions(held)}
+    return doc
+
+
+def _decisions(table):
+    return {k: {f: d[f] for f in ("ticks", "kept", "smallest_reference_margin",
+                                  "smallest_margin_tick", "smallest_headroom",
+                                  "largest_lead_error", "decoupled_headroom")}
+            for k, d in table["decisions"].items()}
 
 
 def choose(policy, episode, bounds, binary=None, log=print, threads=1):
@@ -226,7 +269,7 @@ def choose(policy, episode, bounds, binary=None, log=print, threads=1):
     # Not faster (an option's kernel can lose to f32 on this CPU): every group
     # steps back one option and the mix is measured and timed again.
     slower = []
-    while not reasons and tick_ms["blob"] >= tick_ms["f32"] and precision != gate.f32:
+    while not reasons and not faster(tick_ms) and precision != gate.f32:
         slower.append(f"{describe(precision)} ({tick_ms['blob']:.1f} vs {tick_ms['f32']:.1f} ms)")
         log(f"  not faster than fp32: {slower[-1]}")
         precision = gate.step_back(precision)
@@ -236,11 +279,15 @@ def choose(policy, episode, bounds, binary=None, log=print, threads=1):
         if why:
             continue
         tick_ms = gate.tick_ms(precision)
-    if not reasons and (precision == gate.f32 or tick_ms["blob"] >= tick_ms["f32"]):
+    if not reasons and (precision == gate.f32 or not faster(tick_ms)):
         reasons = ["no passing mix is faster than fp32: " + "; ".join(slower)]
         precision, table = gate.f32, gate.base
         tick_ms["blob"] = tick_ms["f32"]
     return precision, document(table, precision, episode, tick_ms, gate.candidates), reasons
+
+
+def faster(tick_ms):
+    return tick_ms["blob"] < tick_ms["f32"] * (1 - SPEED_TOLERANCE)
 
 
 def print_document(doc, reasons=()):
@@ -250,10 +297,16 @@ def print_document(doc, reasons=()):
     print(f"gate: precision {describe(doc['precision'])}")
     errors = ", ".join(f"{k} {v:.2e}" for k, v in doc["max_abs_error"].items())
     print(f"gate: max abs error {errors}")
-    for name, d in doc["decisions"].items():
-        print(f"gate: {name} kept on {d['kept']}/{d['ticks']} ticks, smallest reference margin "
-              f"{d['smallest_reference_margin']:.3g} (tick {d['smallest_margin_tick']}), "
-              f"headroom {d['smallest_headroom']:.3g} (needs {doc['safety']:g})")
+    for label, part in [("", doc)] + ([("held-out ", doc["held_out"])] if "held_out" in doc else []):
+        for name, d in part["decisions"].items():
+            print(f"gate: {label}{name} kept on {d['kept']}/{d['ticks']} ticks, smallest "
+                  f"reference margin {d['smallest_reference_margin']:.3g} (tick "
+                  f"{d['smallest_margin_tick']}), headroom {d['smallest_headroom']:.3g} (needs "
+                  f"{doc['safety']:g}), decoupled {d['decoupled_headroom']:.3g} (needs "
+                  f"{doc['decoupled_safety']:g})")
+    if "held_out" in doc:
+        errors = ", ".join(f"{k} {v:.2e}" for k, v in doc["held_out"]["max_abs_error"].items())
+        print(f"gate: held-out ticks ({doc['held_out']['ticks']}): max abs error {errors}")
     t = doc["tick_ms"]
     print(f"gate: tick {t['blob']:.1f} ms vs fp32 {t['f32']:.1f} ms (x{t['f32'] / t['blob']:.2f}, "
           f"hydra-rt bench on {t['threads']} thread(s), the lower of {TIMING_ROUNDS} in turn; "

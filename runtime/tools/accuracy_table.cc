@@ -37,7 +37,58 @@ Status ParseDecision(const std::string& where, const json::Value& v, AccuracyTab
       f.Number("smallest_reference_margin", 0, 1e30, &d->smallest_reference_margin));
   HYDRA_RETURN_IF_ERROR(f.Int("smallest_margin_tick", 0, d->ticks, &d->smallest_margin_tick));
   HYDRA_RETURN_IF_ERROR(f.Number("smallest_headroom", 0, 1e30, &d->smallest_headroom));
+  if (f.Get("decoupled_headroom") != nullptr) {
+    HYDRA_RETURN_IF_ERROR(f.Number("decoupled_headroom", 0, 1e30, &d->decoupled_headroom));
+    HYDRA_RETURN_IF_ERROR(f.Number("largest_lead_error", 0, 1e30, &d->largest_lead_error));
+  }
   return f.NoUnknown();
+}
+
+Status ParseErrors(json::Fields& f, const std::string& key,
+                   std::vector<std::pair<std::string, double>>* list) {
+  return Members(f, key, [&](const std::string& where, const auto& m) {
+    double v = 0;
+    const Status number = NonNegative(where, m.second, &v);
+    if (number.ok()) list->emplace_back(m.first, v);
+    return number;
+  });
+}
+
+Status ParseDecisions(json::Fields& f, std::vector<AccuracyTable::Decision>* list) {
+  return Members(f, "decisions", [&](const std::string& where, const auto& m) {
+    AccuracyTable::Decision d;
+    d.name = m.first;
+    const Status parsed = ParseDecision(where, m.second, &d);
+    if (parsed.ok()) list->push_back(d);
+    return parsed;
+  });
+}
+
+Status ParseHeldOut(json::Fields& parent, AccuracyTable::HeldOut* h) {
+  const json::Value* v = parent.Get("held_out");
+  if (!v->is_object()) return parent.Error("held_out", "must be an object");
+  json::Fields f(*v, parent.Name("held_out."), kDocument);
+  HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &h->ticks));
+  HYDRA_RETURN_IF_ERROR(ParseErrors(f, "max_abs_error", &h->max_abs_error));
+  HYDRA_RETURN_IF_ERROR(ParseDecisions(f, &h->decisions));
+  return f.NoUnknown();
+}
+
+std::string FormatDecision(const AccuracyTable::Decision& d, double safety,
+                           double decoupled_safety) {
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "%-12s kept on %d/%d ticks, smallest reference margin %.3g (tick %d), "
+                "headroom %.3g (needs %.3g)",
+                d.name.c_str(), d.kept, d.ticks, d.smallest_reference_margin,
+                d.smallest_margin_tick, d.smallest_headroom, safety);
+  std::string s = line;
+  if (d.decoupled_headroom >= 0) {
+    std::snprintf(line, sizeof line, ", decoupled %.3g (needs %.3g; largest lead error %.3g)",
+                  d.decoupled_headroom, decoupled_safety, d.largest_lead_error);
+    s += line;
+  }
+  return s;
 }
 
 }  // namespace
@@ -73,24 +124,14 @@ Status AccuracyTable::FromValue(const json::Value& root, const std::string& pref
   HYDRA_RETURN_IF_ERROR(f.String("episode", &t.episode, 255));
   HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &t.ticks));
   HYDRA_RETURN_IF_ERROR(f.Number("safety", 1, 1e6, &t.safety));
+  if (f.Get("decoupled_safety") != nullptr)
+    HYDRA_RETURN_IF_ERROR(f.Number("decoupled_safety", 0, 1e6, &t.decoupled_safety));
   HYDRA_RETURN_IF_ERROR(f.Int("candidates", 1, 1000000, &t.candidates));
   HYDRA_RETURN_IF_ERROR(ReadPrecision(f, kDocument, &t.precision));
-  for (const auto& field : {std::pair{"max_abs_error", &t.max_abs_error}, {"bounds", &t.bounds}}) {
-    auto* list = field.second;  // a plain variable: C++17 lambdas cannot capture a binding
-    HYDRA_RETURN_IF_ERROR(Members(f, field.first, [&](const std::string& where, const auto& m) {
-      double v = 0;
-      const Status number = NonNegative(where, m.second, &v);
-      if (number.ok()) list->emplace_back(m.first, v);
-      return number;
-    }));
-  }
-  HYDRA_RETURN_IF_ERROR(Members(f, "decisions", [&](const std::string& where, const auto& m) {
-    Decision d;
-    d.name = m.first;
-    const Status parsed = ParseDecision(where, m.second, &d);
-    if (parsed.ok()) t.decisions.push_back(d);
-    return parsed;
-  }));
+  HYDRA_RETURN_IF_ERROR(ParseErrors(f, "max_abs_error", &t.max_abs_error));
+  HYDRA_RETURN_IF_ERROR(ParseErrors(f, "bounds", &t.bounds));
+  HYDRA_RETURN_IF_ERROR(ParseDecisions(f, &t.decisions));
+  if (root.Find("held_out") != nullptr) HYDRA_RETURN_IF_ERROR(ParseHeldOut(f, &t.held_out));
   const json::Value* tick = f.Get("tick_ms");
   if (tick == nullptr || !tick->is_object()) return f.Error("tick_ms", "must be an object");
   json::Fields tf(*tick, f.Name("tick_ms."), kDocument);
@@ -120,13 +161,15 @@ std::string AccuracyTable::Format() const {
                   bound.c_str());
     s += line;
   }
-  for (const Decision& d : decisions) {
-    std::snprintf(line, sizeof line,
-                  "\n  %-12s kept on %d/%d ticks, smallest reference margin %.3g (tick %d), "
-                  "headroom %.3g (needs %.3g)",
-                  d.name.c_str(), d.kept, d.ticks, d.smallest_reference_margin,
-                  d.smallest_margin_tick, d.smallest_headroom, safety);
-    s += line;
+  for (const Decision& d : decisions) s += "\n  " + FormatDecision(d, safety, decoupled_safety);
+  if (held_out.ticks > 0) {
+    s += "\n  held out of the search: the last " + std::to_string(held_out.ticks) + " ticks:";
+    for (const auto& [name, err] : held_out.max_abs_error) {
+      std::snprintf(line, sizeof line, "\n    %-12s max abs error %10.3e", name.c_str(), err);
+      s += line;
+    }
+    for (const Decision& d : held_out.decisions)
+      s += "\n    " + FormatDecision(d, safety, decoupled_safety);
   }
   std::snprintf(line, sizeof line,
                 "\n  tick %.2f ms vs fp32 %.2f ms (measured at export, %d thread%s)\n", tick_ms,

@@ -21,13 +21,24 @@ struct AccuracyTable {
     double smallest_reference_margin = 0;
     int smallest_margin_tick = 0;
     double smallest_headroom = 0;  // how many times the errors could grow before a flip
+    // The smallest margin over the largest lead error of any tick (-1: not
+    // recorded, tables before it), and that error.
+    double decoupled_headroom = -1, largest_lead_error = 0;
+  };
+  // The episode's last ticks, held out of the gate's search (ticks 0: none).
+  struct HeldOut {
+    int ticks = 0;
+    std::vector<std::pair<std::string, double>> max_abs_error;
+    std::vector<Decision> decisions;
   };
   std::string episode;
   int ticks = 0;
-  double safety = 0;                                           // the headroom the gate demands
+  double safety = 0;            // the headroom the gate demands
+  double decoupled_safety = 0;  // the decoupled headroom it demands (0: not recorded)
   std::vector<std::pair<std::string, std::string>> precision;  // group -> f32 / f16 / int8
   std::vector<std::pair<std::string, double>> max_abs_error, bounds;
   std::vector<Decision> decisions;
+  HeldOut held_out;
   double tick_ms = 0, f32_tick_ms = 0;  // median ticks, one after another
   int threads = 1;                      // policy threads of those timings (absent: 1)
   int candidates = 0;

@@ -1,6 +1,20 @@
 #include "util/json_fields.h"
 
+#include <locale>
+#include <sstream>
+
 namespace hydra::json {
+namespace {
+
+// A limit as a reader writes it ("0", "0.5", "1e+30"), in any locale.
+std::string Limit(double v) {
+  std::ostringstream os;
+  os.imbue(std::locale::classic());
+  os << v;
+  return os.str();
+}
+
+}  // namespace
 
 Status FieldError(const std::string& field, const std::string& what, const std::string& document) {
   return Status(StatusCode::kInvalidArgument, document + " field '" + field + "' " + what);
@@ -20,8 +34,7 @@ Status Fields::Float(const std::string& key, double lo, double hi, float* out) {
   const Value* v = Get(key);
   if (v == nullptr) return Error(key, "is missing");
   if (!v->is_number() || !(v->as_number() > lo) || v->as_number() > hi)
-    return Error(key,
-                 "must be a number in (" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return Error(key, "must be a number in (" + Limit(lo) + ", " + Limit(hi) + "]");
   *out = static_cast<float>(v->as_number());
   return Status::Ok();
 }
@@ -30,8 +43,7 @@ Status Fields::Number(const std::string& key, double lo, double hi, double* out)
   const Value* v = Get(key);
   if (v == nullptr) return Error(key, "is missing");
   if (!v->is_number() || !(v->as_number() >= lo) || v->as_number() > hi)
-    return Error(key,
-                 "must be a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return Error(key, "must be a number in [" + Limit(lo) + ", " + Limit(hi) + "]");
   *out = v->as_number();
   return Status::Ok();
 }

@@ -57,6 +57,39 @@ TEST(AccuracyTable, ParsesAndPrintsEveryPart) {
   EXPECT_NE(t.Format().find("(measured at export, 2 threads)"), std::string::npos);
 }
 
+TEST(AccuracyTable, HeldOutTicksAndTheDecoupledHeadroom) {
+  const std::string decision =
+      R"("smallest_headroom": 6.85, "largest_lead_error": 0.002, "decoupled_headroom": 9)";
+  const std::string held =
+      R"(, "held_out": {"ticks": 10, "max_abs_error": {"action": 0.004}, "decisions":
+      {"gmm_component": {"ticks": 10, "kept": 10, "smallest_reference_margin": 0.05,
+       "smallest_margin_tick": 3, "smallest_headroom": 12.5, "largest_lead_error": 0.001,
+       "decoupled_headroom": 50}}}, "candidates": 14})";
+  std::string text = Replace(kGood, "\"smallest_headroom\": 6.85", decision);
+  text = Replace(Replace(text, ", \"candidates\": 14}", held), "\"safety\": 2.0",
+                 "\"safety\": 2.0, \"decoupled_safety\": 1.0");
+  AccuracyTable t;
+  const Status s = AccuracyTable::FromJson(text, &t);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(t.held_out.ticks, 10);
+  ASSERT_EQ(t.held_out.decisions.size(), 1u);
+  EXPECT_EQ(t.held_out.decisions[0].decoupled_headroom, 50);
+  const std::string out = t.Format();
+  EXPECT_NE(out.find("headroom 6.85 (needs 2), decoupled 9 (needs 1; largest lead error 0.002)"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("held out of the search: the last 10 ticks:\n    action       max abs error "
+                     " 4.000e-03\n    gmm_component kept on 10/10 ticks"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(
+      Error(Replace(text, "\"ticks\": 10, \"max_abs_error\"", "\"ticks\": 0, \"max_abs_error\"")),
+      "accuracy table field 'held_out.ticks' must be an integer in [1, 100000000]");
+  EXPECT_EQ(Error(Replace(text, "\"decoupled_headroom\": 50", "\"decoupled_headroom\": -1")),
+            "accuracy table field 'held_out.decisions.gmm_component.decoupled_headroom' must be "
+            "a number in [0, 1e+30]");
+}
+
 TEST(AccuracyTable, BadFieldsAreNamed) {
   EXPECT_EQ(Error(Replace(kGood, "hydra-accuracy", "hydra-policy")),
             "accuracy table field 'format' is \"hydra-policy\", expected \"hydra-accuracy\"");

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from exporter import export, gate
-from exporter.accuracy import SAFETY, failures, measure
+from exporter.accuracy import DECOUPLED_SAFETY, SAFETY, failures, measure
 from exporter.blob_format import read_blob_tensors
 from exporter.provenance import accuracy_of
 from exporter.export import export_policy
@@ -48,11 +48,18 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
     assert doc["precision"] == gate.blob_precision(tensors)
     table = measure(fx.reference, run_episode(blob, fx.episode))
     assert failures(table) == []
-    for k, err in table["max_abs_error"].items():
-        assert err == pytest.approx(doc["max_abs_error"][k], rel=1e-6), k
+    for k, err in table["max_abs_error"].items():  # the whole episode = the two parts
+        parts = doc["max_abs_error"][k], doc["held_out"]["max_abs_error"][k]
+        assert err == pytest.approx(max(parts), rel=1e-6), k
     assert table["max_abs_error"]["action"] <= 1e-2
-    for d in doc["decisions"].values():
-        assert d["kept"] == d["ticks"] == 30 and d["smallest_headroom"] >= SAFETY
+    for d in doc["decisions"].values():  # the search saw the first 20 ticks
+        assert d["kept"] == d["ticks"] == 20 and d["smallest_headroom"] >= SAFETY
+        assert d["decoupled_headroom"] >= DECOUPLED_SAFETY
+    held = doc["held_out"]  # and the pick keeps every decision on the 10 it did not see
+    assert held["ticks"] == 10 and held["max_abs_error"]["action"] <= 1e-2
+    for d in held["decisions"].values():
+        assert d["kept"] == d["ticks"] == 10 and d["smallest_headroom"] >= SAFETY
+        assert d["decoupled_headroom"] >= DECOUPLED_SAFETY
     if set(doc["precision"].values()) != {"f32"}:
         assert doc["tick_ms"]["blob"] < doc["tick_ms"]["f32"]
     else:
@@ -61,10 +68,11 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
     r = hydra_rt("check", blob, ref)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "accuracy table (exporter gate, episode" in r.stdout
-    assert "smallest reference margin" in r.stdout and "30/30 ticks" in r.stdout
+    assert "smallest reference margin" in r.stdout and "20/20 ticks" in r.stdout
+    assert "held out of the search: the last 10 ticks:" in r.stdout
     r = hydra_rt("inspect", blob)
     assert r.returncode == 0, r.stderr
-    assert "lstm.0.weight_ih" in r.stdout and "kept on 30/30 ticks" in r.stdout
+    assert "lstm.0.weight_ih" in r.stdout and "kept on 20/20 ticks" in r.stdout
     assert meta["provenance"]["family"] == "hydra"
     assert meta["provenance"]["precision"] == doc["precision"]
     assert "provenance: family hydra" in r.stdout
