@@ -15,6 +15,8 @@ pybind11_add_module(hydra_rt_python hydra_rt_module.cc)
 set_target_properties(hydra_rt_python PROPERTIES OUTPUT_NAME hydra_rt
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(hydra_rt_python PRIVATE hydra_rt hydra_control)
-# Debian's layout: <prefix>/lib/python3/dist-packages is on /usr/bin/python3's
-# path for the /usr and /usr/local prefixes.
-install(TARGETS hydra_rt_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+# Debian's layout: /usr/lib/python3/dist-packages is on /usr/bin/python3's path
+# (not multiarch, whatever CMAKE_INSTALL_LIBDIR is). The module finds the
+# libraries of a shared build beside ../.. (<prefix>/lib).
+set_target_properties(hydra_rt_python PROPERTIES INSTALL_RPATH "$ORIGIN/../..")
+install(TARGETS hydra_rt_python LIBRARY DESTINATION lib/python3/dist-packages COMPONENT python)

@@ -18,6 +18,8 @@ add_library(hydra_util_objects OBJECT
   util/version.cc
 )
 target_include_directories(hydra_util_objects PUBLIC ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(ZLIB REQUIRED)
+target_link_libraries(hydra_util_objects PUBLIC ZLIB::ZLIB)
 add_library(hydra_util STATIC)
 target_link_libraries(hydra_util PUBLIC hydra_util_objects)
 
@@ -132,8 +134,8 @@ foreach(lib hydra_rt hydra_control)
   set_target_properties(${lib} PROPERTIES VERSION ${PROJECT_VERSION}
                                           SOVERSION ${PROJECT_VERSION_MAJOR})
 endforeach()
-target_link_libraries(hydra_rt PRIVATE opencv_core opencv_imgproc Threads::Threads)
+target_link_libraries(hydra_rt PRIVATE opencv_core opencv_imgproc Threads::Threads ZLIB::ZLIB)
 # The live loop (in hydra_control) steps a Policy.
-target_link_libraries(hydra_control PUBLIC hydra_rt PRIVATE fcl)
+target_link_libraries(hydra_control PUBLIC hydra_rt PRIVATE fcl ZLIB::ZLIB)
 set_target_properties(hydra_rt PROPERTIES EXPORT_NAME rt)
 set_target_properties(hydra_control PROPERTIES EXPORT_NAME control)

@@ -8,7 +8,7 @@ packages=(
   python3 python3-torch python3-torchvision python3-numpy python3-h5py python3-pytest python3-onnx
   libopenblas0-pthread locales
   clang libclang-rt-14-dev
-  libcli11-dev pybind11-dev python3-dev python3-matplotlib
+  libcli11-dev pybind11-dev python3-dev python3-matplotlib zlib1g-dev dpkg-dev
   libmujoco-dev
 )
 sudo_cmd=""

@@ -4,7 +4,9 @@
 # pkg-config, then runs it on a fixture blob:
 #   1. the static libraries of ${HYDRA_BUILD_DIR:-build} (already built; ctest made the fixtures);
 #   2. a BUILD_SHARED_LIBS build, whose libraries must export the public API only,
-#      and a C program (tests/consumer/consumer_c.c) on its C API.
+#      and a C program (tests/consumer/consumer_c.c) on its C API;
+#   3. the Debian packages scripts/package.sh makes of that build, unpacked into
+#      a temporary root: the consumers, the tool and the Python module.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
@@ -15,8 +17,6 @@ scene="$root/tests/fuzz/seeds/scene.json"
 [ -f "$blob" ] || { echo "install_test: $blob is missing (run ctest first)" >&2; exit 2; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-launcher=()
-command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
 consume() {  # prefix label
   local prefix="$1" label="$2"
@@ -36,9 +36,8 @@ consume() {  # prefix label
 cmake --install "$build" --prefix "$work/static" >/dev/null
 consume "$work/static" static
 
-cmake -S . -B "$work/shared-build" -DCMAKE_BUILD_TYPE=Release -DBUILD_SHARED_LIBS=ON \
-  -DHYDRA_BUILD_TESTS=OFF -DHYDRA_BUILD_BENCH=OFF "${launcher[@]}" >/dev/null
-cmake --build "$work/shared-build" -j"$(nproc)" >/dev/null
+# The shared build is the one scripts/package.sh makes the .debs from.
+HYDRA_PACKAGE_BUILD="$work/shared-build" bash scripts/package.sh "$work/debs"
 cmake --install "$work/shared-build" --prefix "$work/shared" >/dev/null
 lib="$(find "$work/shared" -name 'libhydra_rt.so' | head -1)"
 exported="$(nm -D --defined-only "$lib" | c++filt)"
@@ -59,4 +58,16 @@ cc -std=c11 tests/consumer/consumer_c.c -o "$work/consumer-c" \
   -lm -Wl,-rpath,"$(dirname "$lib")"
 "$work/consumer-c" "$blob"
 "$work/shared/bin/hydra-rt" inspect "$blob" >/dev/null
+
+# The Debian packages, unpacked into a root of their own: the consumers build
+# against -dev, the tool runs, and the Python module imports and steps.
+for deb in "$work"/debs/*.deb; do dpkg-deb -x "$deb" "$work/debroot"; done
+consume "$work/debroot/usr" deb
+LD_LIBRARY_PATH="$work/debroot/usr/lib" "$work/debroot/usr/bin/hydra-rt" inspect "$blob" >/dev/null
+PYTHONPATH="$work/debroot/usr/lib/python3/dist-packages" /usr/bin/python3 -c "
+import sys, hydra_rt
+assert hydra_rt.__file__.startswith('$work/debroot/'), hydra_rt.__file__
+p = hydra_rt.Policy(sys.argv[1])
+print('install_test: python3-hydra-rt', hydra_rt.__version__, 'loads', sys.argv[1].rsplit('/', 1)[1],
+      'with', len(p.metadata['config']['cameras']), 'cameras')" "$blob"
 echo "install_test: ok"

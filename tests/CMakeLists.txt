@@ -10,6 +10,8 @@ endfunction()
 
 hydra_test(json_test cpp/json_test.cc)
 target_link_libraries(json_test PRIVATE hydra_util)
+hydra_test(crc32_test cpp/crc32_test.cc)
+target_link_libraries(crc32_test PRIVATE hydra_util)
 hydra_test(npz_test cpp/npz_test.cc)
 target_link_libraries(npz_test PRIVATE hydra_tools)
 

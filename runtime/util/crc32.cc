@@ -1,48 +1,24 @@
 #include "util/crc32.h"
 
-#include <cstring>
+#include <zlib.h>
+
+#include <algorithm>
 
 namespace hydra {
-namespace {
-
-struct Tables {
-  uint32_t t[8][256];
-  Tables() {
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[0][i] = c;
-    }
-    for (uint32_t i = 0; i < 256; ++i)
-      for (int s = 1; s < 8; ++s) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFF];
-  }
-};
-
-const Tables& GetTables() {
-  static const Tables tables;
-  return tables;
-}
-
-}  // namespace
 
 uint32_t Crc32(const void* data, size_t size) { return Crc32Update(0, data, size); }
 
 uint32_t Crc32Update(uint32_t crc, const void* data, size_t size) {
-  const auto& t = GetTables().t;
-  const uint8_t* p = static_cast<const uint8_t*>(data);
-  uint32_t c = crc ^ 0xFFFFFFFFu;
-  while (size >= 8) {
-    uint32_t lo, hi;
-    std::memcpy(&lo, p, 4);
-    std::memcpy(&hi, p + 4, 4);
-    lo ^= c;
-    c = t[7][lo & 0xFF] ^ t[6][(lo >> 8) & 0xFF] ^ t[5][(lo >> 16) & 0xFF] ^ t[4][lo >> 24] ^
-        t[3][hi & 0xFF] ^ t[2][(hi >> 8) & 0xFF] ^ t[1][(hi >> 16) & 0xFF] ^ t[0][hi >> 24];
-    p += 8;
-    size -= 8;
+  // zlib's crc32() takes a uInt length: feed it in pieces below 4 GiB.
+  constexpr size_t kPiece = size_t{1} << 30;
+  const auto* p = static_cast<const Bytef*>(data);
+  uLong c = crc;
+  for (size_t done = 0; done < size;) {
+    const size_t n = std::min(kPiece, size - done);
+    c = crc32(c, p + done, static_cast<uInt>(n));
+    done += n;
   }
-  while (size--) c = t[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
+  return static_cast<uint32_t>(c);
 }
 
 }  // namespace hydra

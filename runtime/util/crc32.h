@@ -1,4 +1,4 @@
-// CRC-32 (IEEE 802.3 / zlib polynomial), slice-by-8.
+// CRC-32 (IEEE 802.3 / zlib polynomial), computed by zlib.
 #pragma once
 
 #include <cstddef>
