@@ -105,7 +105,11 @@ stop_node() {  # log
 }
 
 start_node node-exact.log _tick_on:=complete_set
-replay exact.out exact "$fx/episode.npz" "$fx/events.jsonl" "$config" ||
+# With the Python module built: also the float64 bits of its Policy + ModeMachine replay.
+reference=()
+compgen -G "$build/python/hydra_rt*.so" >/dev/null &&
+  reference=("$fx/m.hblob" "$fx/scene.json" 0.5 "$build/python")
+replay exact.out exact "$fx/episode.npz" "$fx/events.jsonl" "$config" "${reference[@]}" ||
   { cat "$work/exact.out" "$work/node-exact.log" >&2; exit 1; }
 exact="$(cat "$work/exact.out")"
 stop_node node-exact.log

@@ -2,7 +2,8 @@
 # The full test suite on a fresh Debian 12 machine: dependencies, build,
 # ctest (C++), the install + out-of-tree consumer test, pytest (Python,
 # including parity through build/hydra-rt), then
-# ctest again under sanitizers (scripts/sanitize.sh), then the fuzzers (scripts/fuzz.sh).
+# ctest again under sanitizers (scripts/sanitize.sh), then the fuzzers (scripts/fuzz.sh),
+# then the ROS 1 node end to end (scripts/ros_test.sh: installs Debian's ROS packages).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -18,3 +19,5 @@ bash scripts/install_test.sh
 bash scripts/sanitize.sh
 # Each libFuzzer target for 30 s (scripts/fuzz_hour.sh runs them for an hour).
 bash scripts/fuzz.sh 30
+# The ROS 1 node (ros/) against build/: a replay equal to hydra-rt run, and its holds (~1 min).
+bash scripts/ros_test.sh

@@ -3,7 +3,7 @@
 what it publishes (scripts/ros_test.sh runs it; it needs a rosmaster and the
 node running).
 
-  replay.py exact EPISODE.npz EVENTS.jsonl CONFIG.json
+  replay.py exact EPISODE.npz EVENTS.jsonl CONFIG.json [BLOB SCENE TIMEOUT MODULE_DIR]
       The node runs with ~tick_on:=complete_set. Sends tick t's observation
       set (stamps 1000 + 0.1 t), waits for the tick's command/twist,
       command/gripper and diagnostics, then sends the next one at most at
@@ -13,6 +13,9 @@ node running).
       data shorter than height * step) that must hold with its reason. The
       committed ticks' commands must equal EVENTS.jsonl's (`hydra-rt run
       --events`): the same %.9g text, and float32 values for dense ticks.
+      With BLOB ...: also the float64 bits of a replay through the hydra_rt
+      Python module in MODULE_DIR (Policy.step + ModeMachine.tick on the
+      episode, control time 0.1 s per tick), for the waypoint ticks too.
   replay.py stop EPISODE.npz CONFIG.json MAX_AGE
       The node runs on its 10 Hz timer (ROS time). Publishes every input at
       30 Hz stamped now, stops the first camera's publisher after 2 s and
@@ -185,8 +188,25 @@ BAD = {3: ("stale_camera", "stale"), 6: ("nan_pose", "invalid_input"),
        15: ("unknown_encoding", "invalid_input"), 18: ("short_data", "invalid_input")}
 
 
-def exact(npz, events_path, config_json):
+def binding_replay(ep, blob, scene, timeout, module_dir):
+    """Each tick's command (float64) from hydra_rt.Policy + ModeMachine, as --events replays."""
+    sys.path.insert(0, module_dir)
+    import hydra_rt
+    policy = hydra_rt.Policy(blob)
+    checker = hydra_rt.SegmentChecker(hydra_rt.Scene.load(scene), margin=0.0)
+    machine = hydra_rt.ModeMachine(timeout_s=timeout, checker=checker)
+    control_time, commands = 0.0, []
+    for t in range(ep.ticks):
+        out = policy.step({k: v[t] for k, v in ep.obs.items()})
+        pose = np.concatenate([ep.obs[POSE[0]][t], ep.obs[POSE[1]][t]]).astype(np.float64)
+        commands.append(np.asarray(machine.tick(out, pose, control_time)["action"], np.float64))
+        control_time += 0.1
+    return commands
+
+
+def exact(npz, events_path, config_json, blob=None, scene=None, timeout=None, module_dir=None):
     ep = Episode(npz, config_json)
+    reference = binding_replay(ep, blob, scene, float(timeout), module_dir) if blob else None
     want = []
     for line in open(events_path):
         m = re.search(r'"command": \[([^\]]*)\]', line)
@@ -230,6 +250,9 @@ def exact(npz, events_path, config_json):
             if text != want[t][0] or values["source"] != want[t][1]:
                 fail("tick %d: node %s %s, hydra-rt run --events %s %s" %
                      (t, values["source"], text, want[t][1], want[t][0]))
+            if reference is not None and np.float64(got).tobytes() != reference[t].tobytes():
+                fail("tick %d: node %r, the binding's replay %r (float64 bits)" %
+                     (t, got, reference[t].tolist()))
             if values["source"] == "dense" and any(float(np.float32(v)) != v for v in got):
                 fail("tick %d: a dense command that is not float32: %r" % (t, got))
             sources[values["source"]] = sources.get(values["source"], 0) + 1
@@ -238,8 +261,10 @@ def exact(npz, events_path, config_json):
             stale_after = 1  # the tick of the set with the old stamp held (checked above)
     kinds = ", ".join("%d %s" % (n, s) for s, n in sorted(sources.items()))
     print("exact: %d committed ticks equal to hydra-rt run --events (%s; %%.9g text, float32 for "
-          "dense), %d bad sets held with their reason (%s); %d sets sent" %
-          (ep.ticks, kinds, len(BAD), ", ".join("%s: %s" % b for b in BAD.values()), sets))
+          "dense)%s, %d bad sets held with their reason (%s); %d sets sent" %
+          (ep.ticks, kinds, "" if reference is None else
+           " and to the float64 bits of the hydra_rt module's Policy + ModeMachine replay",
+           len(BAD), ", ".join("%s: %s" % b for b in BAD.values()), sets))
     print("summary: %d ticks bitwise equal to hydra-rt run, stale camera HOLD after %d tick" %
           (ep.ticks, stale_after), flush=True)
 
@@ -294,7 +319,7 @@ def stop(npz, config_json, max_age):
 
 if __name__ == "__main__":
     rospy.init_node("hydra_replay", anonymous=True, disable_signals=True)
-    if len(sys.argv) == 5 and sys.argv[1] == "exact":
+    if len(sys.argv) in (5, 9) and sys.argv[1] == "exact":
         exact(*sys.argv[2:])
     elif len(sys.argv) == 5 and sys.argv[1] == "stop":
         stop(sys.argv[2], sys.argv[3], float(sys.argv[4]))
