@@ -43,6 +43,12 @@ target_link_libraries(hydra_ros_convert PUBLIC hydra::rt hydra::control)
 add_executable(hydra_rt_node src/node.cc)
 target_link_libraries(hydra_rt_node PRIVATE hydra_ros_convert PkgConfig::ROSCPP)
 
+# convert.cc's own test (no ROS master needed); scripts/ros_test.sh runs it.
+enable_testing()
+add_executable(convert_test test/convert_test.cc)
+target_link_libraries(convert_test PRIVATE hydra_ros_convert)
+add_test(NAME convert_test COMMAND convert_test)
+
 if(DEFINED CATKIN_PACKAGE_BIN_DESTINATION)
   install(TARGETS hydra_rt_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(PROGRAMS test/replay.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The ROS 1 node (ros/) end to end, on Debian 12's ROS packages:
 #   1. apt-get installs them when missing;
-#   2. installs ${HYDRA_BUILD_DIR:-build} into a temporary prefix and builds
-#      ros/ against it (find_package(hydra_rt) + roscpp's pkg-config);
+#   2. installs ${HYDRA_BUILD_DIR:-build} into a temporary prefix, builds
+#      ros/ against it (find_package(hydra_rt) + roscpp's pkg-config) and
+#      runs its ROS-free convert_test;
 #   3. writes the replay fixture (tests/python/replay_fixture.py: a policy,
 #      its 40-tick episode and a scene) and its `hydra-rt run --events`;
 #   4. starts its own rosmaster on 127.0.0.1 at a free port and the node with
@@ -57,6 +58,7 @@ cmake --install "$build" --prefix "$work/prefix" >/dev/null
 cmake -S ros -B "$work/ros-build" -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
 cmake --build "$work/ros-build" -j2 >/dev/null
 node="$work/ros-build/hydra_rt_node"
+"$work/ros-build/convert_test"
 
 fx="$work/fixture"
 /usr/bin/python3 tests/python/replay_fixture.py "$fx" >/dev/null
