@@ -44,7 +44,8 @@ forget() {  # pid: waited for, so no longer ours to stop
 }
 cleanup() {
   local pid
-  for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
+  # TERM: background jobs of a script ignore INT (the node and the master handle it, python does not)
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
   for pid in "${pids[@]}"; do
     for _ in $(seq 50); do exited "$pid" && break; sleep 0.1; done
     kill -KILL "$pid" 2>/dev/null || true
@@ -53,6 +54,7 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+trap 'exit 1' INT TERM HUP
 
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
 cmake -S ros -B "$work/ros-build" -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
