@@ -138,12 +138,13 @@ class Io:
                     fail("no tick %d from the node within %g s" % (count, timeout))
                 self.lock.wait(left)
 
-    def send(self, t, stamp, encoding="rgb8", pad=0, bad=None):
+    def send(self, t, stamp, encoding="rgb8", bad=None):
+        """Tick t's observation set stamped `stamp`; camera i in the encoding after
+        `encoding` by i (rgba8 with 8 padding bytes a row); `bad` spoils it."""
         ep = self.ep
         s = rospy.Time.from_sec(stamp)
         for i, n in enumerate(ep.cameras):
-            cam_stamp, enc, rgb, p = s, ENCODINGS[(ENCODINGS.index(encoding) + i) % 4], ep.rgb(n, t), pad
-            msg = None
+            cam_stamp, enc, rgb = s, ENCODINGS[(ENCODINGS.index(encoding) + i) % 4], ep.rgb(n, t)
             if i == 0 and bad == "stale_camera":
                 cam_stamp = rospy.Time.from_sec(stamp - 0.3)
             if i == 0 and bad == "mono8":
@@ -152,9 +153,7 @@ class Io:
                 rgb = np.ascontiguousarray(rgb[::2, ::2])
             if i == 0 and bad == "unknown_encoding":
                 enc = "yuv422"
-            if enc not in ENCODINGS + ("mono8",) or enc == "rgba8":
-                p = 8 if enc == "rgba8" else 0
-            msg = image_msg(rgb, enc, cam_stamp, p)
+            msg = image_msg(rgb, enc, cam_stamp, pad=8 if enc == "rgba8" else 0)
             if i == 0 and bad == "short_data":
                 msg.data = msg.data[:len(msg.data) // 2]
             self.pubs[n].publish(msg)
