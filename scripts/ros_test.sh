@@ -108,7 +108,8 @@ stop_node() {  # log
   [ "$rc" = 0 ] || { echo "ros_test: the node exited with $rc" >&2; cat "$work/$1" >&2; exit 1; }
 }
 
-start_node node-exact.log _tick_on:=complete_set
+# Two threads, pinned: the outputs are bitwise those of one thread (PolicyOptions::threads).
+start_node node-exact.log _tick_on:=complete_set _threads:=2 _pin_cpu:=0
 # With the Python module built: also the float64 bits of its Policy + ModeMachine replay.
 reference=()
 compgen -G "$build/python/hydra_rt*.so" >/dev/null &&

@@ -106,6 +106,10 @@ bool Node::Init(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     ROS_FATAL("hydra_rt_node: %s", s.message().c_str());
     return false;
   }
+  if (popt.pin_first_cpu >= CPU_SETSIZE) {
+    ROS_FATAL("hydra_rt_node: ~pin_cpu %d is not a CPU", popt.pin_first_cpu);
+    return false;
+  }
   if (popt.pin_first_cpu >= 0) {  // the loop runs on this (the spinning) thread
     cpu_set_t set;
     CPU_ZERO(&set);
