@@ -7,7 +7,7 @@
       --reference m.href --observations episode.npz
 
   python3 -m exporter.export --checkpoint policy.pt --dtype auto --observations episode.npz \
-      --out m.hblob [--bound action=1e-2,waypoint=2e-2]
+      --out m.hblob [--bound action=1e-2,waypoint=2e-2] [--held-out other.npz,...]
 
 --observations: an npz of obs/<key> arrays [T, ...] (uint8 HxWx3 frames at the
 native size, float low-dim) recorded instead of random inputs; with --dtype
@@ -103,6 +103,9 @@ def main(argv=None):
     ap.add_argument("--threads", type=int,
                     help="auto: policy threads to time the pick and fp32 on, as deployed "
                     "(default 1)")
+    ap.add_argument("--held-out", metavar="EPISODE.npz,...",
+                    help="auto: episodes held out of the gate's search; the pick must keep "
+                    "every decision on them too (default: the last third of --observations)")
     args = ap.parse_args(argv)
     auto = args.dtype == "auto"
     if auto and not args.observations:
@@ -113,6 +116,8 @@ def main(argv=None):
         ap.error("--bound needs --dtype auto")
     if args.threads is not None and not auto:
         ap.error("--threads needs --dtype auto")
+    if args.held_out and not auto:
+        ap.error("--held-out needs --dtype auto")
     if args.threads is not None and not 1 <= args.threads <= 64:
         ap.error(f"--threads must be in [1, 64], got {args.threads}")
     torch.set_num_threads(max(1, torch.get_num_threads()))
@@ -134,8 +139,9 @@ def main(argv=None):
     dtype, precision, accuracy = args.dtype, args.precision, None
     try:
         if auto:
+            held_out = [e for e in (args.held_out or "").split(",") if e]
             chosen, accuracy, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
-                                               threads=args.threads or 1)
+                                               threads=args.threads or 1, held_out=held_out)
             dtype, precision = "f32", describe(chosen)
             print_document(accuracy, reasons)
         size, ref = export_policy(policy, args.out, args.reference, observations=observations,

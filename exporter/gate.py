@@ -117,13 +117,37 @@ def ticks_of(outputs, ticks):
     return {k: v[ticks] for k, v in outputs.items()}
 
 
+def joined(parts):
+    """One {output: [T, ...]} of several, ticks one after another."""
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+class Part:
+    """Ticks of one episode the gate measures on, with the float policy's outputs."""
+
+    def __init__(self, episode, reference, ticks=slice(None)):
+        self.episode, self.reference, self.ticks = episode, ticks_of(reference, ticks), ticks
+
+    def outputs(self, got):
+        return ticks_of(got[self.episode], self.ticks)
+
+
 class Gate:
-    """Measures candidate precisions of one float policy on one episode."""
+    """Measures candidate precisions of one float policy on its calibration
+    ticks, and the mix it would pick also on the held-out ones: `held_out`, a
+    list of (episode, reference outputs) held out whole, or by default the
+    last HELD_OUT_FRACTION of `episode`."""
 
     def __init__(self, config, tensors, reference, episode, bounds, binary=None, log=print,
-                 threads=1):
+                 threads=1, held_out=()):
         self.config, self.tensors, self.reference = config, tensors, reference
-        self.calibration, self.held_out = split_ticks(len(reference["action"]))
+        if held_out:
+            self.calibration = Part(episode, reference)
+            self.held_out = [Part(e, r) for e, r in held_out]
+        else:
+            calibration, held = split_ticks(len(reference["action"]))
+            self.calibration = Part(episode, reference, calibration)
+            self.held_out = [Part(episode, reference, held)] if held.stop > held.start else []
         self.episode, self.bounds, self.binary, self.log = episode, bounds, binary, log
         self.threads = threads  # policy threads of every timing (outputs do not depend on it)
         self.groups = model_groups(tensors)
@@ -148,17 +172,22 @@ class Gate:
         "held_out", reasons it fails); a `final` mix must pass on the held-out
         ticks and on the whole episode too."""
         self.candidates += 1
-        got = run_episode(self.blob(precision), self.episode, self.binary)
-        table = measure(ticks_of(self.reference, self.calibration),
-                        ticks_of(got, self.calibration), self.bounds)
+        blob = self.blob(precision)
+        parts = [self.calibration] + self.held_out
+        got = {e: run_episode(blob, e, self.binary) for e in {p.episode for p in parts}}
+        table = measure(self.calibration.reference, self.calibration.outputs(got), self.bounds)
         why = failures(table)
-        if self.held_out.stop > self.held_out.start:
-            table["held_out"] = measure(ticks_of(self.reference, self.held_out),
-                                        ticks_of(got, self.held_out), self.bounds)
+        if self.held_out:
+            table["held_out"] = measure(joined([p.reference for p in self.held_out]),
+                                        joined([p.outputs(got) for p in self.held_out]),
+                                        self.bounds)
+            table["held_out"]["episodes"] = sorted({os.path.basename(p.episode)
+                                                    for p in self.held_out})
             if final:
-                whole = failures(measure(self.reference, got, self.bounds))
+                whole = failures(measure(joined([p.reference for p in parts]),
+                                         joined([p.outputs(got) for p in parts]), self.bounds))
                 why = why + [f"held-out ticks: {w}" for w in failures(table["held_out"])] + \
-                    [f"whole episode: {w}" for w in whole if w not in why]
+                    [f"all ticks: {w}" for w in whole if w not in why]
         changed = {g: o for g, o in precision.items() if o != "f32"} or {"all": "f32"}
         self.log(f"  candidate {self.candidates}: {describe(changed)}: {summary(table)}"
                  f" -> {'ok' if not why else 'FAIL: ' + '; '.join(why)}")
@@ -244,8 +273,8 @@ def document(table, precision, episode, tick_ms, candidates):
            "decisions": _decisions(table), "tick_ms": tick_ms, "candidates": candidates}
     if "held_out" in table:
         held = table["held_out"]
-        doc["held_out"] = {"ticks": held["ticks"], "max_abs_error": held["max_abs_error"],
-                           "decisions": _decisions(held)}
+        doc["held_out"] = {"ticks": held["ticks"], "episodes": held["episodes"],
+                           "max_abs_error": held["max_abs_error"], "decisions": _decisions(held)}
     return doc
 
 
@@ -256,14 +285,19 @@ def _decisions(table):
             for k, d in table["decisions"].items()}
 
 
-def choose(policy, episode, bounds, binary=None, log=print, threads=1):
+def choose(policy, episode, bounds, binary=None, log=print, threads=1, held_out=()):
     """Runs the gate on a float policy: (precision, accuracy document, reasons it is fp32).
-    `threads`: the policy threads the candidates are timed on (the deployment's)."""
+    `threads`: the policy threads the candidates are timed on (the deployment's);
+    `held_out`: episodes the search does not see (default: `episode`'s last third)."""
     obs = load_observations(episode, policy.cfg)
+    held = [(e, record(policy, load_observations(e, policy.cfg))) for e in held_out]
     gate = Gate(policy.cfg.to_dict(), policy_tensors(policy), record(policy, obs), episode,
-                bounds, binary, log, threads)
-    log(f"gate: {len(gate.groups)} groups on {episode} ({len(next(iter(obs.values())))} ticks), "
-        f"bounds {bounds}, decisions kept with headroom >= {SAFETY:g}")
+                bounds, binary, log, threads, held)
+    held_ticks = sum(len(p.reference["action"]) for p in gate.held_out)
+    log(f"gate: {len(gate.groups)} groups on {episode} "
+        f"({len(gate.calibration.reference['action'])} ticks searched, {held_ticks} held out"
+        f"{' in ' + ', '.join(held_out) if held_out else ''}), bounds {bounds}, decisions kept "
+        f"with headroom >= {SAFETY:g} and decoupled headroom >= {DECOUPLED_SAFETY:g}")
     precision, table, reasons = gate.search()
     tick_ms = gate.tick_ms(precision)
     # Not faster (an option's kernel can lose to f32 on this CPU): every group
@@ -306,7 +340,8 @@ def print_document(doc, reasons=()):
                   f"{doc['decoupled_safety']:g})")
     if "held_out" in doc:
         errors = ", ".join(f"{k} {v:.2e}" for k, v in doc["held_out"]["max_abs_error"].items())
-        print(f"gate: held-out ticks ({doc['held_out']['ticks']}): max abs error {errors}")
+        print(f"gate: held-out ticks ({doc['held_out']['ticks']} of "
+              f"{', '.join(doc['held_out']['episodes'])}): max abs error {errors}")
     t = doc["tick_ms"]
     print(f"gate: tick {t['blob']:.1f} ms vs fp32 {t['f32']:.1f} ms (x{t['f32'] / t['blob']:.2f}, "
           f"hydra-rt bench on {t['threads']} thread(s), the lower of {TIMING_ROUNDS} in turn; "

@@ -69,6 +69,14 @@ Status ParseHeldOut(json::Fields& parent, AccuracyTable::HeldOut* h) {
   if (!v->is_object()) return parent.Error("held_out", "must be an object");
   json::Fields f(*v, parent.Name("held_out."), kDocument);
   HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &h->ticks));
+  const json::Value* episodes = f.Get("episodes");
+  if (episodes == nullptr || !episodes->is_array() || episodes->items().empty())
+    return f.Error("episodes", "must be a non-empty list of episode names");
+  for (const json::Value& e : episodes->items()) {
+    if (!e.is_string() || e.as_string().empty() || e.as_string().size() > 255)
+      return f.Error("episodes", "must be a non-empty list of episode names");
+    h->episodes.push_back(e.as_string());
+  }
   HYDRA_RETURN_IF_ERROR(ParseErrors(f, "max_abs_error", &h->max_abs_error));
   HYDRA_RETURN_IF_ERROR(ParseDecisions(f, &h->decisions));
   return f.NoUnknown();
@@ -163,7 +171,10 @@ std::string AccuracyTable::Format() const {
   }
   for (const Decision& d : decisions) s += "\n  " + FormatDecision(d, safety, decoupled_safety);
   if (held_out.ticks > 0) {
-    s += "\n  held out of the search: the last " + std::to_string(held_out.ticks) + " ticks:";
+    std::string names;
+    for (const std::string& e : held_out.episodes) names += (names.empty() ? "" : ", ") + e;
+    s += "\n  held out of the search: " + std::to_string(held_out.ticks) + " ticks of " + names +
+         ":";
     for (const auto& [name, err] : held_out.max_abs_error) {
       std::snprintf(line, sizeof line, "\n    %-12s max abs error %10.3e", name.c_str(), err);
       s += line;

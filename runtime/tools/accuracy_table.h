@@ -25,9 +25,11 @@ struct AccuracyTable {
     // recorded, tables before it), and that error.
     double decoupled_headroom = -1, largest_lead_error = 0;
   };
-  // The episode's last ticks, held out of the gate's search (ticks 0: none).
+  // Ticks held out of the gate's search (ticks 0: none): the last of the
+  // episode, or whole episodes of their own.
   struct HeldOut {
     int ticks = 0;
+    std::vector<std::string> episodes;
     std::vector<std::pair<std::string, double>> max_abs_error;
     std::vector<Decision> decisions;
   };

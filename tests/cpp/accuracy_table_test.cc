@@ -61,7 +61,7 @@ TEST(AccuracyTable, HeldOutTicksAndTheDecoupledHeadroom) {
   const std::string decision =
       R"("smallest_headroom": 6.85, "largest_lead_error": 0.002, "decoupled_headroom": 9)";
   const std::string held =
-      R"(, "held_out": {"ticks": 10, "max_abs_error": {"action": 0.004}, "decisions":
+      R"(, "held_out": {"ticks": 10, "episodes": ["ep.npz"], "max_abs_error": {"action": 0.004}, "decisions":
       {"gmm_component": {"ticks": 10, "kept": 10, "smallest_reference_margin": 0.05,
        "smallest_margin_tick": 3, "smallest_headroom": 12.5, "largest_lead_error": 0.001,
        "decoupled_headroom": 50}}}, "candidates": 14})";
@@ -78,13 +78,15 @@ TEST(AccuracyTable, HeldOutTicksAndTheDecoupledHeadroom) {
   EXPECT_NE(out.find("headroom 6.85 (needs 2), decoupled 9 (needs 1; largest lead error 0.002)"),
             std::string::npos)
       << out;
-  EXPECT_NE(out.find("held out of the search: the last 10 ticks:\n    action       max abs error "
+  EXPECT_NE(out.find("held out of the search: 10 ticks of ep.npz:\n    action       max abs error "
                      " 4.000e-03\n    gmm_component kept on 10/10 ticks"),
             std::string::npos)
       << out;
   EXPECT_EQ(
-      Error(Replace(text, "\"ticks\": 10, \"max_abs_error\"", "\"ticks\": 0, \"max_abs_error\"")),
+      Error(Replace(text, "\"ticks\": 10, \"episodes\"", "\"ticks\": 0, \"episodes\"")),
       "accuracy table field 'held_out.ticks' must be an integer in [1, 100000000]");
+  EXPECT_EQ(Error(Replace(text, "[\"ep.npz\"]", "[]")),
+            "accuracy table field 'held_out.episodes' must be a non-empty list of episode names");
   EXPECT_EQ(Error(Replace(text, "\"decoupled_headroom\": 50", "\"decoupled_headroom\": -1")),
             "accuracy table field 'held_out.decisions.gmm_component.decoupled_headroom' must be "
             "a number in [0, 1e+30]");

@@ -11,7 +11,8 @@ from exporter.accuracy import DECOUPLED_SAFETY, SAFETY, failures, measure
 from exporter.blob_format import read_blob_tensors
 from exporter.provenance import accuracy_of
 from exporter.export import export_policy
-from exporter.reference import random_inputs
+from exporter.observations import load_observations
+from exporter.reference import random_inputs, record
 from exporter.runtime_cli import run_episode
 from hydra_cli import hydra_rt, needs_hydra_rt
 from models.checkpoint import save_policy_checkpoint
@@ -69,13 +70,32 @@ def test_auto_keeps_every_decision_and_stores_its_table(sensitive, tmp_path, cap
     assert r.returncode == 0, r.stdout + r.stderr
     assert "accuracy table (exporter gate, episode" in r.stdout
     assert "smallest reference margin" in r.stdout and "20/20 ticks" in r.stdout
-    assert "held out of the search: the last 10 ticks:" in r.stdout
+    assert "held out of the search: 10 ticks of " + fx.name + "_episode.npz:" in r.stdout
     r = hydra_rt("inspect", blob)
     assert r.returncode == 0, r.stderr
     assert "lstm.0.weight_ih" in r.stdout and "kept on 20/20 ticks" in r.stdout
     assert meta["provenance"]["family"] == "hydra"
     assert meta["provenance"]["precision"] == doc["precision"]
     assert "provenance: family hydra" in r.stdout
+
+
+def test_held_out_episodes_veto_a_pick_that_fails_on_them(sensitive, tmp_path, capsys):
+    # Episode seed 7 has GMM margins (1e-3) far below any of the fixture's own.
+    fx = sensitive("robomimic_gmm")
+    other = tmp_path / "other.npz"
+    write_episode(other, episode(fx.policy.cfg, seed=7))
+    blob = tmp_path / "auto.hblob"
+    assert export.main(["--checkpoint", checkpoint(fx, tmp_path), "--dtype", "auto",
+                        "--observations", fx.episode, "--held-out", str(other),
+                        "--out", str(blob)]) == 0
+    out = capsys.readouterr().out
+    print(out)
+    assert "(30 ticks searched, 30 held out in " + str(other) in out
+    doc = accuracy_of(read_blob_tensors(blob)[2])
+    assert doc["ticks"] == 30 and doc["held_out"]["episodes"] == ["other.npz"]
+    assert doc["held_out"]["ticks"] == 30
+    reference = record(fx.policy, load_observations(str(other), fx.policy.cfg))
+    assert failures(measure(reference, run_episode(blob, other))) == []
 
 
 def test_gate_on_an_existing_blob_and_a_new_episode(sensitive, tmp_path, capsys):
