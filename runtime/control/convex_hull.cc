@@ -88,24 +88,27 @@ Status ComputeConvexHull(const std::vector<std::array<double, 3>>& points, Conve
         Vec normal = (pts[j] - pts[i]).cross(pts[k] - pts[i]);
         if (normal.norm() <= eps * box.diagonal().norm()) continue;  // collinear
         normal.normalize();
-        double lo = 0.0, hi = 0.0;
+        // Most planes have points on both sides: stop at the first pair.
+        bool below = false, above = false;
+        for (int m = 0; m < n && !(below && above); ++m) {
+          const double s = normal.dot(pts[m] - pts[i]);
+          below = below || s < -eps;
+          above = above || s > eps;
+        }
+        if (below && above) continue;
+        if (!below && !above) {
+          return Status(StatusCode::kInvalidArgument, "convex hull points are coplanar (flat)");
+        }
         uint64_t mask = 0;
         std::vector<int> on;
         for (int m = 0; m < n; ++m) {
-          const double s = normal.dot(pts[m] - pts[i]);
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
-          if (std::fabs(s) <= eps) {
+          if (std::fabs(normal.dot(pts[m] - pts[i])) <= eps) {
             mask |= uint64_t{1} << m;
             on.push_back(m);
           }
         }
-        if (lo < -eps && hi > eps) continue;  // points on both sides
-        if (lo >= -eps && hi <= eps) {
-          return Status(StatusCode::kInvalidArgument, "convex hull points are coplanar (flat)");
-        }
         if (!seen.insert(mask).second) continue;
-        faces.push_back(FacePolygon(pts, on, hi > eps ? Vec(-normal) : normal, eps));
+        faces.push_back(FacePolygon(pts, on, above ? Vec(-normal) : normal, eps));
       }
     }
   }

@@ -1,6 +1,7 @@
 // Convex hull of a small 3-D point set, as the vertex and face lists
-// fcl::Convex needs. Brute force over point triples (O(n^4)): meant for the
-// <= kMaxConvexPoints points of one scene part, computed once at load.
+// fcl::Convex needs. Brute force over point triples (O(n^4) at worst; a plane
+// is dropped at the first pair of points on both sides of it): meant for the
+// <= kMaxConvexPoints points of one scene part, computed at load.
 #pragma once
 
 #include <array>
