@@ -16,7 +16,8 @@ struct PolicyOutput {
   bool has_mode = false;
   std::array<float, 2> mode_logits{};  // [sparse, dense]
 
-  // Dense action, e.g. [dpos(3), drot rpy(3), gripper(1)]; tanh-bounded.
+  // Dense action in robot units, e.g. [dpos(3), drot rpy(3), gripper(1)]:
+  // the head's tanh output through the blob's action normalization, if any.
   int action_dim = 0;
   std::array<float, kMaxActionDim> action{};
 
