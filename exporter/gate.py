@@ -6,8 +6,9 @@ decisions on the user's own episode, measured with the real C++ runtime.
   python3 -m exporter.gate BLOB --observations EP.npz [--float F32_BLOB|CHECKPOINT] [--write]
                            [--threads N]
 
-The episode's last HELD_OUT_FRACTION of ticks is held out: the search below
-sees only the ticks before them (the calibration ticks); a mix it would pick
+The episode's last HELD_OUT_FRACTION of ticks is held out (or, with
+export's --held-out EP2.npz,..., those whole episodes): the search below sees
+only the other ticks (the calibration ticks); a mix it would pick
 is kept only if it also keeps every decision, with both safety rules
 (exporter/accuracy.py), and the bounds on the held-out ticks, and the
 accuracy table records both.
