@@ -177,8 +177,8 @@ HYDRA_API void hydra_policy_get_info(const hydra_policy* policy, hydra_policy_in
 HYDRA_API const char* hydra_policy_metadata(const hydra_policy* policy);
 
 /* GMM heads: the last step's gmm_modes x action_dim component means (after
- * tanh and the action normalization: robot units) and gmm_modes logits; NULL for deterministic heads, and unless the
- * last step succeeded. Valid until the policy's next step, reset or free. */
+ * tanh and the action normalization: robot units) and gmm_modes logits; NULL for deterministic
+ * heads, and unless the last step succeeded. Valid until the policy's next step, reset or free. */
 HYDRA_API const float* hydra_policy_gmm_means(const hydra_policy* policy);
 HYDRA_API const float* hydra_policy_gmm_logits(const hydra_policy* policy);
 

@@ -82,9 +82,8 @@ TEST(AccuracyTable, HeldOutTicksAndTheDecoupledHeadroom) {
                      " 4.000e-03\n    gmm_component kept on 10/10 ticks"),
             std::string::npos)
       << out;
-  EXPECT_EQ(
-      Error(Replace(text, "\"ticks\": 10, \"episodes\"", "\"ticks\": 0, \"episodes\"")),
-      "accuracy table field 'held_out.ticks' must be an integer in [1, 100000000]");
+  EXPECT_EQ(Error(Replace(text, "\"ticks\": 10, \"episodes\"", "\"ticks\": 0, \"episodes\"")),
+            "accuracy table field 'held_out.ticks' must be an integer in [1, 100000000]");
   EXPECT_EQ(Error(Replace(text, "[\"ep.npz\"]", "[]")),
             "accuracy table field 'held_out.episodes' must be a non-empty list of episode names");
   EXPECT_EQ(Error(Replace(text, "\"decoupled_headroom\": 50", "\"decoupled_headroom\": -1")),
