@@ -42,6 +42,14 @@ struct ConvEpilogue {
   const float* bias = nullptr;      // [Cout]
   const float* residual = nullptr;  // [batch, OH, OW, Cout] or nullptr
   bool relu = false;
+
+  // Output `at` (channel `channel`) from its sum: + bias, + residual, ReLU,
+  // in that order (the reference kernels' epilogue).
+  float Apply(float sum, int channel, size_t at) const {
+    if (bias) sum += bias[channel];
+    if (residual) sum += residual[at];
+    return (relu && sum < 0.f) ? 0.f : sum;
+  }
 };
 
 }  // namespace hydra

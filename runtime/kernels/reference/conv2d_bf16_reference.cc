@@ -15,7 +15,7 @@ void RoundToBf16(size_t n, const float* in, uint16_t* out) {
 void Conv2dBf16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                 const ConvEpilogue& e, float* out) {
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
-  const int row = k * cin, pairs = (row + 1) / 2;
+  const int row = k * cin, pairs = Bf16RowPairs(s);
   uint16_t x[fast::kDirectConvMaxRow + 1], w[fast::kDirectConvMaxRow + 1];
   x[row] = w[row] = 0;  // the odd row's appended zero pair element
   for (int b = 0; b < s.batch; ++b) {
@@ -40,9 +40,7 @@ void Conv2dBf16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
             }
             for (int j = 0; j < pairs; ++j) acc = DotBf16Pair(acc, x + 2 * j, w + 2 * j);
           }
-          if (e.bias) acc += e.bias[co];
-          if (e.residual) acc += e.residual[o + co];
-          out[o + co] = (e.relu && acc < 0.f) ? 0.f : acc;
+          out[o + co] = e.Apply(acc, co, o + co);
         }
       }
     }

@@ -42,9 +42,7 @@ void Conv2dF16(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
             }
             if (n > 0) acc += HalfToFloat(chunk);
           }
-          if (e.bias) acc += e.bias[co];
-          if (e.residual) acc += e.residual[o + co];
-          out[o + co] = (e.relu && acc < 0.f) ? 0.f : acc;
+          out[o + co] = e.Apply(acc, co, o + co);
         }
       }
     }

@@ -25,9 +25,7 @@ void Conv2d(const ConvShape& s, const float* in, const float* weight, const Conv
                 acc += weight[OihwIndex(s, co, ci, ky, kx)] * pixel[ci];
             }
           }
-          if (e.bias) acc += e.bias[co];
-          if (e.residual) acc += e.residual[o + co];
-          out[o + co] = (e.relu && acc < 0.f) ? 0.f : acc;
+          out[o + co] = e.Apply(acc, co, o + co);
         }
       }
     }
