@@ -64,10 +64,10 @@ Status ParseDecisions(json::Fields& f, std::vector<AccuracyTable::Decision>* lis
   });
 }
 
-Status ParseHeldOut(json::Fields& parent, AccuracyTable::HeldOut* h) {
-  const json::Value* v = parent.Get("held_out");
-  if (!v->is_object()) return parent.Error("held_out", "must be an object");
-  json::Fields f(*v, parent.Name("held_out."), kDocument);
+Status ParseHeldOut(const json::Value& v, const std::string& prefix, AccuracyTable::HeldOut* h) {
+  if (!v.is_object())
+    return json::FieldError(prefix.substr(0, prefix.size() - 1), "must be an object", kDocument);
+  json::Fields f(v, prefix, kDocument);
   HYDRA_RETURN_IF_ERROR(f.Int("ticks", 1, 100000000, &h->ticks));
   const json::Value* episodes = f.Get("episodes");
   if (episodes == nullptr || !episodes->is_array() || episodes->items().empty())
@@ -139,7 +139,8 @@ Status AccuracyTable::FromValue(const json::Value& root, const std::string& pref
   HYDRA_RETURN_IF_ERROR(ParseErrors(f, "max_abs_error", &t.max_abs_error));
   HYDRA_RETURN_IF_ERROR(ParseErrors(f, "bounds", &t.bounds));
   HYDRA_RETURN_IF_ERROR(ParseDecisions(f, &t.decisions));
-  if (root.Find("held_out") != nullptr) HYDRA_RETURN_IF_ERROR(ParseHeldOut(f, &t.held_out));
+  if (const json::Value* held = f.Get("held_out"))
+    HYDRA_RETURN_IF_ERROR(ParseHeldOut(*held, f.Name("held_out."), &t.held_out));
   const json::Value* tick = f.Get("tick_ms");
   if (tick == nullptr || !tick->is_object()) return f.Error("tick_ms", "must be an object");
   json::Fields tf(*tick, f.Name("tick_ms."), kDocument);
