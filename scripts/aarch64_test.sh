@@ -11,14 +11,7 @@ sudo_cmd=""
 
 # Host side: cmake and python3-torch (fixtures), then cross compiler and qemu.
 bash scripts/install_deps.sh
-missing=()
-for p in crossbuild-essential-arm64 qemu-user; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  $sudo_cmd apt-get update
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y --no-install-recommends "${missing[@]}"
-fi
+bash scripts/apt_install.sh --no-install-recommends crossbuild-essential-arm64 qemu-user
 dpkg --print-foreign-architectures | grep -qx arm64 || $sudo_cmd dpkg --add-architecture arm64
 apt-cache show libc6:arm64 >/dev/null 2>&1 || $sudo_cmd apt-get update
 

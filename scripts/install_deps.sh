@@ -11,16 +11,9 @@ packages=(
   libcli11-dev pybind11-dev python3-dev python3-matplotlib zlib1g-dev dpkg-dev
   libmujoco-dev
 )
+bash "$(dirname "$0")/apt_install.sh" "${packages[@]}"
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  $sudo_cmd apt-get update
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y "${missing[@]}"
-fi
 # A comma-decimal locale, for the JSON reader's locale test (tests/cpp/json_test.cc).
 if ! locale -a 2>/dev/null | grep -qix 'de_DE\.utf-\?8'; then
   $sudo_cmd sed -i 's/^# *\(de_DE\.UTF-8 UTF-8\)/\1/' /etc/locale.gen

@@ -13,9 +13,7 @@ mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 build="${HYDRA_PACKAGE_BUILD:-$out/build}"
 # dpkg-shlibdeps (dpkg-dev) computes the packages' library dependencies.
-if ! command -v dpkg-shlibdeps >/dev/null; then
-  apt-get update >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y dpkg-dev >/dev/null
-fi
+bash scripts/apt_install.sh dpkg-dev >/dev/null
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DBUILD_SHARED_LIBS=ON \

@@ -24,15 +24,7 @@ case "$build" in /*) ;; *) build="$root/$build" ;; esac
 packages=(ros-core libroscpp-dev libsensor-msgs-dev libgeometry-msgs-dev libdiagnostic-msgs-dev
   libstd-msgs-dev catkin python3-rospy python3-rosmaster python3-sensor-msgs python3-geometry-msgs
   python3-diagnostic-msgs python3-std-msgs)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
-done
-if [ "${#missing[@]}" -gt 0 ]; then
-  echo "ros_test: installing ${missing[*]}"
-  apt-get update >/dev/null
-  DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing[@]}" >/dev/null
-fi
+bash scripts/apt_install.sh "${packages[@]}" >/dev/null
 
 work="$(mktemp -d)"
 pids=()

@@ -7,12 +7,7 @@ missing=()
 /usr/bin/python3 -c "import onnx" 2>/dev/null || missing+=(python3-onnx)
 command -v node >/dev/null || missing+=(nodejs)
 command -v npm >/dev/null || missing+=(npm)
-if [ ${#missing[@]} -gt 0 ]; then
-  sudo_cmd=""
-  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
-  $sudo_cmd apt-get update
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y "${missing[@]}"
-fi
+[ ${#missing[@]} -eq 0 ] || bash ../../scripts/apt_install.sh "${missing[@]}"
 # --ignore-scripts: the package's install script downloads CUDA files from a
 # host that is not reachable; the Linux x64 CPU library ships in the package.
 npm ls --depth=0 >/dev/null 2>&1 || npm ci --ignore-scripts --no-audit --no-fund
