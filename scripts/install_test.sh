@@ -60,7 +60,7 @@ cc -std=c11 tests/consumer/consumer_c.c -o "$work/consumer-c" \
 "$work/shared/bin/hydra-rt" inspect "$blob" >/dev/null
 
 # The Debian packages, unpacked into a root of their own: the consumers build
-# against -dev, the tool runs, and the Python module imports and steps.
+# against -dev, the tool runs, and the Python module imports and loads a blob.
 for deb in "$work"/debs/*.deb; do dpkg-deb -x "$deb" "$work/debroot"; done
 consume "$work/debroot/usr" deb
 LD_LIBRARY_PATH="$work/debroot/usr/lib" "$work/debroot/usr/bin/hydra-rt" inspect "$blob" >/dev/null
