@@ -171,7 +171,8 @@ def test_a_mix_that_is_not_faster_steps_back_towards_fp32(low_dim, capsys, monke
 @pytest.mark.parametrize("extra,message", [
     (["--bound", "action=-1"], "--bound action: needs a positive number, got '-1'"),
     (["--bound", "speed=1"], "--bound: unknown output 'speed'"),
-    (["--hydra-rt", "/nonexistent/hydra-rt"], "hydra-rt not found at /nonexistent/hydra-rt")])
+    (["--hydra-rt", "/nonexistent/hydra-rt"], "hydra-rt not found at /nonexistent/hydra-rt"),
+    (["--held-out", "/nonexistent/episode.npz"], "/nonexistent/episode.npz: No such file")])
 def test_bad_gate_input_is_one_line_exit_2(low_dim, capsys, extra, message):
     args, _ = low_dim
     assert export.main(args + ["--dtype", "auto"] + extra) == 2
@@ -192,6 +193,7 @@ def test_gate_refuses_a_bad_thread_count(low_dim, capsys):
     (["--dtype", "auto", "--precision", "lstm=f16"], "exclude each other"),
     (["--bound", "action=1"], "--bound needs --dtype auto"),
     (["--threads", "2"], "--threads needs --dtype auto"),
+    (["--held-out", "other.npz"], "--held-out needs --dtype auto"),
     (["--dtype", "auto", "--threads", "0"], "--threads must be in [1, 64], got 0")])
 def test_conflicting_options_exit_2(low_dim, capsys, extra, message):
     args, _ = low_dim
