@@ -14,15 +14,20 @@ inline float RoundS8(float x, float inv) {
   return static_cast<float>(static_cast<int>(v + (v >= 0.f ? 0.5f : -0.5f)));
 }
 
+// Four SSE-sized accumulators: on the x86 baseline a wider vector type is
+// split into scalars and spilled (10x slower on a 1 MiB activation).
 __attribute__((always_inline)) inline float MaxBody(size_t n, const float* x) {
-  fast::V16 v = {};
+  constexpr int kAccumulators = 4, kStep = kAccumulators * fast::kLanes<fast::V4>;
+  fast::V4 v[kAccumulators] = {};
   size_t i = 0;
-  for (; i + 16 <= n; i += 16) {
-    const fast::V16 y = fast::LoadVec<fast::V16>(x + i);
-    v = v < y ? y : v;  // std::max lane by lane
-  }
+  for (; i + kStep <= n; i += kStep)
+    for (int a = 0; a < kAccumulators; ++a) {
+      const fast::V4 y = fast::LoadVec<fast::V4>(x + i + a * fast::kLanes<fast::V4>);
+      v[a] = v[a] < y ? y : v[a];  // std::max lane by lane
+    }
   float m = 0.f;
-  for (int l = 0; l < 16; ++l) m = std::max(m, v[l]);
+  for (int a = 0; a < kAccumulators; ++a)
+    for (int l = 0; l < fast::kLanes<fast::V4>; ++l) m = std::max(m, v[a][l]);
   for (; i < n; ++i) m = std::max(m, x[i]);
   return m;
 }

@@ -608,6 +608,23 @@ TEST_P(LevelTest, LinearF16MatchesReference) {
   }
 }
 
+// Pixel-major uint8 with zero padding to c4 channels, as QuantizeU8 rounds:
+// half steps, negatives, values past 255 and shallow, odd and deep inputs.
+TEST_P(LevelTest, QuantizePixelsMatchesQuantizeU8) {
+  const KernelTable& kernels = KernelsFor(GetParam());
+  for (const int channels : {1, 3, 4, 5, 16, 17, 20, 64}) {
+    const int c4 = (channels + 3) / 4 * 4, pixels = 13;
+    std::vector<float> x = Random(static_cast<size_t>(pixels) * channels, channels);
+    for (size_t i = 0; i < x.size(); ++i) x[i] = x[i] * 300.f + static_cast<float>(i % 4) * 0.5f;
+    const float inv = 1.f / 0.75f;
+    std::vector<uint8_t> want(static_cast<size_t>(pixels) * c4, 0), got(want.size(), 0xAB);
+    for (int p = 0; p < pixels; ++p)
+      QuantizeU8(channels, x.data() + p * channels, 0.75f, want.data() + p * c4);
+    kernels.quantize_pixels(channels, c4, x.data(), inv, 0, pixels, got.data());
+    EXPECT_EQ(got, want) << channels << " channels";
+  }
+}
+
 TEST(Quantize, RoundsHalfAwayFromZeroAndClamps) {
   const float x[] = {0.f, 0.49f, 0.5f, 1.5f, -0.5f, -1.5f, 300.f, -300.f};
   int8_t s[8];
@@ -621,7 +638,7 @@ TEST(Quantize, RoundsHalfAwayFromZeroAndClamps) {
 }
 
 TEST(Quantize, MaxOfFindsTheMaximumAnywhere) {
-  for (size_t n : {1, 15, 16, 17, 40, 100}) {
+  for (size_t n : {1, 15, 16, 17, 40, 64, 65, 100}) {
     for (size_t at = 0; at < n; at += 7) {
       std::vector<float> x(n, -2.f);
       x[n / 2] = 0.25f;
