@@ -4,20 +4,20 @@
 // vectors (16 channels x the pair) are loaded once and each pixel's pair is
 // broadcast against them by VDPBF16PS, whose lane steps are DotBf16Pair's.
 // An odd row's last pair is its last value and a zero, as the packed weights'
-// zero. Windows, border rows and pixel chunks are conv_window.h's, as in the
-// fp32 direct conv. The functions carry the AVX512_BF16 target themselves;
-// the kernel table holds them only at the avx512bf16 level.
+// zero. Windows and border rows are conv_window.h's, as in the fp32 direct
+// conv; the walk over tiles is direct_tiles.h's, shared with the int8 conv.
+// The functions carry the AVX512_BF16 target themselves; the kernel table
+// holds them only at the avx512bf16 level.
 #include "kernels/conv2d_bf16.h"
 #include "kernels/kernel_table.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 
-#include <algorithm>
 #include <cstring>
 
 #include "kernels/bfloat16.h"
-#include "kernels/fast/conv_window.h"
+#include "kernels/fast/direct_tiles.h"
 #include "kernels/packing/weight_packing.h"
 
 #define HYDRA_BF16_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16")))
@@ -26,11 +26,6 @@
 namespace hydra::fast {
 namespace {
 
-// Tiles: 6 pixels x 4 blocks (24 accumulators, 4 weight vectors and a
-// broadcast: each pixel's row and broadcasts serve 64 channels), then 12 x 2
-// and 12 x 1 for the blocks left.
-constexpr int kTilePixels = 6, kTileBlocks = 4;
-constexpr int kNarrowTilePixels = 12;
 constexpr int kPairValues = 2 * kConvBlock;  // one pair's weights for a block
 
 // The pair at p as one dword (the even element in its low half).
@@ -55,67 +50,63 @@ HYDRA_BF16 void Pairs(int n, const uint16_t* const (&w)[NB], const uint16_t* con
   }
 }
 
-template <int R, int NB>
-HYDRA_BF16 void Tile(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
-                     int block, const ConvEpilogue& e, float* out) {
-  const int k = s.kernel, row = k * s.in_channels, pairs = Bf16RowPairs(s);
-  const TileWindows<uint16_t, R> windows(s, in, p0);
-  const uint16_t* w[NB];
-  for (int v = 0; v < NB; ++v)
-    w[v] = weight + static_cast<size_t>(block + v) * k * pairs * kPairValues;
-  __m512 acc[R][NB];
-  for (int r = 0; r < R; ++r)
-    for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_setzero_ps();
-  alignas(64) uint16_t buffer[R][kDirectConvMaxRow];
-  for (int ky = 0; ky < k; ++ky) {
-    const uint16_t* x[R];
-    windows.Rows(s, ky, buffer, x);
-    const uint16_t* wrow[NB];
-    for (int v = 0; v < NB; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * pairs * kPairValues;
-    Pairs<R, NB>(row / 2, wrow, x, acc);
-    if (row % 2 != 0) {  // the last value and an appended zero (not read: it may lie past the map)
-      __m512bh wv[NB];
-      for (int v = 0; v < NB; ++v)
-        wv[v] = (__m512bh)_mm512_loadu_si512(wrow[v] + static_cast<size_t>(row / 2) * kPairValues);
-      for (int r = 0; r < R; ++r) {
-        const __m512bh xr = (__m512bh)_mm512_set1_epi32(x[r][row - 1]);
-        for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_dpbf16_ps(acc[r][v], wv[v], xr);
+// One conv range's operands; tiles as direct_tiles.h walks them.
+struct Bf16Conv {
+  const ConvShape& s;
+  const uint16_t* in;
+  const uint16_t* weight;
+  const ConvEpilogue& e;
+  float* out;
+
+  template <int R, int NB>
+  HYDRA_BF16_TARGET void Tile(int p0, int block) const {
+    const int k = s.kernel, row = k * s.in_channels, pairs = Bf16RowPairs(s);
+    const TileWindows<uint16_t, R> windows(s, in, p0);
+    const uint16_t* w[NB];
+    for (int v = 0; v < NB; ++v)
+      w[v] = weight + static_cast<size_t>(block + v) * k * pairs * kPairValues;
+    __m512 acc[R][NB];
+    for (int r = 0; r < R; ++r)
+      for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_setzero_ps();
+    alignas(64) uint16_t buffer[R][kDirectConvMaxRow];
+    for (int ky = 0; ky < k; ++ky) {
+      const uint16_t* x[R];
+      windows.Rows(s, ky, buffer, x);
+      const uint16_t* wrow[NB];
+      for (int v = 0; v < NB; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * pairs * kPairValues;
+      Pairs<R, NB>(row / 2, wrow, x, acc);
+      if (row % 2 !=
+          0) {  // the last value and an appended zero (not read: it may lie past the map)
+        __m512bh wv[NB];
+        for (int v = 0; v < NB; ++v)
+          wv[v] =
+              (__m512bh)_mm512_loadu_si512(wrow[v] + static_cast<size_t>(row / 2) * kPairValues);
+        for (int r = 0; r < R; ++r) {
+          const __m512bh xr = (__m512bh)_mm512_set1_epi32(x[r][row - 1]);
+          for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_dpbf16_ps(acc[r][v], wv[v], xr);
+        }
+      }
+    }
+    const int oc0 = block * kConvBlock;
+    const __m512 zero = _mm512_setzero_ps();
+    for (int r = 0; r < R; ++r) {
+      const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
+      for (int v = 0; v < NB; ++v) {
+        __m512 y = acc[r][v];
+        if (e.bias) y = _mm512_add_ps(y, _mm512_loadu_ps(e.bias + oc0 + v * kConvBlock));
+        if (e.residual) y = _mm512_add_ps(y, _mm512_loadu_ps(e.residual + o + v * kConvBlock));
+        if (e.relu) y = _mm512_mask_mov_ps(y, _mm512_cmp_ps_mask(y, zero, _CMP_LT_OQ), zero);
+        _mm512_storeu_ps(out + o + v * kConvBlock, y);
       }
     }
   }
-  const int oc0 = block * kConvBlock;
-  const __m512 zero = _mm512_setzero_ps();
-  for (int r = 0; r < R; ++r) {
-    const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc0;
-    for (int v = 0; v < NB; ++v) {
-      __m512 y = acc[r][v];
-      if (e.bias) y = _mm512_add_ps(y, _mm512_loadu_ps(e.bias + oc0 + v * kConvBlock));
-      if (e.residual) y = _mm512_add_ps(y, _mm512_loadu_ps(e.residual + o + v * kConvBlock));
-      if (e.relu) y = _mm512_mask_mov_ps(y, _mm512_cmp_ps_mask(y, zero, _CMP_LT_OQ), zero);
-      _mm512_storeu_ps(out + o + v * kConvBlock, y);
-    }
-  }
-}
 
-// Pixels [p0, p1) of blocks [block, block + NB) as R-pixel tiles, then one
-// shorter tile for the rest.
-template <int R, int NB>
-HYDRA_BF16 void Pixels(const ConvShape& s, const uint16_t* in, const uint16_t* weight, int p0,
-                       int p1, int block, const ConvEpilogue& e, float* out) {
-  int p = p0;
-  for (; p + R <= p1; p += R) Tile<R, NB>(s, in, weight, p, block, e, out);
-  if constexpr (R > 1) {
-    if (p < p1) Pixels<R - 1, NB>(s, in, weight, p, p1, block, e, out);
+  template <int R, int NB>
+  HYDRA_BF16_TARGET __attribute__((flatten, noinline)) static void Blocks(const Bf16Conv& c, int p0,
+                                                                          int p1, int block) {
+    TilePixels<Bf16Conv, R, NB>(c, p0, p1, block);
   }
-}
-
-// Each tile shape its own function (inlined into one, the tiles'
-// accumulators spill).
-template <int R, int NB>
-HYDRA_BF16_TARGET void Blocks(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
-                              int p0, int p1, int block, const ConvEpilogue& e, float* out) {
-  Pixels<R, NB>(s, in, weight, p0, p1, block, e, out);
-}
+};
 
 }  // namespace
 
@@ -127,14 +118,7 @@ __attribute__((target("avx512f,avx512bw,avx512vl"))) void RoundToBf16(size_t n, 
 HYDRA_BF16_TARGET void Conv2dBf16Range(const ConvShape& s, const uint16_t* in,
                                        const uint16_t* weight, const ConvEpilogue& e, int p0,
                                        int p1, int block0, int block1, float* out) {
-  for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
-    const int c1 = std::min(p1, c0 + kConvChunkPixels);
-    int b = block0;
-    for (; b + kTileBlocks <= block1; b += kTileBlocks)
-      Blocks<kTilePixels, kTileBlocks>(s, in, weight, c0, c1, b, e, out);
-    for (; b + 2 <= block1; b += 2) Blocks<kNarrowTilePixels, 2>(s, in, weight, c0, c1, b, e, out);
-    if (b < block1) Blocks<kNarrowTilePixels, 1>(s, in, weight, c0, c1, b, e, out);
-  }
+  WalkTiles(Bf16Conv{s, in, weight, e, out}, p0, p1, block0, block1);
 }
 
 }  // namespace hydra::fast

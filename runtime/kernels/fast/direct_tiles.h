@@ -1,0 +1,44 @@
+// The walk over output pixels and 16-channel blocks that the bf16 and int8
+// direct convs share: chunks of kConvChunkPixels pixels; in each, blocks four
+// at a time in 6-pixel tiles (24 accumulators, 4 weight vectors and a
+// broadcast), then two and one in 12-pixel tiles. A conv is a type with
+//   template <int R, int NB> void Tile(int p, int block) const;  // its ISA's target
+//   template <int R, int NB> static void Blocks(const Conv&, int p0, int p1, int block);
+// where Blocks is TilePixels<Conv, R, NB> under the conv's target, flattened
+// and not inlined: each tile shape its own function (inlined into one, the
+// tiles' accumulators spill).
+#pragma once
+
+#include <algorithm>
+
+#include "kernels/fast/conv_window.h"
+
+namespace hydra::fast {
+
+constexpr int kWideTilePixels = 6, kWideTileBlocks = 4, kNarrowTilePixels = 12;
+
+// Pixels [p0, p1) of blocks [block, block + NB) as R-pixel tiles, then one
+// shorter tile for the rest.
+template <typename Conv, int R, int NB>
+inline void TilePixels(const Conv& conv, int p0, int p1, int block) {
+  int p = p0;
+  for (; p + R <= p1; p += R) conv.template Tile<R, NB>(p, block);
+  if constexpr (R > 1) {
+    if (p < p1) TilePixels<Conv, R - 1, NB>(conv, p, p1, block);
+  }
+}
+
+// Pixels [p0, p1) x blocks [block0, block1).
+template <typename Conv>
+inline void WalkTiles(const Conv& conv, int p0, int p1, int block0, int block1) {
+  for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
+    const int c1 = std::min(p1, c0 + kConvChunkPixels);
+    int b = block0;
+    for (; b + kWideTileBlocks <= block1; b += kWideTileBlocks)
+      Conv::template Blocks<kWideTilePixels, kWideTileBlocks>(conv, c0, c1, b);
+    for (; b + 2 <= block1; b += 2) Conv::template Blocks<kNarrowTilePixels, 2>(conv, c0, c1, b);
+    if (b < block1) Conv::template Blocks<kNarrowTilePixels, 1>(conv, c0, c1, b);
+  }
+}
+
+}  // namespace hydra::fast
