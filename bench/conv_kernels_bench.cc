@@ -10,6 +10,10 @@
 //   build/bench/conv_kernels_bench [--benchmark_filter=int8]
 #include <benchmark/benchmark.h>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -120,6 +124,52 @@ void ConvInt8(benchmark::State& state, ConvShape s) {
   SetRate(state, s);
 }
 
+// The direct int8 conv (where the table has it), quantization included, on
+// `threads` workers as the runtime runs it.
+void ConvInt8Direct(benchmark::State& state, ConvShape s, int threads) {
+  Data d = MakeData(s);
+  const ConvEpilogue e = d.Epilogue();
+  std::vector<int8_t> packed(PackedConvInt8Bytes(s));
+  PackConvInt8Quads(s, d.qweight.data(), packed.data());
+  std::vector<uint8_t> in_q(size_t(s.int8_channels()) * s.in_pixels());
+  WorkerPool pool(threads);
+  for (auto _ : state)
+    ParallelConvInt8Direct(&pool, Kernels(), s, d.in.data(), packed.data(), d.w_scale.data(), e,
+                           in_q.data(), d.out.data());
+  SetRate(state, s);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// The VPDPBUSD roofline: 12 independent zmm chains (enough to cover its
+// latency), 64 multiply-adds each per instruction; the rate is in GMAC/s as
+// the convs' (a MAC is 2 ops).
+__attribute__((target("avx512f,avx512bw,avx512vnni"), noinline)) int VnniChains(long iterations) {
+  constexpr int kChains = 12;
+  __m512i acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = _mm512_set1_epi32(i);
+  const __m512i a = _mm512_set1_epi32(0x01020304), b = _mm512_set1_epi32(0x01FF01FF);
+  for (long n = 0; n < iterations; ++n)
+    for (int i = 0; i < kChains; ++i) acc[i] = _mm512_dpbusd_epi32(acc[i], a, b);
+  __m512i sum = acc[0];
+  for (int i = 1; i < kChains; ++i) sum = _mm512_add_epi32(sum, acc[i]);
+  int lanes[16];
+  _mm512_storeu_si512(lanes, sum);
+  return lanes[0];
+}
+
+void VnniPeak(benchmark::State& state) {
+  constexpr long kIterations = 1 << 16;
+  for (auto _ : state) {
+    long iterations = kIterations;
+    benchmark::DoNotOptimize(iterations);  // a call per benchmark iteration
+    benchmark::DoNotOptimize(VnniChains(iterations));
+  }
+  state.counters["GMAC/s"] =
+      benchmark::Counter(12.0 * 64 * kIterations * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kIsIterationInvariant);
+}
+#endif
+
 // The int8 conv's phases: input quantization, im2col, GEMM.
 void Int8Quantize(benchmark::State& state, ConvShape s) {
   Data d = MakeData(s);
@@ -149,6 +199,9 @@ void Int8Gemm(benchmark::State& state, ConvShape s) {
 }
 
 int Register() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (Kernels().conv_int8_direct) benchmark::RegisterBenchmark("int8/vnni_peak", VnniPeak);
+#endif
   for (const bench::NamedShape& n : bench::kEncoderConvs) {
     const std::string name = n.name;
     benchmark::RegisterBenchmark(("f32/conv/" + name).c_str(), ConvF32, n.shape);
@@ -165,6 +218,11 @@ int Register() {
           ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("int8/conv/" + name).c_str(), ConvInt8, n.shape);
+    if (Kernels().conv_int8_direct) {
+      benchmark::RegisterBenchmark(("int8/direct/" + name).c_str(), ConvInt8Direct, n.shape, 1);
+      benchmark::RegisterBenchmark(("int8/direct2t/" + name).c_str(), ConvInt8Direct, n.shape, 2)
+          ->UseRealTime();
+    }
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);
     benchmark::RegisterBenchmark(("int8/im2col/" + name).c_str(), Int8Im2col, n.shape);
     benchmark::RegisterBenchmark(("int8/gemm/" + name).c_str(), Int8Gemm, n.shape);

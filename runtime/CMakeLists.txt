@@ -32,6 +32,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
+  kernels/fast/conv2d_int8_direct.cc
   kernels/fast/pixel_major_quantize.cc
   kernels/fast/nhwc_transpose.cc
   kernels/fast/u8_im2col.cc

@@ -56,6 +56,9 @@ using GemmU8S8Fn = void (*)(int row0, int row1, int panel0, int panel1, int n, i
                             float x_scale, const ConvEpilogue& e, float* c);
 using Im2colU8Fn = void (*)(const ConvShape& s, const uint8_t* in_q, int j0, int j1,
                             uint8_t* packed);
+using ConvInt8RangeFn = void (*)(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                                 const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
+                                 int p1, int block0, int block1, float* out);
 using QuantizePixelsFn = void (*)(int channels, int c4, const float* in, float inv, size_t p0,
                                   size_t p1, uint8_t* in_q);
 using LinearRowsFn = void (*)(int row0, int row1, int k, const float* w, const float* b,
@@ -84,6 +87,9 @@ struct KernelTable {
   // kernel runs instead). Same signature: bf16 bits where f16 has halves.
   ConvF16RangeFn conv_bf16 = nullptr;
   GemmU8S8Fn gemm_u8s8 = nullptr;
+  // Direct NHWC int8 conv (VPDPBUSD, PackConvInt8Quads weights); nullptr
+  // below avx512vnni (the im2col + gemm_u8s8 path runs instead).
+  ConvInt8RangeFn conv_int8_direct = nullptr;
   Im2colU8Fn im2col_u8 = nullptr;
   QuantizePixelsFn quantize_pixels = nullptr;
   LinearRowsFn linear_f32 = nullptr;
@@ -95,6 +101,7 @@ struct KernelTable {
   // Each member's variant, e.g. "avx512" or "portable", for inspect.
   const char* conv_isa = "";
   const char* gemm_u8s8_isa = "";
+  const char* conv_int8_direct_isa = "";
   const char* linear_isa = "";
   const char* linear_int8_isa = "";
   const char* linear_f16_isa = "";

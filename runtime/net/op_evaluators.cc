@@ -88,6 +88,12 @@ void ConvInt8(const Op& op, const StepContext& ctx) {
                    Epilogue(p, ctx), ctx.Bytes(p.scratch), ctx.Floats(p.out));
 }
 
+void ConvInt8Direct(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.qweight, p.scale,
+                         Epilogue(p, ctx), ctx.Bytes(p.scratch), ctx.Floats(p.out));
+}
+
 void ConvInt8Reference(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
   ref::Conv2dInt8(p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
@@ -244,6 +250,8 @@ Evaluator ForConv(ConvKernel kernel) {
       return ConvInt8Reference;
     case ConvKernel::kGemmInt8:
       return ConvInt8;
+    case ConvKernel::kDirectInt8:
+      return ConvInt8Direct;
     case ConvKernel::kReferenceBf16:
       return ConvBf16Reference;
     case ConvKernel::kBf16:
@@ -271,9 +279,10 @@ std::string KernelDescription(const Op& op, bool reference, const KernelTable& k
         if constexpr (std::is_same_v<P, PreprocessOp>) return "preprocess (opencv)";
         if constexpr (std::is_same_v<P, ConvOp>) {
           const ConvKernel c = p.kernel;
-          const char* isa = c == ConvKernel::kGemmInt8 ? k.gemm_u8s8_isa
-                            : c == ConvKernel::kFp16   ? k.conv_f16_isa
-                            : c == ConvKernel::kBf16   ? k.conv_bf16_isa
+          const char* isa = c == ConvKernel::kGemmInt8     ? k.gemm_u8s8_isa
+                            : c == ConvKernel::kDirectInt8 ? k.conv_int8_direct_isa
+                            : c == ConvKernel::kFp16       ? k.conv_f16_isa
+                            : c == ConvKernel::kBf16       ? k.conv_bf16_isa
                             : c == ConvKernel::kDirectF32 || c == ConvKernel::kWinogradF32
                                 ? k.conv_isa
                                 : "reference";

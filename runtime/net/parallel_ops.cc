@@ -144,10 +144,11 @@ void ParallelLinearF16(WorkerPool* pool, const KernelTable& k, int n, int k_cols
   });
 }
 
-void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
-                      const int8_t* weight, const float* w_scale, const ConvEpilogue& e,
-                      uint8_t* scratch, float* out) {
-  const fast::Int8Scratch parts(s, scratch);
+namespace {
+
+// The conv input quantized to pixel-major uint8 in `in_q`; returns its scale.
+float QuantizeConvInput(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                        uint8_t* in_q) {
   const int input = static_cast<int>(s.in_channels * s.in_pixels());
   // Per-tensor scale: partial maxima per worker, combined in a fixed order.
   float partial_max[kMaxWorkers];
@@ -163,8 +164,29 @@ void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s
     // Pixel ranges cut at multiples of 64 keep each worker's bytes on its own cache lines.
     int p0, p1;
     SplitRange(static_cast<int>(s.in_pixels()), 64, i, n, &p0, &p1);
-    fast::QuantizeToPixelMajor(k, s, in, x_scale, p0, p1, parts.in_q);
+    fast::QuantizeToPixelMajor(k, s, in, x_scale, p0, p1, in_q);
   });
+  return x_scale;
+}
+
+}  // namespace
+
+void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, const ConvShape& s,
+                            const float* in, const int8_t* weight, const float* w_scale,
+                            const ConvEpilogue& e, uint8_t* in_q, float* out) {
+  const float x_scale = QuantizeConvInput(pool, k, s, in, in_q);
+  ParallelFor(pool, [&](int i, int n) {
+    int p0, p1, b0, b1;
+    ConvPart(s, i, n, &p0, &p1, &b0, &b1);
+    k.conv_int8_direct(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
+  });
+}
+
+void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                      const int8_t* weight, const float* w_scale, const ConvEpilogue& e,
+                      uint8_t* scratch, float* out) {
+  const fast::Int8Scratch parts(s, scratch);
+  const float x_scale = QuantizeConvInput(pool, k, s, in, parts.in_q);
   const int columns = s.out_columns();
   const int panels = fast::GemmPanels(columns);
   if (panels >= kPanelsPerWorker * pool->workers()) {

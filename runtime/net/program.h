@@ -61,6 +61,7 @@ enum class ConvKernel {
   kFp16,           // blocked halves, the table's conv_f16
   kReferenceInt8,  // canonical int8
   kGemmInt8,       // [Cout][k][k][Cin4] int8
+  kDirectInt8,     // int8 row quads (PackConvInt8Quads), the table's conv_int8_direct
   kReferenceBf16,  // canonical bf16
   kBf16,           // bf16 row pairs (PackConvBf16Pairs), the table's conv_bf16
 };

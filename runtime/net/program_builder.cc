@@ -327,7 +327,13 @@ class Builder {
   // The kernel for a conv with weights of `dtype`.
   ConvKernel ChooseConvKernel(DType dtype, const ConvShape& s) const {
     const bool fast = o_.fast_kernels;
-    if (dtype == DType::kI8) return fast ? ConvKernel::kGemmInt8 : ConvKernel::kReferenceInt8;
+    if (dtype == DType::kI8) {
+      if (!fast) return ConvKernel::kReferenceInt8;
+      return o_.kernels->conv_int8_direct && s.out_channels % kConvBlock == 0 &&
+                     s.kernel * s.int8_channels() <= fast::kDirectConvMaxRow
+                 ? ConvKernel::kDirectInt8
+                 : ConvKernel::kGemmInt8;
+    }
     if (dtype == DType::kF16)
       return fast && o_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
     if (dtype == DType::kBf16)
@@ -393,6 +399,14 @@ class Builder {
             },
             set);
         return Status::Ok();
+      case ConvKernel::kDirectInt8:
+        AddPack(
+            PackedConvInt8Bytes(s), {w},
+            [=](uint8_t* d) {
+              PackConvInt8Quads(s, static_cast<const int8_t*>(src), reinterpret_cast<int8_t*>(d));
+            },
+            set);
+        return Status::Ok();
       case ConvKernel::kGemmInt8:
         AddPack(
             PackedConvInt8Bytes(s), {w},
@@ -433,6 +447,8 @@ class Builder {
     op.out = *out;
     if (op.kernel == ConvKernel::kGemmInt8)
       op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
+    if (op.kernel == ConvKernel::kDirectInt8)
+      op.scratch = NewBuffer(FloatsFor(static_cast<size_t>(s.int8_channels()) * s.in_pixels()));
     if (op.hweight || op.bweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
     if (op.kernel == ConvKernel::kWinogradF32)
@@ -861,6 +877,8 @@ const char* ConvKernelName(ConvKernel kernel) {
       return "conv int8 reference";
     case ConvKernel::kGemmInt8:
       return "conv int8 gemm";
+    case ConvKernel::kDirectInt8:
+      return "conv int8 direct";
     case ConvKernel::kReferenceBf16:
       return "conv bf16 reference";
     case ConvKernel::kBf16:

@@ -517,6 +517,46 @@ INSTANTIATE_TEST_SUITE_P(
                           ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true})),     // 21 cols: 16 + 5
     LevelAndConvName);
 
+// The direct int8 conv (AVX-512 VNNI) holds ref::Conv2dInt8's integers and
+// epilogue, so its outputs are bitwise the reference's, for any pixel x block
+// split, with and without a bias.
+class ConvInt8DirectTest : public ::testing::TestWithParam<ConvCase> {};
+
+TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
+  HYDRA_KERNELS_OR_SKIP(CpuLevel::kAvx512Vnni);
+  const ConvShape& s = GetParam().shape;
+  ConvData d{GetParam()};
+  for (auto& v : d.in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
+  std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
+  std::mt19937 rng(12);
+  for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
+  std::vector<float> w_scale(s.out_channels);
+  for (size_t i = 0; i < w_scale.size(); ++i) w_scale[i] = 0.01f + 0.0003f * static_cast<float>(i);
+  std::vector<int8_t> packed(PackedConvInt8Bytes(s));
+  PackConvInt8Quads(s, w.data(), packed.data());
+  const float x_scale = U8Scale(d.in.size(), d.in.data());
+  std::vector<uint8_t> in_q(size_t(s.int8_channels()) * s.in_pixels());
+  fast::QuantizeToPixelMajor(kernels, s, d.in.data(), x_scale, 0, s.in_pixels(), in_q.data());
+  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
+  for (const bool with_bias : {true, false}) {
+    ConvEpilogue e = d.e;
+    if (!with_bias) e.bias = nullptr;
+    std::vector<float> want(size_t(s.out_channels) * pixels), got(want.size(), NAN),
+        pieces(want.size(), NAN);
+    ref::Conv2dInt8(s, d.in.data(), w.data(), w_scale.data(), e, want.data());
+    kernels.conv_int8_direct(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, 0, pixels,
+                             0, blocks, got.data());
+    EXPECT_EQ(Bits(got), Bits(want)) << "bias " << with_bias;
+    for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
+      for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
+        kernels.conv_int8_direct(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, p0, p1,
+                                 b0, b1, pieces.data());
+    EXPECT_EQ(Bits(pieces), Bits(want)) << "bias " << with_bias;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvInt8DirectTest, ::testing::ValuesIn(kOddConvCases));
+
 TEST_P(LevelTest, LinearInt8MatchesReferenceForSignedAndUnsignedInputs) {
   HYDRA_KERNELS_OR_SKIP(GetParam());
   for (bool unsigned_input : {false, true}) {

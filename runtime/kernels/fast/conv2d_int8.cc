@@ -68,6 +68,8 @@ void InitConvInt8(CpuLevel level, KernelTable* t) {
   if (HasAvx512Vnni(level)) {
     t->gemm_u8s8 = fast::GemmU8S8Vnni;
     t->gemm_u8s8_isa = "avx512vnni";
+    t->conv_int8_direct = fast::Conv2dInt8DirectRange;
+    t->conv_int8_direct_isa = "avx512vnni";
   } else if (HasAvx2(level)) {
     t->gemm_u8s8 = fast::GemmU8S8Avx2;
     t->gemm_u8s8_isa = "avx2";

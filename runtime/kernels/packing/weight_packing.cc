@@ -68,6 +68,19 @@ void PackConvInt8(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
           packed[Int8Index(s, o, i, ky, kx)] = oihw[OihwIndex(s, o, i, ky, kx)];
 }
 
+void PackConvInt8Quads(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
+  const int c4 = s.int8_channels(), quads = s.kernel * c4 / 4;
+  for (int o = 0; o < s.out_channels; ++o)
+    for (int ky = 0; ky < s.kernel; ++ky)
+      for (int v = 0; v < 4 * quads; ++v) {
+        const size_t at = ((static_cast<size_t>(o / kConvBlock) * s.kernel + ky) * quads + v / 4) *
+                              4 * kConvBlock +
+                          (o % kConvBlock) * 4 + v % 4;
+        const int c = v % c4, kx = v / c4;
+        packed[at] = c < s.in_channels ? oihw[OihwIndex(s, o, c, ky, kx)] : 0;
+      }
+}
+
 void UnpackConvInt8(const ConvShape& s, const int8_t* packed, int8_t* oihw) {
   for (int o = 0; o < s.out_channels; ++o)
     for (int i = 0; i < s.in_channels; ++i)

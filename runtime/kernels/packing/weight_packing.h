@@ -42,6 +42,11 @@ void PackConvBf16Pairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packe
 size_t PackedConvInt8Bytes(const ConvShape& s);
 void PackConvInt8(const ConvShape& s, const int8_t* oihw, int8_t* packed);
 void UnpackConvInt8(const ConvShape& s, const int8_t* packed, int8_t* oihw);
+// The direct int8 conv's layout, as PackConvBf16Pairs with quads: per 16
+// output channels and kernel row, the row's k * int8_channels() depth bytes
+// (kx, then channel; padding zero) in quads, each quad 16 channels x 4 bytes;
+// PackedConvInt8Bytes(s) bytes (Cout a multiple of 16).
+void PackConvInt8Quads(const ConvShape& s, const int8_t* oihw, int8_t* packed);
 
 // out[r] = [a[r] | b[r]]: rows x (a_cols + b_cols), the LSTM's [W_ih | W_hh]
 // for one GEMV over [x; h].
