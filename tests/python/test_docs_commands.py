@@ -19,7 +19,8 @@ Each command is split at &&, ||, | and ; and each part is checked:
   names every --opt, else it compiles;
 - `bash scripts/X.sh`: the script exists and `bash -n` parses it;
 - `build/...` binaries (benchmarks): they exist in the build dir, --help exits
-  0 and names every --opt;
+  0 or prints a "usage:" line (the benchmarks exit 2 after it), and names every
+  --opt;
 - anything else: `shutil.which` finds the tool, or ALLOWED says why not.
 The binaries are found as the other tests find them
 (exporter.runtime_cli.hydra_rt_path: $HYDRA_RT, else $HYDRA_BUILD_DIR, else
@@ -27,7 +28,6 @@ build/)."""
 import functools
 import glob
 import os
-import py_compile
 import re
 import shlex
 import shutil
@@ -53,6 +53,7 @@ ALLOWED = {
                                "ros/README.md documents its parameters",
     "example.py": "the Python example just above the transcript, saved by the reader",
     "live.py": "the live-loop example just above the transcript, saved by the reader",
+    "quickstart.py": "the README's Python quickstart just above the transcript, saved by the reader",
 }
 
 
@@ -213,11 +214,11 @@ def check_python_script(script, args):
     if not os.path.isfile(path):
         return [f"python3 {script}: no such script in the repository"]
     with open(path) as f:
-        uses_argparse = "argparse" in f.read()
-    if not uses_argparse:  # its argv is positional: --help would be taken as an argument
+        source = f.read()
+    if "argparse" not in source:  # its argv is positional: --help would be taken as an argument
         try:
-            py_compile.compile(path, doraise=True, cfile=os.devnull)
-        except py_compile.PyCompileError as e:
+            compile(source, path, "exec")
+        except SyntaxError as e:
             return [f"python3 {script}: does not compile: {e}"]
         return [f"python3 {script}: {o} (the script takes no options)" for o in long_options(args)]
     rc, text = run_help(PYTHON[1], script)
@@ -241,8 +242,9 @@ def check_built(program, args):
     if not os.path.exists(binary):
         return [f"{program}: not in the build dir {build_dir()}"]
     rc, text = run_help(binary)
-    if rc != 0:
-        return [f"{program} --help exited {rc}"]
+    # The benchmarks print their usage line and exit 2 on --help (not CLI11).
+    if rc != 0 and not text.lstrip().lower().startswith("usage:"):
+        return [f"{program} --help exited {rc} without a usage line"]
     return [f"{program}: {o} is not in its --help" for o in missing_options(args, text)]
 
 
