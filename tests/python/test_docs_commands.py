@@ -319,11 +319,22 @@ def test_relative_links_resolve(path):
     base = os.path.dirname(path)
     missing = []
     for target in re.findall(r"\]\(([^)\s]+)\)", text):
-        if re.match(r"^[a-z]+:", target) or target.startswith("#"):
+        if re.match(r"^[a-z]+:", target):
             continue
-        if not os.path.exists(os.path.join(base, target.split("#")[0])):
+        file, _, anchor = target.partition("#")
+        file = os.path.join(base, file) if file else path
+        if not os.path.exists(file):
+            missing.append(target)
+        elif anchor and file.endswith(".md") and anchor not in anchors(file):
             missing.append(target)
     assert missing == []
+
+
+def anchors(path):
+    """GitHub's heading anchors of a markdown file."""
+    with open(path) as f:
+        headings = [m.group(1) for m in re.finditer(r"^#+\s+(.*)$", f.read(), re.M)]
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in headings}
 
 
 # ---------------------------------------------------------------- the checker can fail
