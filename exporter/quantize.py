@@ -52,10 +52,13 @@ KIND_OPTIONS = {
 # run the reference kernel (correct, slow) off FP16 hardware. int8 convs without
 # an int8 dot product (AVX2, baseline) multiply at about the f32 direct rate,
 # below the f32 Winograd convs: authors_real at 216x288 on AVX2 (Zen 3), one
-# compare.py run, int8 1T 171 ms against fp32 95 ms.
+# compare.py run, int8 1T 171 ms against fp32 95 ms. AVX-VNNI (avxvnni) runs them
+# as direct convs: authors_real on a Zen 5 capped to avxvnni, `hydra-rt bench`
+# 1T, int8 convs 30.0 ms a tick against fp32 64.9 ms.
 CPU_OPTIONS = {("conv", "f16"): ("fp16",),
                ("conv", "bf16"): ("avx512bf16",),
-               ("conv", "int8"): ("avx512", "avx512vnni", "avx512bf16", "dotprod", "fp16")}
+               ("conv", "int8"): ("avxvnni", "avx512", "avx512vnni", "avx512bf16", "dotprod",
+                                  "fp16")}
 
 
 def fast_options(kind, cpu):

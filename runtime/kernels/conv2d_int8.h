@@ -57,12 +57,16 @@ void Im2colGemmU8S8Panels(const KernelTable& k, const ConvShape& s, const uint8_
                           int panel1, const int8_t* weight, const float* w_scale, float x_scale,
                           const ConvEpilogue& e, uint8_t* packed, float* out);
 #if defined(__x86_64__) && defined(__GNUC__)
-// The table's conv_int8_direct at avx512vnni: output pixels [p0, p1) x
+// The table's conv_int8_direct at avx512vnni and above: output pixels [p0, p1) x
 // 16-channel blocks [block0, block1) from the pixel-major uint8 input and
 // PackConvInt8Quads weights, bitwise ref::Conv2dInt8.
 void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
                            const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
                            int p1, int block0, int block1, float* out);
+// The same with the 256-bit AVX-VNNI (the avxvnni level).
+void Conv2dInt8DirectRangeAvxVnni(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                                  const float* w_scale, float x_scale, const ConvEpilogue& e,
+                                  int p0, int p1, int block0, int block1, float* out);
 #endif
 // Whole int8 conv on one thread; scratch of ConvInt8ScratchBytes(s) bytes.
 void Conv2dInt8(const KernelTable& k, const ConvShape& s, const float* in, const int8_t* weight,

@@ -14,9 +14,9 @@ namespace hydra {
 namespace {
 
 // In enum order: KernelsFor indexes its tables by the enum's value.
-constexpr std::array<CpuLevel, 7> kAll = {
-    CpuLevel::kBaseline, CpuLevel::kAvx2, CpuLevel::kAvx512,    CpuLevel::kAvx512Vnni,
-    CpuLevel::kDotprod,  CpuLevel::kFp16, CpuLevel::kAvx512Bf16};
+constexpr std::array<CpuLevel, 8> kAll = {
+    CpuLevel::kBaseline, CpuLevel::kAvx2, CpuLevel::kAvx512,     CpuLevel::kAvx512Vnni,
+    CpuLevel::kDotprod,  CpuLevel::kFp16, CpuLevel::kAvx512Bf16, CpuLevel::kAvxVnni};
 
 #if defined(__x86_64__) && defined(__GNUC__)
 // F16C from CPUID leaf 1 (clang's __builtin_cpu_supports does not know it).
@@ -31,7 +31,25 @@ bool HasAvx512Bf16Cpuid() {
   unsigned a = 0, b = 0, c = 0, d = 0;
   return __get_cpuid_count(7, 1, &a, &b, &c, &d) && (a & (1u << 5)) != 0;
 }
+
+// AVX-VNNI (VEX-encoded VPDPBUSD) from CPUID leaf 7 subleaf 1, EAX bit 4.
+bool HasAvxVnniCpuid() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  return __get_cpuid_count(7, 1, &a, &b, &c, &d) && (a & (1u << 4)) != 0;
+}
 #endif
+
+// The CPU has AVX2 + FMA + F16C and AVX-VNNI (the avxvnni level's kernels).
+bool CpuHasAvxVnni() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  __builtin_cpu_init();
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                          HasF16c() && HasAvxVnniCpuid();
+  return has;
+#else
+  return false;
+#endif
+}
 
 CpuLevel Detect() {
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -43,6 +61,7 @@ CpuLevel Detect() {
   if (vnni && HasAvx512Bf16Cpuid()) return CpuLevel::kAvx512Bf16;
   if (vnni) return CpuLevel::kAvx512Vnni;
   if (avx512) return CpuLevel::kAvx512;
+  if (CpuHasAvxVnni()) return CpuLevel::kAvxVnni;
   if (avx2) return CpuLevel::kAvx2;
 #elif defined(__aarch64__) && defined(__linux__)
   const unsigned long hwcap = getauxval(AT_HWCAP);
@@ -91,6 +110,8 @@ const char* CpuLevelName(CpuLevel level) {
       return "avx512";
     case CpuLevel::kAvx512Vnni:
       return "avx512vnni";
+    case CpuLevel::kAvxVnni:
+      return "avxvnni";
     case CpuLevel::kAvx512Bf16:
       return "avx512bf16";
     case CpuLevel::kDotprod:
@@ -106,9 +127,9 @@ const std::vector<CpuLevel>& ArchLevels() {
   static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline, CpuLevel::kDotprod,
                                                CpuLevel::kFp16};
 #elif defined(__x86_64__)
-  static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline, CpuLevel::kAvx2,
-                                               CpuLevel::kAvx512, CpuLevel::kAvx512Vnni,
-                                               CpuLevel::kAvx512Bf16};
+  static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline,   CpuLevel::kAvx2,
+                                               CpuLevel::kAvxVnni,    CpuLevel::kAvx512,
+                                               CpuLevel::kAvx512Vnni, CpuLevel::kAvx512Bf16};
 #else
   static const std::vector<CpuLevel> levels = {CpuLevel::kBaseline};
 #endif
@@ -120,7 +141,9 @@ CpuLevel DetectedCpuLevel() {
   return detected;
 }
 
-bool CpuRuns(CpuLevel level) { return AtLeast(DetectedCpuLevel(), level); }
+bool CpuRuns(CpuLevel level) {
+  return AtLeast(DetectedCpuLevel(), level) && (level != CpuLevel::kAvxVnni || CpuHasAvxVnni());
+}
 
 Status ResolveCpuLevel(const char* cap, CpuLevel* level) {
   *level = DetectedCpuLevel();
@@ -129,6 +152,7 @@ Status ResolveCpuLevel(const char* cap, CpuLevel* level) {
   for (CpuLevel l : ArchLevels()) {
     if (cap == std::string_view(CpuLevelName(l))) {
       if (Rank(l) < Rank(*level)) *level = l;  // a cap never enables what the CPU lacks
+      if (*level == CpuLevel::kAvxVnni && !CpuHasAvxVnni()) *level = CpuLevel::kAvx2;
       return Status::Ok();
     }
     accepted += std::string(accepted.empty() ? "" : " | ") + CpuLevelName(l);
@@ -141,6 +165,7 @@ Status ResolveCpuLevel(const char* cap, CpuLevel* level) {
 bool HasAvx2(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx2); }
 bool HasAvx512(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512); }
 bool HasAvx512Vnni(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512Vnni); }
+bool HasAvxVnni(CpuLevel level) { return level == CpuLevel::kAvxVnni; }
 bool HasAvx512Bf16(CpuLevel level) { return AtLeast(level, CpuLevel::kAvx512Bf16); }
 bool HasDotprod(CpuLevel level) { return AtLeast(level, CpuLevel::kDotprod); }
 bool HasFp16(CpuLevel level) { return AtLeast(level, CpuLevel::kFp16); }

@@ -18,9 +18,20 @@
 namespace hydra {
 
 // x86-64: baseline < avx2 (AVX2 + FMA + F16C) < avx512 (F/BW/VL) < avx512vnni
-// < avx512bf16 (+ AVX512_BF16).
+// < avx512bf16 (+ AVX512_BF16); avxvnni (AVX2 + the 256-bit AVX-VNNI of Intel
+// client CPUs) is a side branch above avx2: only CPUs with AVX-VNNI run it,
+// whatever their rank, and no other level uses its instructions.
 // aarch64: baseline < dotprod (SDOT/UDOT) < fp16 (FP16 arithmetic).
-enum class CpuLevel { kBaseline, kAvx2, kAvx512, kAvx512Vnni, kDotprod, kFp16, kAvx512Bf16 };
+enum class CpuLevel {
+  kBaseline,
+  kAvx2,
+  kAvx512,
+  kAvx512Vnni,
+  kDotprod,
+  kFp16,
+  kAvx512Bf16,
+  kAvxVnni
+};
 
 const char* CpuLevelName(CpuLevel level);
 // The levels of this architecture, lowest first.
@@ -37,6 +48,7 @@ Status ResolveCpuLevel(const char* cap, CpuLevel* level);
 bool HasAvx2(CpuLevel level);
 bool HasAvx512(CpuLevel level);
 bool HasAvx512Vnni(CpuLevel level);
+bool HasAvxVnni(CpuLevel level);  // only the avxvnni level itself
 bool HasAvx512Bf16(CpuLevel level);
 bool HasDotprod(CpuLevel level);
 bool HasFp16(CpuLevel level);
@@ -87,8 +99,9 @@ struct KernelTable {
   // kernel runs instead). Same signature: bf16 bits where f16 has halves.
   ConvF16RangeFn conv_bf16 = nullptr;
   GemmU8S8Fn gemm_u8s8 = nullptr;
-  // Direct NHWC int8 conv (VPDPBUSD, PackConvInt8Quads weights); nullptr
-  // below avx512vnni (the im2col + gemm_u8s8 path runs instead).
+  // Direct NHWC int8 conv (VPDPBUSD, PackConvInt8Quads weights) at
+  // avxvnni and avx512vnni and above; nullptr elsewhere (the im2col +
+  // gemm_u8s8 path runs instead).
   ConvInt8RangeFn conv_int8_direct = nullptr;
   Im2colU8Fn im2col_u8 = nullptr;
   QuantizePixelsFn quantize_pixels = nullptr;

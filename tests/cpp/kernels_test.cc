@@ -40,8 +40,13 @@ TEST(CpuLevel, HydraCpuCapsTheDetectedLevelAndRefusesUnknownNames) {
   for (CpuLevel level : ArchLevels()) {
     CpuLevel got;
     ASSERT_TRUE(ResolveCpuLevel(CpuLevelName(level), &got).ok());
-    // A cap never enables what the CPU lacks.
-    EXPECT_EQ(got, CpuRuns(level) ? level : best) << CpuLevelName(level);
+    // A cap never enables what the CPU lacks: one above the CPU is no cap;
+    // avxvnni on an AVX-512 CPU without AVX-VNNI falls back to avx2.
+    const CpuLevel want = CpuRuns(level) ? level
+                          : level == CpuLevel::kAvxVnni && CpuRuns(CpuLevel::kAvx512)
+                              ? CpuLevel::kAvx2
+                              : best;
+    EXPECT_EQ(got, want) << CpuLevelName(level);
   }
   CpuLevel got;
   ASSERT_TRUE(ResolveCpuLevel(nullptr, &got).ok());
@@ -517,15 +522,16 @@ INSTANTIATE_TEST_SUITE_P(
                           ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true})),     // 21 cols: 16 + 5
     LevelAndConvName);
 
-// The direct int8 conv (AVX-512 VNNI) holds ref::Conv2dInt8's integers and
-// epilogue, so its outputs are bitwise the reference's, for any pixel x block
-// split, with and without a bias.
-class ConvInt8DirectTest : public ::testing::TestWithParam<ConvCase> {};
+// The direct int8 conv (AVX-VNNI and AVX-512 VNNI) holds ref::Conv2dInt8's
+// integers and epilogue, so its outputs are bitwise the reference's, for any
+// pixel x block split, with and without a bias.
+class ConvInt8DirectTest : public ::testing::TestWithParam<LevelAndConv> {};
 
 TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
-  HYDRA_KERNELS_OR_SKIP(CpuLevel::kAvx512Vnni);
-  const ConvShape& s = GetParam().shape;
-  ConvData d{GetParam()};
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  ASSERT_NE(kernels.conv_int8_direct, nullptr);
+  const ConvShape& s = std::get<1>(GetParam()).shape;
+  ConvData d{std::get<1>(GetParam())};
   for (auto& v : d.in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
   std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
   std::mt19937 rng(12);
@@ -555,7 +561,11 @@ TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(OddShapes, ConvInt8DirectTest, ::testing::ValuesIn(kOddConvCases));
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvInt8DirectTest,
+                         ::testing::Combine(::testing::Values(CpuLevel::kAvxVnni,
+                                                              CpuLevel::kAvx512Vnni),
+                                            ::testing::ValuesIn(kOddConvCases)),
+                         LevelAndConvName);
 
 TEST_P(LevelTest, LinearInt8MatchesReferenceForSignedAndUnsignedInputs) {
   HYDRA_KERNELS_OR_SKIP(GetParam());

@@ -69,7 +69,7 @@ def test_conv_options_are_offered_only_where_they_beat_f32():
     # int8 dot product (or AVX-512).
     assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
     assert fast_options("conv", "avx512bf16") == ("f32", "bf16", "int8")
-    for cpu in ("avx512", "avx512vnni", "dotprod"):
+    for cpu in ("avxvnni", "avx512", "avx512vnni", "dotprod"):
         assert fast_options("conv", cpu) == ("f32", "int8")
     for cpu in ("avx2", "baseline"):
         assert fast_options("conv", cpu) == ("f32",)

@@ -52,6 +52,8 @@ HYDRA_BF16 void Pairs(int n, const uint16_t* const (&w)[NB], const uint16_t* con
 
 // One conv range's operands; tiles as direct_tiles.h walks them.
 struct Bf16Conv {
+  static constexpr int kWideTilePixels = fast::kWideTilePixels,
+                       kWideTileBlocks = fast::kWideTileBlocks;
   const ConvShape& s;
   const uint16_t* in;
   const uint16_t* weight;

@@ -70,6 +70,11 @@ void InitConvInt8(CpuLevel level, KernelTable* t) {
     t->gemm_u8s8_isa = "avx512vnni";
     t->conv_int8_direct = fast::Conv2dInt8DirectRange;
     t->conv_int8_direct_isa = "avx512vnni";
+  } else if (HasAvxVnni(level)) {
+    t->gemm_u8s8 = fast::GemmU8S8Avx2;
+    t->gemm_u8s8_isa = "avx2";
+    t->conv_int8_direct = fast::Conv2dInt8DirectRangeAvxVnni;
+    t->conv_int8_direct_isa = "avxvnni";
   } else if (HasAvx2(level)) {
     t->gemm_u8s8 = fast::GemmU8S8Avx2;
     t->gemm_u8s8_isa = "avx2";

@@ -1,10 +1,13 @@
-// Direct int8 conv with AVX-512 VNNI on the pixel-major uint8 input (NHWC,
+// Direct int8 conv with VPDPBUSD on the pixel-major uint8 input (NHWC,
 // channels padded to 4, QuantizeToPixelMajor): a tile of R output pixels x
-// NB 16-channel blocks keeps R x NB int32 vectors; per quad (4 depth bytes)
-// of a kernel row, NB weight vectors (16 channels x the quad, PackConvInt8Quads)
-// are loaded once and each pixel's quad is broadcast against them by VPDPBUSD.
-// The sums are exact and the epilogue is ref::Conv2dInt8's, stored straight
-// into the NHWC output: no im2col, no channel-major product, no transpose.
+// NB 16-channel blocks keeps its int32 sums in registers; per quad (4 depth
+// bytes) of a kernel row, the blocks' weight vectors (16 channels x the quad,
+// PackConvInt8Quads) are loaded once and each pixel's quad is broadcast
+// against them. The sums are exact and the epilogue is ref::Conv2dInt8's,
+// stored straight into the NHWC output: no im2col, no channel-major product,
+// no transpose. Two instruction sets, one body: AVX-512 VNNI (a zmm per
+// block, tiles as direct_tiles.h's defaults) and AVX-VNNI (two ymm per
+// block, 6 x 1 tiles in 16 registers), each a Vectors type below.
 // Windows and border rows are conv_window.h's, the walk direct_tiles.h's.
 #include "kernels/conv2d_int8.h"
 
@@ -15,39 +18,89 @@
 
 #include "kernels/fast/direct_tiles.h"
 
-#define HYDRA_VNNI_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni")))
-#define HYDRA_VNNI HYDRA_VNNI_TARGET __attribute__((always_inline)) inline
+#define HYDRA_ZMM_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni")))
+// Not always_inline: Run's flatten inlines them (a generic Tile calls them).
+#define HYDRA_ZMM HYDRA_ZMM_TARGET inline
+// No "fma": the epilogue's product and sum stay two roundings, as the reference's.
+#define HYDRA_YMM_TARGET __attribute__((target("avx2,avxvnni")))
+#define HYDRA_YMM HYDRA_YMM_TARGET inline
 
 namespace hydra::fast {
 namespace {
 
 constexpr int kQuadBytes = 4 * kConvBlock;  // one quad's weights for a block
-constexpr int kRoundNearest = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
 
-// The 4 bytes at p in every dword.
-HYDRA_VNNI __m512i BroadcastQuad(const uint8_t* p) {
-  uint32_t quad;
+inline int QuadAt(const uint8_t* p) {
+  int quad;
   std::memcpy(&quad, p, sizeof quad);
-  return _mm512_set1_epi32(static_cast<int>(quad));
+  return quad;
 }
 
-// acc[r][v] += the dot products of quads [0, n) of each pixel's row.
-template <int R, int NB>
-HYDRA_VNNI void Quads(int n, const int8_t* const (&w)[NB], const uint8_t* const (&x)[R],
-                      __m512i (&acc)[R][NB]) {
-  for (int j = 0; j < n; ++j) {
-    __m512i wv[NB];
-    for (int v = 0; v < NB; ++v)
-      wv[v] = _mm512_loadu_si512(w[v] + static_cast<size_t>(j) * kQuadBytes);
-    for (int r = 0; r < R; ++r) {
-      const __m512i xr = BroadcastQuad(x[r] + 4 * j);
-      for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_dpbusd_epi32(acc[r][v], xr, wv[v]);
-    }
+// 16 channels in one zmm.
+struct Zmm {
+  using Int = __m512i;
+  using Float = __m512;
+  static constexpr int kPerBlock = 1, kLanes = 16;
+  static constexpr int kWideTilePixels = fast::kWideTilePixels,
+                       kWideTileBlocks = fast::kWideTileBlocks;
+  static constexpr int kRoundNearest = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+  HYDRA_ZMM static Int Zero() { return _mm512_setzero_si512(); }
+  HYDRA_ZMM static Int Load(const int8_t* p) { return _mm512_loadu_si512(p); }
+  HYDRA_ZMM static Int Broadcast(const uint8_t* p) { return _mm512_set1_epi32(QuadAt(p)); }
+  HYDRA_ZMM static Int Dot(Int acc, Int x, Int w) { return _mm512_dpbusd_epi32(acc, x, w); }
+  // float(acc) * scale + bias [+ residual], ReLU, into out[0 .. 16).
+  HYDRA_ZMM static void Finish(Int acc, const float* scale, const float* bias,
+                               const float* residual, bool relu, float* out) {
+    // The product rounded on its own: the explicit rounding keeps
+    // -ffp-contract=fast from fusing it into the add.
+    const Float zero = _mm512_setzero_ps();
+    Float y = _mm512_add_ps(
+        _mm512_mul_round_ps(_mm512_cvtepi32_ps(acc), _mm512_loadu_ps(scale), kRoundNearest),
+        bias ? _mm512_loadu_ps(bias) : zero);
+    if (residual) y = _mm512_add_ps(y, _mm512_loadu_ps(residual));
+    if (relu) y = _mm512_mask_mov_ps(y, _mm512_cmp_ps_mask(y, zero, _CMP_LT_OQ), zero);
+    _mm512_storeu_ps(out, y);
   }
-}
+  HYDRA_ZMM static void Scale(const float* w_scale, float x_scale, float* out) {
+    _mm512_storeu_ps(out, _mm512_mul_ps(_mm512_loadu_ps(w_scale), _mm512_set1_ps(x_scale)));
+  }
+};
+
+// 16 channels in two ymm (8 each).
+struct Ymm {
+  using Int = __m256i;
+  using Float = __m256;
+  static constexpr int kPerBlock = 2, kLanes = 8;
+  // 6 pixels x 1 block: 12 accumulators, 2 weight vectors and a broadcast.
+  static constexpr int kWideTilePixels = 6, kWideTileBlocks = 1;
+  HYDRA_YMM static Int Zero() { return _mm256_setzero_si256(); }
+  HYDRA_YMM static Int Load(const int8_t* p) {
+    return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  }
+  HYDRA_YMM static Int Broadcast(const uint8_t* p) { return _mm256_set1_epi32(QuadAt(p)); }
+  HYDRA_YMM static Int Dot(Int acc, Int x, Int w) { return _mm256_dpbusd_avx_epi32(acc, x, w); }
+  HYDRA_YMM static void Finish(Int acc, const float* scale, const float* bias,
+                               const float* residual, bool relu, float* out) {
+    const Float zero = _mm256_setzero_ps();
+    Float y = _mm256_add_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(acc), _mm256_loadu_ps(scale)),
+                            bias ? _mm256_loadu_ps(bias) : zero);
+    if (residual) y = _mm256_add_ps(y, _mm256_loadu_ps(residual));
+    if (relu) y = _mm256_blendv_ps(y, zero, _mm256_cmp_ps(y, zero, _CMP_LT_OQ));
+    _mm256_storeu_ps(out, y);
+  }
+  HYDRA_YMM static void Scale(const float* w_scale, float x_scale, float* out) {
+    _mm256_storeu_ps(out, _mm256_mul_ps(_mm256_loadu_ps(w_scale), _mm256_set1_ps(x_scale)));
+    _mm256_storeu_ps(out + 8, _mm256_mul_ps(_mm256_loadu_ps(w_scale + 8), _mm256_set1_ps(x_scale)));
+  }
+};
 
 // One conv range's operands; `s` counts the padded channels (int8_channels).
+// Its tiles are compiled into the target of `Target::Run`, which flattens
+// them (the Vectors' functions carry that target too).
+template <typename Vec, typename Target>
 struct Int8Conv {
+  static constexpr int kWideTilePixels = Vec::kWideTilePixels,
+                       kWideTileBlocks = Vec::kWideTileBlocks;
   const ConvShape& s;
   const uint8_t* in;
   const int8_t* weight;
@@ -57,59 +110,91 @@ struct Int8Conv {
   float* out;
 
   template <int R, int NB>
-  HYDRA_VNNI_TARGET void Tile(int p0, int block) const {
+  void Tile(int p0, int block) const {
+    constexpr int NV = NB * Vec::kPerBlock;  // vectors per pixel
     const int k = s.kernel, quads = k * s.in_channels / 4;
     const TileWindows<uint8_t, R> windows(s, in, p0);
     const int8_t* w[NB];
-    for (int v = 0; v < NB; ++v)
-      w[v] = weight + static_cast<size_t>(block + v) * k * quads * kQuadBytes;
-    __m512i acc[R][NB];
+    for (int b = 0; b < NB; ++b)
+      w[b] = weight + static_cast<size_t>(block + b) * k * quads * kQuadBytes;
+    typename Vec::Int acc[R][NV];
     for (int r = 0; r < R; ++r)
-      for (int v = 0; v < NB; ++v) acc[r][v] = _mm512_setzero_si512();
+      for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Zero();
     alignas(64) uint8_t buffer[R][kDirectConvMaxRow];
     for (int ky = 0; ky < k; ++ky) {
       const uint8_t* x[R];
       windows.Rows(s, ky, buffer, x);
-      const int8_t* wrow[NB];
-      for (int v = 0; v < NB; ++v) wrow[v] = w[v] + static_cast<size_t>(ky) * quads * kQuadBytes;
-      Quads<R, NB>(quads, wrow, x, acc);
+      const size_t row = static_cast<size_t>(ky) * quads * kQuadBytes;
+      for (int j = 0; j < quads; ++j) {
+        typename Vec::Int wv[NV];
+        for (int v = 0; v < NV; ++v)
+          wv[v] = Vec::Load(w[v / Vec::kPerBlock] + row + static_cast<size_t>(j) * kQuadBytes +
+                            (v % Vec::kPerBlock) * 4 * Vec::kLanes);
+        for (int r = 0; r < R; ++r) {
+          const typename Vec::Int xr = Vec::Broadcast(x[r] + 4 * j);
+          for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Dot(acc[r][v], xr, wv[v]);
+        }
+      }
     }
     // float(acc) * (w_scale * x_scale) + bias (0 without one), + residual, ReLU.
-    const int oc0 = block * kConvBlock;
-    const __m512 zero = _mm512_setzero_ps();
-    for (int v = 0; v < NB; ++v) {
-      const int oc = oc0 + v * kConvBlock;
-      const __m512 scale = _mm512_mul_ps(_mm512_loadu_ps(w_scale + oc), _mm512_set1_ps(x_scale));
-      const __m512 bias = e.bias ? _mm512_loadu_ps(e.bias + oc) : zero;
+    for (int b = 0; b < NB; ++b) {
+      const int oc = (block + b) * kConvBlock;
+      alignas(64) float scale[kConvBlock];
+      Vec::Scale(w_scale + oc, x_scale, scale);
       for (int r = 0; r < R; ++r) {
         const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc;
-        // The product rounded on its own (as the reference's): the explicit
-        // rounding keeps -ffp-contract=fast from fusing it into the add.
-        __m512 y = _mm512_add_ps(
-            _mm512_mul_round_ps(_mm512_cvtepi32_ps(acc[r][v]), scale, kRoundNearest), bias);
-        if (e.residual) y = _mm512_add_ps(y, _mm512_loadu_ps(e.residual + o));
-        if (e.relu) y = _mm512_mask_mov_ps(y, _mm512_cmp_ps_mask(y, zero, _CMP_LT_OQ), zero);
-        _mm512_storeu_ps(out + o, y);
+        for (int h = 0; h < Vec::kPerBlock; ++h) {
+          const int c = h * Vec::kLanes;
+          Vec::Finish(acc[r][b * Vec::kPerBlock + h], scale + c, e.bias ? e.bias + oc + c : nullptr,
+                      e.residual ? e.residual + o + c : nullptr, e.relu, out + o + c);
+        }
       }
     }
   }
 
   template <int R, int NB>
-  HYDRA_VNNI_TARGET __attribute__((flatten, noinline)) static void Blocks(const Int8Conv& c, int p0,
-                                                                          int p1, int block) {
-    TilePixels<Int8Conv, R, NB>(c, p0, p1, block);
+  static void Blocks(const Int8Conv& c, int p0, int p1, int block) {
+    Target::template Run<R, NB>(c, p0, p1, block);
+  }
+};
+
+// The targets a tile shape is compiled for, one function each (flatten
+// inlines the Vectors' functions only into a function of their target).
+struct ZmmTarget {
+  template <int R, int NB, typename Conv>
+  HYDRA_ZMM_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1,
+                                                                      int block) {
+    TilePixels<Conv, R, NB>(c, p0, p1, block);
+  }
+};
+struct YmmTarget {
+  template <int R, int NB, typename Conv>
+  HYDRA_YMM_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1,
+                                                                      int block) {
+    TilePixels<Conv, R, NB>(c, p0, p1, block);
   }
 };
 
 }  // namespace
 
-HYDRA_VNNI_TARGET void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q,
-                                             const int8_t* weight, const float* w_scale,
-                                             float x_scale, const ConvEpilogue& e, int p0, int p1,
-                                             int block0, int block1, float* out) {
+HYDRA_ZMM_TARGET void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q,
+                                            const int8_t* weight, const float* w_scale,
+                                            float x_scale, const ConvEpilogue& e, int p0, int p1,
+                                            int block0, int block1, float* out) {
   ConvShape padded = s;
   padded.in_channels = s.int8_channels();
-  WalkTiles(Int8Conv{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1, block0, block1);
+  WalkTiles(Int8Conv<Zmm, ZmmTarget>{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1,
+            block0, block1);
+}
+
+HYDRA_YMM_TARGET void Conv2dInt8DirectRangeAvxVnni(const ConvShape& s, const uint8_t* in_q,
+                                                   const int8_t* weight, const float* w_scale,
+                                                   float x_scale, const ConvEpilogue& e, int p0,
+                                                   int p1, int block0, int block1, float* out) {
+  ConvShape padded = s;
+  padded.in_channels = s.int8_channels();
+  WalkTiles(Int8Conv<Ymm, YmmTarget>{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1,
+            block0, block1);
 }
 
 }  // namespace hydra::fast

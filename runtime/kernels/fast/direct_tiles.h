@@ -1,7 +1,8 @@
 // The walk over output pixels and 16-channel blocks that the bf16 and int8
-// direct convs share: chunks of kConvChunkPixels pixels; in each, blocks four
-// at a time in 6-pixel tiles (24 accumulators, 4 weight vectors and a
-// broadcast), then two and one in 12-pixel tiles. A conv is a type with
+// direct convs share: chunks of kConvChunkPixels pixels; in each, blocks
+// Conv::kWideTileBlocks at a time in Conv::kWideTilePixels-pixel tiles, then
+// (wide tiles of more than two blocks) two and one in 12-pixel tiles. A conv
+// is a type with
 //   template <int R, int NB> void Tile(int p, int block) const;  // its ISA's target
 //   template <int R, int NB> static void Blocks(const Conv&, int p0, int p1, int block);
 // where Blocks is TilePixels<Conv, R, NB> under the conv's target, flattened
@@ -15,6 +16,8 @@
 
 namespace hydra::fast {
 
+// The default wide tile: 6 pixels x 4 blocks (24 zmm accumulators, 4 weight
+// vectors and a broadcast).
 constexpr int kWideTilePixels = 6, kWideTileBlocks = 4, kNarrowTilePixels = 12;
 
 // Pixels [p0, p1) of blocks [block, block + NB) as R-pixel tiles, then one
@@ -34,10 +37,14 @@ inline void WalkTiles(const Conv& conv, int p0, int p1, int block0, int block1) 
   for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
     const int c1 = std::min(p1, c0 + kConvChunkPixels);
     int b = block0;
-    for (; b + kWideTileBlocks <= block1; b += kWideTileBlocks)
-      Conv::template Blocks<kWideTilePixels, kWideTileBlocks>(conv, c0, c1, b);
-    for (; b + 2 <= block1; b += 2) Conv::template Blocks<kNarrowTilePixels, 2>(conv, c0, c1, b);
-    if (b < block1) Conv::template Blocks<kNarrowTilePixels, 1>(conv, c0, c1, b);
+    for (; b + Conv::kWideTileBlocks <= block1; b += Conv::kWideTileBlocks)
+      Conv::template Blocks<Conv::kWideTilePixels, Conv::kWideTileBlocks>(conv, c0, c1, b);
+    if constexpr (Conv::kWideTileBlocks > 2) {
+      for (; b + 2 <= block1; b += 2) Conv::template Blocks<kNarrowTilePixels, 2>(conv, c0, c1, b);
+    }
+    if constexpr (Conv::kWideTileBlocks > 1) {
+      if (b < block1) Conv::template Blocks<kNarrowTilePixels, 1>(conv, c0, c1, b);
+    }
   }
 }
 
