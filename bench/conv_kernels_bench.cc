@@ -134,8 +134,8 @@ void ConvInt8Direct(benchmark::State& state, ConvShape s, int threads) {
   std::vector<uint8_t> in_q(size_t(s.int8_channels()) * s.in_pixels());
   WorkerPool pool(threads);
   for (auto _ : state)
-    ParallelConvInt8Direct(&pool, Kernels(), s, d.in.data(), packed.data(), d.w_scale.data(), e,
-                           in_q.data(), d.out.data());
+    ParallelConvInt8Direct(&pool, Kernels(), Kernels().conv_int8_direct, s, d.in.data(),
+                           packed.data(), d.w_scale.data(), e, in_q.data(), d.out.data());
   SetRate(state, s);
 }
 

@@ -52,7 +52,8 @@ from exporter.provenance import with_accuracy
 from exporter.blob_to_torch import load_blob_policy
 from exporter.fold import policy_tensors
 from exporter.observations import load_observations
-from exporter.quantize import GROUPS, blob_tensors, fast_options, model_groups, tensor_group
+from exporter.quantize import (GROUPS, INT_MAX, blob_tensors, fast_options, model_groups,
+                               tensor_group)
 from exporter.reference import OUTPUTS, record
 from exporter.runtime_cli import HydraRtError, bench_tick_ms, cpu_level, hydra_rt_path, run_episode
 from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint
@@ -349,9 +350,16 @@ def print_document(doc, reasons=()):
           f"{doc['candidates']} candidate(s) evaluated)")
 
 
+def _tensor_precision(t):
+    """A tensor's precision: its storage dtype's, int8 within +-63 being int7."""
+    p = BLOB_DTYPE_PRECISION[t.array.dtype]
+    seven_bit = p == "int8" and np.abs(t.array.astype(np.int16)).max(initial=0) <= INT_MAX["int7"]
+    return "int7" if seven_bit else p
+
+
 def blob_precision(tensors):
     """{group: precision} of a blob's [Tensor], in GROUPS order."""
-    found = {tensor_group(t.name): BLOB_DTYPE_PRECISION[t.array.dtype] for t in tensors}
+    found = {tensor_group(t.name): _tensor_precision(t) for t in tensors}
     return {g: found[g] for g in GROUPS if g in found}
 
 

@@ -30,6 +30,9 @@ runtime (dynamic), so no calibration data is needed. An LSTM layer's
 weight_ih and weight_hh share their row scales (the max over the joined row):
 the runtime runs one GEMV over [x; h].
 
+int7 (convs only): int8 with scale max|w_row| / 63, every |q| <= 63, so the
+AVX2 direct conv's VPMADDUBSW pair sums cannot saturate (CPU_OPTIONS).
+
 --dtype presets: f32 everywhere; f16 = f16 Linear/LSTM, f32 convs; int8 =
 int8 convs, f16 Linear/LSTM (int8 there adds error and saves little time:
 the convs dominate an int8 tick). A precision spec
@@ -44,7 +47,7 @@ from exporter.tensor_names import tensor_group
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
-    "conv": ("f32", "f16", "bf16", "int8"),
+    "conv": ("f32", "f16", "bf16", "int8", "int7"),
     "linear": ("f32", "f16", "int8"),
 }
 # (kind, option) -> the runtime CPU levels (`hydra-rt bench --json` "cpu") where
@@ -58,7 +61,13 @@ KIND_OPTIONS = {
 CPU_OPTIONS = {("conv", "f16"): ("fp16",),
                ("conv", "bf16"): ("avx512bf16",),
                ("conv", "int8"): ("avxvnni", "avx512", "avx512vnni", "avx512bf16", "dotprod",
-                                  "fp16")}
+                                  "fp16"),
+               ("conv", "int7"): ("avx2", "avx512")}
+# int7: int8 storage with |q| <= 63 per row (scale max|w| / 63), for the AVX2
+# direct conv's VPMADDUBSW (exact only while its pair sums cannot saturate);
+# offered where there is no int8 dot product. Elsewhere int7 weights run the
+# int8 kernels (correct; int8 is as fast and more accurate there).
+INT_MAX = {"int8": 127, "int7": 63}
 
 
 def fast_options(kind, cpu):
@@ -109,13 +118,14 @@ def _row_peak(array):
     return np.abs(array.reshape(array.shape[0], -1).astype(np.float64)).max(axis=1)
 
 
-def quantize_per_row(array, peak=None):
-    """float array [rows, ...] -> (int8 array, float32 scales [rows]); `peak`:
-    the rows' max |w| when it spans more than `array` (an LSTM's two halves)."""
+def quantize_per_row(array, peak=None, qmax=127):
+    """float array [rows, ...] -> (int8 array in [-qmax, qmax], float32 scales
+    [rows]); `peak`: the rows' max |w| when it spans more than `array` (an
+    LSTM's two halves)."""
     rows = array.reshape(array.shape[0], -1).astype(np.float64)
     peak = _row_peak(array) if peak is None else peak
-    scales = np.where(peak > 0, peak / 127.0, 1.0)
-    q = np.clip(np.rint(rows / scales[:, None]), -127, 127).astype(np.int8)
+    scales = np.where(peak > 0, peak / qmax, 1.0)
+    q = np.clip(np.rint(rows / scales[:, None]), -qmax, qmax).astype(np.int8)
     return q.reshape(array.shape), scales.astype(np.float32)
 
 
@@ -136,7 +146,7 @@ def _encode(name, arr, option, tensors):
         return Tensor(name, to_bf16(arr))
     partner = _lstm_partner(name)
     peak = None if partner is None else np.maximum(_row_peak(arr), _row_peak(tensors[partner]))
-    q, scales = quantize_per_row(arr, peak)
+    q, scales = quantize_per_row(arr, peak, INT_MAX[option])
     return Tensor(name, q, scales=scales, axis=0)
 
 

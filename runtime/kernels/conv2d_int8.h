@@ -29,6 +29,8 @@ namespace fast {
 // gemm_u8s8 into a channel-major [Cout][pixels] product that TransposeToNhwc
 // turns into the output.
 constexpr int kGemmPanel = 32;
+// The largest |weight| of the 7-bit option (VPMADDUBSW pair sums stay exact).
+constexpr int kInt7Max = 63;
 inline int GemmPanels(int n) { return (n + kGemmPanel - 1) / kGemmPanel; }
 size_t ConvInt8ScratchBytes(const ConvShape& s);
 // The int8 conv's scratch: the channel-major product (Cout x pixels
@@ -67,6 +69,11 @@ void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q, const int8_t
 void Conv2dInt8DirectRangeAvxVnni(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
                                   const float* w_scale, float x_scale, const ConvEpilogue& e,
                                   int p0, int p1, int block0, int block1, float* out);
+// The same with AVX2 for 7-bit weights (every |w| <= kInt7Max): the table's
+// conv_int8_direct7 at avx2 and avx512.
+void Conv2dInt8DirectRange7Bit(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                               const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
+                               int p1, int block0, int block1, float* out);
 #endif
 // Whole int8 conv on one thread; scratch of ConvInt8ScratchBytes(s) bytes.
 void Conv2dInt8(const KernelTable& k, const ConvShape& s, const float* in, const int8_t* weight,

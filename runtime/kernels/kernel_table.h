@@ -103,6 +103,9 @@ struct KernelTable {
   // avxvnni and avx512vnni and above; nullptr elsewhere (the im2col +
   // gemm_u8s8 path runs instead).
   ConvInt8RangeFn conv_int8_direct = nullptr;
+  // The same for 7-bit weights (|w| <= 63, AVX2 VPMADDUBSW) where the CPU
+  // has AVX2 and no int8 dot product (avx2, avx512); nullptr elsewhere.
+  ConvInt8RangeFn conv_int8_direct7 = nullptr;
   Im2colU8Fn im2col_u8 = nullptr;
   QuantizePixelsFn quantize_pixels = nullptr;
   LinearRowsFn linear_f32 = nullptr;
@@ -115,6 +118,7 @@ struct KernelTable {
   const char* conv_isa = "";
   const char* gemm_u8s8_isa = "";
   const char* conv_int8_direct_isa = "";
+  const char* conv_int8_direct7_isa = "";
   const char* linear_isa = "";
   const char* linear_int8_isa = "";
   const char* linear_f16_isa = "";

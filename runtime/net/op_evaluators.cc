@@ -90,8 +90,16 @@ void ConvInt8(const Op& op, const StepContext& ctx) {
 
 void ConvInt8Direct(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
-  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.qweight, p.scale,
-                         Epilogue(p, ctx), ctx.Bytes(p.scratch), ctx.Floats(p.out));
+  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, ctx.kernels->conv_int8_direct, p.shape,
+                         ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
+                         ctx.Bytes(p.scratch), ctx.Floats(p.out));
+}
+
+void ConvInt7Direct(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, ctx.kernels->conv_int8_direct7, p.shape,
+                         ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
+                         ctx.Bytes(p.scratch), ctx.Floats(p.out));
 }
 
 void ConvInt8Reference(const Op& op, const StepContext& ctx) {
@@ -252,6 +260,8 @@ Evaluator ForConv(ConvKernel kernel) {
       return ConvInt8;
     case ConvKernel::kDirectInt8:
       return ConvInt8Direct;
+    case ConvKernel::kDirectInt7:
+      return ConvInt7Direct;
     case ConvKernel::kReferenceBf16:
       return ConvBf16Reference;
     case ConvKernel::kBf16:
@@ -281,6 +291,7 @@ std::string KernelDescription(const Op& op, bool reference, const KernelTable& k
           const ConvKernel c = p.kernel;
           const char* isa = c == ConvKernel::kGemmInt8     ? k.gemm_u8s8_isa
                             : c == ConvKernel::kDirectInt8 ? k.conv_int8_direct_isa
+                            : c == ConvKernel::kDirectInt7 ? k.conv_int8_direct7_isa
                             : c == ConvKernel::kFp16       ? k.conv_f16_isa
                             : c == ConvKernel::kBf16       ? k.conv_bf16_isa
                             : c == ConvKernel::kDirectF32 || c == ConvKernel::kWinogradF32

@@ -171,14 +171,15 @@ float QuantizeConvInput(WorkerPool* pool, const KernelTable& k, const ConvShape&
 
 }  // namespace
 
-void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, const ConvShape& s,
-                            const float* in, const int8_t* weight, const float* w_scale,
-                            const ConvEpilogue& e, uint8_t* in_q, float* out) {
+void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, ConvInt8RangeFn conv,
+                            const ConvShape& s, const float* in, const int8_t* weight,
+                            const float* w_scale, const ConvEpilogue& e, uint8_t* in_q,
+                            float* out) {
   const float x_scale = QuantizeConvInput(pool, k, s, in, in_q);
   ParallelFor(pool, [&](int i, int n) {
     int p0, p1, b0, b1;
     ConvPart(s, i, n, &p0, &p1, &b0, &b1);
-    k.conv_int8_direct(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
+    conv(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
   });
 }
 

@@ -43,12 +43,12 @@ void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s
 void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                       const int8_t* weight, const float* w_scale, const ConvEpilogue& e,
                       uint8_t* scratch, float* out);
-// int8 with the table's conv_int8_direct on PackConvInt8Quads weights: the
-// input quantized into `in_q` (int8_channels() x pixels bytes), then split
-// like ParallelConv.
-void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, const ConvShape& s,
-                            const float* in, const int8_t* weight, const float* w_scale,
-                            const ConvEpilogue& e, uint8_t* in_q, float* out);
+// int8 with `conv` (the table's conv_int8_direct or conv_int8_direct7) on
+// PackConvInt8Quads weights: the input quantized into `in_q`
+// (int8_channels() x pixels bytes), then split like ParallelConv.
+void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, ConvInt8RangeFn conv,
+                            const ConvShape& s, const float* in, const int8_t* weight,
+                            const float* w_scale, const ConvEpilogue& e, uint8_t* in_q, float* out);
 // `x_scratch` holds k_cols bytes; `unsigned_input`: x >= 0, quantized as uint8.
 void ParallelLinearInt8(WorkerPool* pool, const KernelTable& k, int n, int k_cols, const int8_t* w,
                         const float* w_scale, const int32_t* row_sums, const float* b,

@@ -62,6 +62,7 @@ enum class ConvKernel {
   kReferenceInt8,  // canonical int8
   kGemmInt8,       // [Cout][k][k][Cin4] int8
   kDirectInt8,     // int8 row quads (PackConvInt8Quads), the table's conv_int8_direct
+  kDirectInt7,     // the same for 7-bit weights, the table's conv_int8_direct7
   kReferenceBf16,  // canonical bf16
   kBf16,           // bf16 row pairs (PackConvBf16Pairs), the table's conv_bf16
 };

@@ -324,15 +324,26 @@ class Builder {
     return Status::Ok();
   }
 
-  // The kernel for a conv with weights of `dtype`.
-  ConvKernel ChooseConvKernel(DType dtype, const ConvShape& s) const {
+  // Every weight of the int8 conv `w` within the 7-bit option's +-kInt7Max.
+  static bool SevenBit(const ConvShape& s, const Canonical& w) {
+    const int8_t* q = static_cast<const int8_t*>(w.data);
+    const size_t n = static_cast<size_t>(s.out_channels) * s.patch();
+    return std::all_of(q, q + n,
+                       [](int8_t v) { return v >= -fast::kInt7Max && v <= fast::kInt7Max; });
+  }
+
+  // The kernel for a conv with weights `w`.
+  ConvKernel ChooseConvKernel(const Canonical& w, const ConvShape& s) const {
     const bool fast = o_.fast_kernels;
+    const DType dtype = w.dtype();
     if (dtype == DType::kI8) {
       if (!fast) return ConvKernel::kReferenceInt8;
-      return o_.kernels->conv_int8_direct && s.out_channels % kConvBlock == 0 &&
-                     s.kernel * s.int8_channels() <= fast::kDirectConvMaxRow
-                 ? ConvKernel::kDirectInt8
-                 : ConvKernel::kGemmInt8;
+      const bool direct_shape = s.out_channels % kConvBlock == 0 &&
+                                s.kernel * s.int8_channels() <= fast::kDirectConvMaxRow;
+      if (direct_shape && o_.kernels->conv_int8_direct) return ConvKernel::kDirectInt8;
+      if (direct_shape && o_.kernels->conv_int8_direct7 && SevenBit(s, w))
+        return ConvKernel::kDirectInt7;
+      return ConvKernel::kGemmInt8;
     }
     if (dtype == DType::kF16)
       return fast && o_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
@@ -400,6 +411,7 @@ class Builder {
             set);
         return Status::Ok();
       case ConvKernel::kDirectInt8:
+      case ConvKernel::kDirectInt7:
         AddPack(
             PackedConvInt8Bytes(s), {w},
             [=](uint8_t* d) {
@@ -432,7 +444,7 @@ class Builder {
                         "1536");
     ConvOp op;
     op.shape = s;
-    op.kernel = ChooseConvKernel(w.dtype(), s);
+    op.kernel = ChooseConvKernel(w, s);
     // Non-null marks the precision until the packed weights are bound.
     op.weight = w.dtype() == DType::kF32 ? static_cast<const float*>(w.data) : nullptr;
     op.hweight = w.dtype() == DType::kF16 ? static_cast<const uint16_t*>(w.data) : nullptr;
@@ -447,7 +459,7 @@ class Builder {
     op.out = *out;
     if (op.kernel == ConvKernel::kGemmInt8)
       op.scratch = NewBuffer(FloatsFor(fast::ConvInt8ScratchBytes(s)));
-    if (op.kernel == ConvKernel::kDirectInt8)
+    if (op.kernel == ConvKernel::kDirectInt8 || op.kernel == ConvKernel::kDirectInt7)
       op.scratch = NewBuffer(FloatsFor(static_cast<size_t>(s.int8_channels()) * s.in_pixels()));
     if (op.hweight || op.bweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
@@ -879,6 +891,8 @@ const char* ConvKernelName(ConvKernel kernel) {
       return "conv int8 gemm";
     case ConvKernel::kDirectInt8:
       return "conv int8 direct";
+    case ConvKernel::kDirectInt7:
+      return "conv int8 direct 7-bit";
     case ConvKernel::kReferenceBf16:
       return "conv bf16 reference";
     case ConvKernel::kBf16:

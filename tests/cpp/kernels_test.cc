@@ -522,20 +522,20 @@ INSTANTIATE_TEST_SUITE_P(
                           ConvCase{{8, 3, 7, 11, 3, 1, 1}, true, true})),     // 21 cols: 16 + 5
     LevelAndConvName);
 
-// The direct int8 conv (AVX-VNNI and AVX-512 VNNI) holds ref::Conv2dInt8's
-// integers and epilogue, so its outputs are bitwise the reference's, for any
-// pixel x block split, with and without a bias.
-class ConvInt8DirectTest : public ::testing::TestWithParam<LevelAndConv> {};
-
-TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
-  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
-  ASSERT_NE(kernels.conv_int8_direct, nullptr);
-  const ConvShape& s = std::get<1>(GetParam()).shape;
-  ConvData d{std::get<1>(GetParam())};
+// A direct int8 conv holds ref::Conv2dInt8's integers and epilogue, so its
+// outputs are bitwise the reference's, for any pixel x block split, with and
+// without a bias; weights drawn from [-wmax, wmax].
+void ExpectDirectInt8MatchesReference(const KernelTable& kernels, ConvInt8RangeFn conv,
+                                      const ConvCase& c, int wmax) {
+  ASSERT_NE(conv, nullptr);
+  const ConvShape& s = c.shape;
+  ConvData d{c};
   for (auto& v : d.in) v = v < 0.f ? 0.f : v;  // int8 conv inputs follow a ReLU
   std::vector<int8_t> w(size_t(s.out_channels) * s.patch());
   std::mt19937 rng(12);
-  for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
+  for (auto& v : w) v = static_cast<int8_t>(int(rng() % (2 * wmax + 1)) - wmax);
+  w[0] = static_cast<int8_t>(wmax);  // the extremes are reached
+  w[1] = static_cast<int8_t>(-wmax);
   std::vector<float> w_scale(s.out_channels);
   for (size_t i = 0; i < w_scale.size(); ++i) w_scale[i] = 0.01f + 0.0003f * static_cast<float>(i);
   std::vector<int8_t> packed(PackedConvInt8Bytes(s));
@@ -550,20 +550,42 @@ TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
     std::vector<float> want(size_t(s.out_channels) * pixels), got(want.size(), NAN),
         pieces(want.size(), NAN);
     ref::Conv2dInt8(s, d.in.data(), w.data(), w_scale.data(), e, want.data());
-    kernels.conv_int8_direct(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, 0, pixels,
-                             0, blocks, got.data());
+    conv(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, 0, pixels, 0, blocks,
+         got.data());
     EXPECT_EQ(Bits(got), Bits(want)) << "bias " << with_bias;
     for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
       for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-        kernels.conv_int8_direct(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, p0, p1,
-                                 b0, b1, pieces.data());
+        conv(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, p0, p1, b0, b1,
+             pieces.data());
     EXPECT_EQ(Bits(pieces), Bits(want)) << "bias " << with_bias;
   }
+}
+
+// VPDPBUSD: AVX-VNNI and AVX-512 VNNI, full int8 weights.
+class ConvInt8DirectTest : public ::testing::TestWithParam<LevelAndConv> {};
+
+TEST_P(ConvInt8DirectTest, MatchesReferenceBitwise) {
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  ExpectDirectInt8MatchesReference(kernels, kernels.conv_int8_direct, std::get<1>(GetParam()), 127);
 }
 
 INSTANTIATE_TEST_SUITE_P(OddShapes, ConvInt8DirectTest,
                          ::testing::Combine(::testing::Values(CpuLevel::kAvxVnni,
                                                               CpuLevel::kAvx512Vnni),
+                                            ::testing::ValuesIn(kOddConvCases)),
+                         LevelAndConvName);
+
+// VPMADDUBSW on 7-bit weights: AVX2 and AVX-512 without an int8 dot product.
+class ConvInt7DirectTest : public ::testing::TestWithParam<LevelAndConv> {};
+
+TEST_P(ConvInt7DirectTest, MatchesReferenceBitwise) {
+  HYDRA_KERNELS_OR_SKIP(std::get<0>(GetParam()));
+  ExpectDirectInt8MatchesReference(kernels, kernels.conv_int8_direct7, std::get<1>(GetParam()),
+                                   fast::kInt7Max);
+}
+
+INSTANTIATE_TEST_SUITE_P(OddShapes, ConvInt7DirectTest,
+                         ::testing::Combine(::testing::Values(CpuLevel::kAvx2, CpuLevel::kAvx512),
                                             ::testing::ValuesIn(kOddConvCases)),
                          LevelAndConvName);
 

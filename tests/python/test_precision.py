@@ -2,6 +2,7 @@
 the spec, its errors, and a mixed blob through the C++ runtime."""
 import os
 import re
+import subprocess
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from exporter.export import export_policy, main
 from exporter.fold import policy_tensors
 from exporter.quantize import (GROUPS, KIND_OPTIONS, fast_options, resolve_precision,
                                 tensor_group)
+from hydra_cli import HYDRA_RT as HYDRA_RT_PATH
 from hydra_cli import hydra_rt, needs_hydra_rt
 from models.config import ModelConfig
 from models.policy import random_policy
@@ -49,7 +51,7 @@ def test_presets_and_spec_overrides():
 
 @pytest.mark.parametrize("spec,message", [
     ("layer9=int8", "unknown group 'layer9'"),
-    ("stem=fp8", "stem (conv) takes f32 / f16 / bf16 / int8, not 'fp8'"),
+    ("stem=fp8", "stem (conv) takes f32 / f16 / bf16 / int8 / int7, not 'fp8'"),
     ("lstm=bf16", "lstm (linear) takes f32 / f16 / int8, not 'bf16'"),
     ("feature=f16", "this policy has no 'feature' group"),
     ("lstm", "lstm (linear) takes f32 / f16 / int8, not ''")])
@@ -66,13 +68,14 @@ def test_options_table_is_the_one_place():
 
 def test_conv_options_are_offered_only_where_they_beat_f32():
     # f16 convs need FP16 arithmetic, bf16 convs AVX512_BF16; int8 convs an
-    # int8 dot product (or AVX-512).
+    # int8 dot product (or AVX-512); int7 convs are for AVX2 without one.
     assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
     assert fast_options("conv", "avx512bf16") == ("f32", "bf16", "int8")
-    for cpu in ("avxvnni", "avx512", "avx512vnni", "dotprod"):
+    for cpu in ("avxvnni", "avx512vnni", "dotprod"):
         assert fast_options("conv", cpu) == ("f32", "int8")
-    for cpu in ("avx2", "baseline"):
-        assert fast_options("conv", cpu) == ("f32",)
+    assert fast_options("conv", "avx2") == ("f32", "int7")  # 7-bit weights: VPMADDUBSW
+    assert fast_options("conv", "avx512") == ("f32", "int8", "int7")
+    assert fast_options("conv", "baseline") == ("f32",)
     for cpu in ("avx2", "avx512vnni", "avx512bf16", "dotprod", "baseline", "fp16"):
         assert fast_options("linear", cpu) == KIND_OPTIONS["linear"]
 
@@ -154,3 +157,28 @@ def test_bf16_convs_end_to_end_match_the_float_policy(tmp_path):
         assert r.returncode == 0, r.stdout + r.stderr
         assert "(the documented bound of the blob's loosest precision, bf16-compute convs;" \
             in r.stdout and "4/4 ticks agree" in r.stdout
+
+
+@needs_hydra_rt
+def test_int7_convs_run_the_avx2_direct_kernel_and_match_the_float_policy(tmp_path):
+    """conv=int7: int8 storage with every |q| <= 63 (each non-zero row reaching
+    63). Capped to avx2 the runtime runs them on the 7-bit direct conv (exact
+    VPMADDUBSW sums), a full int8 blob on the int16 GEMM; both within the int8
+    bound of the float policy, every decision kept."""
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
+    policy = random_policy(cfg, seed=5)
+    avx2 = dict(os.environ, HYDRA_CPU="avx2")
+    for option, kernel in (("int7", "conv int8 direct 7-bit (avx2)"),
+                           ("int8", "conv int8 gemm (avx2)")):
+        blob, ref = tmp_path / f"{option}.hblob", tmp_path / f"{option}.href"
+        export_policy(policy, blob, ref, ticks=4, seed=6, precision=f"conv={option}")
+        _, tensors = read_blob(blob)
+        w = tensors["encoder1.trunk.layer2.0.conv1.weight"]
+        peak = np.abs(w.astype(np.int16)).reshape(w.shape[0], -1).max(axis=1)
+        assert w.dtype == np.int8 and set(peak.tolist()) == {63 if option == "int7" else 127}
+        r = subprocess.run([HYDRA_RT_PATH, "inspect", str(blob)], capture_output=True, text=True,
+                           env=avx2)
+        assert r.returncode == 0 and kernel in r.stdout, r.stdout + r.stderr
+        r = subprocess.run([HYDRA_RT_PATH, "check", str(blob), str(ref), "--atol", "5e-2"],
+                           capture_output=True, text=True, env=avx2)
+        assert r.returncode == 0 and "4/4 ticks agree" in r.stdout, r.stdout + r.stderr

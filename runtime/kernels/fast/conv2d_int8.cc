@@ -78,6 +78,8 @@ void InitConvInt8(CpuLevel level, KernelTable* t) {
   } else if (HasAvx2(level)) {
     t->gemm_u8s8 = fast::GemmU8S8Avx2;
     t->gemm_u8s8_isa = "avx2";
+    t->conv_int8_direct7 = fast::Conv2dInt8DirectRange7Bit;
+    t->conv_int8_direct7_isa = "avx2";
   }
 #endif
 #if defined(__aarch64__)

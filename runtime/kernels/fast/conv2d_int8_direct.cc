@@ -5,9 +5,10 @@
 // PackConvInt8Quads) are loaded once and each pixel's quad is broadcast
 // against them. The sums are exact and the epilogue is ref::Conv2dInt8's,
 // stored straight into the NHWC output: no im2col, no channel-major product,
-// no transpose. Two instruction sets, one body: AVX-512 VNNI (a zmm per
-// block, tiles as direct_tiles.h's defaults) and AVX-VNNI (two ymm per
-// block, 6 x 1 tiles in 16 registers), each a Vectors type below.
+// no transpose. Three instruction sets, one body: AVX-512 VNNI (a zmm per
+// block, tiles as direct_tiles.h's defaults), AVX-VNNI (two ymm per block,
+// 6 x 1 tiles in 16 registers) and AVX2 for 7-bit weights, each a Vectors
+// type below.
 // Windows and border rows are conv_window.h's, the walk direct_tiles.h's.
 #include "kernels/conv2d_int8.h"
 
@@ -22,8 +23,9 @@
 // Not always_inline: Run's flatten inlines them (a generic Tile calls them).
 #define HYDRA_ZMM HYDRA_ZMM_TARGET inline
 // No "fma": the epilogue's product and sum stay two roundings, as the reference's.
-#define HYDRA_YMM_TARGET __attribute__((target("avx2,avxvnni")))
+#define HYDRA_YMM_TARGET __attribute__((target("avx2")))
 #define HYDRA_YMM HYDRA_YMM_TARGET inline
+#define HYDRA_AVXVNNI_TARGET __attribute__((target("avx2,avxvnni")))
 
 namespace hydra::fast {
 namespace {
@@ -78,7 +80,9 @@ struct Ymm {
     return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
   }
   HYDRA_YMM static Int Broadcast(const uint8_t* p) { return _mm256_set1_epi32(QuadAt(p)); }
-  HYDRA_YMM static Int Dot(Int acc, Int x, Int w) { return _mm256_dpbusd_avx_epi32(acc, x, w); }
+  HYDRA_AVXVNNI_TARGET inline static Int Dot(Int acc, Int x, Int w) {
+    return _mm256_dpbusd_avx_epi32(acc, x, w);
+  }
   HYDRA_YMM static void Finish(Int acc, const float* scale, const float* bias,
                                const float* residual, bool relu, float* out) {
     const Float zero = _mm256_setzero_ps();
@@ -91,6 +95,16 @@ struct Ymm {
   HYDRA_YMM static void Scale(const float* w_scale, float x_scale, float* out) {
     _mm256_storeu_ps(out, _mm256_mul_ps(_mm256_loadu_ps(w_scale), _mm256_set1_ps(x_scale)));
     _mm256_storeu_ps(out + 8, _mm256_mul_ps(_mm256_loadu_ps(w_scale + 8), _mm256_set1_ps(x_scale)));
+  }
+};
+
+// Ymm with 7-bit weights (|w| <= 63) for AVX2 without VNNI: VPMADDUBSW's
+// saturating pair sums cannot saturate (2 * 255 * 63 < 2^15), VPMADDWD by
+// ones widens them, so the int32 sums are exact as VPDPBUSD's.
+struct Ymm7 : Ymm {
+  HYDRA_YMM static Int Dot(Int acc, Int x, Int w) {
+    const Int pairs = _mm256_maddubs_epi16(x, w);
+    return _mm256_add_epi32(acc, _mm256_madd_epi16(pairs, _mm256_set1_epi16(1)));
   }
 };
 
@@ -169,32 +183,47 @@ struct ZmmTarget {
 };
 struct YmmTarget {
   template <int R, int NB, typename Conv>
+  HYDRA_AVXVNNI_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0,
+                                                                          int p1, int block) {
+    TilePixels<Conv, R, NB>(c, p0, p1, block);
+  }
+};
+struct Ymm7Target {
+  template <int R, int NB, typename Conv>
   HYDRA_YMM_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1,
                                                                       int block) {
     TilePixels<Conv, R, NB>(c, p0, p1, block);
   }
 };
 
-}  // namespace
-
-HYDRA_ZMM_TARGET void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q,
-                                            const int8_t* weight, const float* w_scale,
-                                            float x_scale, const ConvEpilogue& e, int p0, int p1,
-                                            int block0, int block1, float* out) {
+template <typename Vec, typename Target>
+void DirectRange(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                 const float* w_scale, float x_scale, const ConvEpilogue& e, int p0, int p1,
+                 int block0, int block1, float* out) {
   ConvShape padded = s;
   padded.in_channels = s.int8_channels();
-  WalkTiles(Int8Conv<Zmm, ZmmTarget>{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1,
-            block0, block1);
+  WalkTiles(Int8Conv<Vec, Target>{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1, block0,
+            block1);
 }
 
-HYDRA_YMM_TARGET void Conv2dInt8DirectRangeAvxVnni(const ConvShape& s, const uint8_t* in_q,
-                                                   const int8_t* weight, const float* w_scale,
-                                                   float x_scale, const ConvEpilogue& e, int p0,
-                                                   int p1, int block0, int block1, float* out) {
-  ConvShape padded = s;
-  padded.in_channels = s.int8_channels();
-  WalkTiles(Int8Conv<Ymm, YmmTarget>{padded, in_q, weight, w_scale, x_scale, e, out}, p0, p1,
-            block0, block1);
+}  // namespace
+
+void Conv2dInt8DirectRange(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                           const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
+                           int p1, int block0, int block1, float* out) {
+  DirectRange<Zmm, ZmmTarget>(s, in_q, weight, w_scale, x_scale, e, p0, p1, block0, block1, out);
+}
+
+void Conv2dInt8DirectRangeAvxVnni(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                                  const float* w_scale, float x_scale, const ConvEpilogue& e,
+                                  int p0, int p1, int block0, int block1, float* out) {
+  DirectRange<Ymm, YmmTarget>(s, in_q, weight, w_scale, x_scale, e, p0, p1, block0, block1, out);
+}
+
+void Conv2dInt8DirectRange7Bit(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
+                               const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
+                               int p1, int block0, int block1, float* out) {
+  DirectRange<Ymm7, Ymm7Target>(s, in_q, weight, w_scale, x_scale, e, p0, p1, block0, block1, out);
 }
 
 }  // namespace hydra::fast
