@@ -4,7 +4,8 @@
 // value is broadcast against them. Windows, border rows and pixel chunks are conv_window.h's
 // (shared with the f16 conv): one loop per kernel row of k * Cin contiguous floats against
 // contiguous weights (the stem and other shallow convs); deep 3x3 and 1x1 convs go tap by tap in
-// L1-sized depth slices (TapBody). Tiles (pixels x vectors): AVX-512 8 x 2 zmm, AVX2 6 x 2 ymm
+// L1-sized depth slices (TapBody). Tiles (pixels x vectors): AVX-512 8 x 2 zmm (rows: 6 x 4, a
+// stem tile serves all 64 channels), AVX2 6 x 2 ymm
 // (rows: 3 x 4, the weights as FMA memory operands, 4-6% faster on the stem), aarch64 5 x 4 q, x86
 // baseline 2 x 4 xmm.
 #include <algorithm>
@@ -233,22 +234,36 @@ __attribute__((always_inline)) inline void TapBody(const ConvShape& s, const flo
   }
 }
 
+// Channels [oc, oc_end) left after the whole groups: halved groups, each
+// once, down to one block.
+template <typename V, int R, int NV>
+__attribute__((always_inline)) inline void RowsTail(const ConvShape& s, const float* in,
+                                                    const float* weight, int c0, int c1, int oc,
+                                                    int oc_end, const ConvEpilogue& e, float* out) {
+  constexpr int kHalf = NV / 2 * kLanes<V>;
+  if constexpr (kHalf >= kConvBlock && kHalf % kConvBlock == 0) {
+    if (oc + kHalf <= oc_end) {
+      Pixels<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
+      oc += kHalf;
+    }
+    RowsTail<V, R, NV / 2>(s, in, weight, c0, c1, oc, oc_end, e, out);
+  }
+}
+
 // Row by row (any shape with k * Cin <= kDirectConvMaxRow).
 template <typename V, int R, int NV>
 __attribute__((always_inline)) inline void RowsBody(const ConvShape& s, const float* in,
                                                     const float* weight, const ConvEpilogue& e,
                                                     int p0, int p1, int block0, int block1,
                                                     float* out) {
-  constexpr int kGroup = NV * kLanes<V>;  // 16 or 32 channels: whole blocks
+  constexpr int kGroup = NV * kLanes<V>;  // 32 or 64 channels: whole blocks
   static_assert(kGroup % kConvBlock == 0, "a channel group is whole weight blocks");
   const int oc_end = block1 * kConvBlock;
   for (int c0 = p0; c0 < p1; c0 += kConvChunkPixels) {
     const int c1 = std::min(p1, c0 + kConvChunkPixels);
     int oc = block0 * kConvBlock;
     for (; oc + kGroup <= oc_end; oc += kGroup) Pixels<V, R, NV>(s, in, weight, c0, c1, oc, e, out);
-    if constexpr (kGroup > kConvBlock) {  // one block left of a two-block group
-      if (oc < oc_end) Pixels<V, R, NV / 2>(s, in, weight, c0, c1, oc, e, out);
-    }
+    RowsTail<V, R, NV>(s, in, weight, c0, c1, oc, oc_end, e, out);
   }
 }
 
@@ -270,7 +285,7 @@ struct ConvLoops {
   constexpr ConvLoops name{name##Taps, name##Rows};
 
 #if defined(__x86_64__) && defined(__GNUC__)
-HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2, 8, 2)
+HYDRA_CONV_LOOPS(kAvx512, __attribute__((target("avx512f,avx512bw,avx512vl,fma"))), V16, 8, 2, 6, 4)
 HYDRA_CONV_LOOPS(kAvx2, __attribute__((target("avx2,fma"))), V8, 6, 2, 3, 4)
 #endif
 #if defined(__aarch64__)
