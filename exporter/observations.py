@@ -2,7 +2,7 @@
 
 Frames are uint8 [T, H, W, 3] at the camera's native size, low-dim inputs
 float [T, dim]; keys are the checkpoint's observation names. Extra arrays
-are ignored. The C++ twin is runtime/tools/npz.cc (`hydra-rt run`)."""
+are ignored. The C++ twin is runtime/io/npz.cc (`hydra-rt run`)."""
 import numpy as np
 
 PREFIX = "obs/"

@@ -13,7 +13,6 @@ add_library(hydra_util_objects OBJECT
   util/json_fields.cc
   util/regular_file.cc
   util/crc32.cc
-  util/npz_writer.cc
   util/log.cc
   util/version.cc
 )
@@ -93,11 +92,10 @@ target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 add_library(hydra_tools STATIC
   tools/reference_inputs.cc
   tools/parity.cc
-  tools/npz.cc
   tools/accuracy_table.cc
   tools/blob_metadata.cc
 )
-target_link_libraries(hydra_tools PUBLIC hydra_rt_internal)
+target_link_libraries(hydra_tools PUBLIC hydra_io)
 add_executable(hydra-rt
   tools/main.cc
   tools/check_command.cc
@@ -114,11 +112,12 @@ set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 target_compile_definitions(hydra-rt PRIVATE HYDRA_RT_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(control)
+add_subdirectory(io)
 # `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
 # their own so tests can call them directly.
 find_package(CLI11 CONFIG REQUIRED)
 add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_control_internal CLI11::CLI11)
+target_link_libraries(hydra_segment_command PUBLIC hydra_io CLI11::CLI11)
 # RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
 add_library(hydra_control_bench STATIC tools/control_bench.cc)
 target_link_libraries(hydra_control_bench PUBLIC hydra_control_internal PRIVATE Eigen3::Eigen)
@@ -127,7 +126,7 @@ target_link_libraries(hydra-rt PRIVATE hydra_tools hydra_segment_command hydra_c
 # The installed libraries (cmake/hydra_install.cmake installs and exports them).
 add_library(hydra_rt $<TARGET_OBJECTS:hydra_rt_objects> $<TARGET_OBJECTS:hydra_util_objects>)
 add_library(hydra_control $<TARGET_OBJECTS:hydra_control_objects>
-                          $<TARGET_OBJECTS:hydra_util_objects>)
+                          $<TARGET_OBJECTS:hydra_io_objects> $<TARGET_OBJECTS:hydra_util_objects>)
 foreach(lib hydra_rt hydra_control)
   target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -38,7 +38,7 @@ np.savez(f"{out}/episode.npz", **{"obs/ee_position": rng.normal(size=(4, 3)).ast
                                   "obs/image": rng.integers(0, 255, (4, 8, 8, 3), dtype=np.uint8)})
 np.savez(f"{out}/f8.npz", a=np.arange(6, dtype=np.float64).reshape(2, 3))
 PY
-# hydra-rt run's own output (tools/npz.cc WriteNpz), when the main build has it.
+# hydra-rt run's own output (io/npz.cc WriteNpz), when the main build has it.
 if [ -x "${HYDRA_BUILD_DIR:-build}/hydra-rt" ]; then
   /usr/bin/python3 - "$build/episode.npz" <<'PY'
 import sys

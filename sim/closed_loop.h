@@ -51,7 +51,7 @@ struct EpisodeResult {
   double max_control_seconds = 0.0;
 };
 
-// What one tick did, for a per-tick log (control/event_json.h lines).
+// What one tick did, for a per-tick log (io/event_json.h lines).
 struct TickRecord {
   int tick = 0;
   const Observation* observation = nullptr;  // before the step

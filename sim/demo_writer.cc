@@ -2,7 +2,7 @@
 
 #include <vector>
 
-#include "tools/npz.h"
+#include "io/npz.h"
 
 namespace hydra::sim {
 
@@ -27,15 +27,15 @@ Status WriteDemoNpz(const std::string& path, const ExpertEpisode& episode) {
     done.push_back(t == n - 1 ? 1.0f : 0.0f);
     timestep.push_back(static_cast<float>(t));
   }
-  return tools::WriteNpz(path, {{"ee_position", {n, 3}, &pos},
-                                {"ee_orientation", {n, 4}, &quat},
-                                {"gripper_pos", {n, 1}, &grip},
-                                {"object", {n, d}, &object},
-                                {"action", {n, 7}, &action},
-                                {"click_state", {n, 1}, &click},
-                                {"reward", {n, 1}, &reward},
-                                {"done", {n}, &done},
-                                {"rollout_timestep", {n}, &timestep}});
+  return WriteNpz(path, {{"ee_position", {n, 3}, &pos},
+                         {"ee_orientation", {n, 4}, &quat},
+                         {"gripper_pos", {n, 1}, &grip},
+                         {"object", {n, d}, &object},
+                         {"action", {n, 7}, &action},
+                         {"click_state", {n, 1}, &click},
+                         {"reward", {n, 1}, &reward},
+                         {"done", {n}, &done},
+                         {"rollout_timestep", {n}, &timestep}});
 }
 
 }  // namespace hydra::sim

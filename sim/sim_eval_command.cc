@@ -8,7 +8,7 @@
 // the success rate with its 95% interval, episode lengths, waypoint latches
 // and how they ended, episodes voided by a physics instability (failures,
 // each named on a line of its own), and the control loop's per-tick time. --events writes
-// the first blob's first episode, one control/event_json.h line per tick with
+// the first blob's first episode, one io/event_json.h line per tick with
 // the object's position, for `hydra-rt plot`.
 #include <cstdio>
 #include <memory>
@@ -18,8 +18,8 @@
 #include <mujoco/mujoco.h>
 #include <CLI/CLI.hpp>
 
-#include "control/event_json.h"
 #include "hydra/policy.h"
+#include "io/event_json.h"
 #include "sim/closed_loop.h"
 #include "sim/eval_summary.h"
 #include "sim/sim_command.h"

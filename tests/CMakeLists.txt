@@ -13,7 +13,7 @@ target_link_libraries(json_test PRIVATE hydra_util)
 hydra_test(crc32_test cpp/crc32_test.cc)
 target_link_libraries(crc32_test PRIVATE hydra_util)
 hydra_test(npz_test cpp/npz_test.cc)
-target_link_libraries(npz_test PRIVATE hydra_tools)
+target_link_libraries(npz_test PRIVATE hydra_io)
 
 # Seeded random blobs + PyTorch references for the C++ tests (needs python3-torch).
 set(HYDRA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/fixtures)

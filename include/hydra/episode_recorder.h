@@ -10,7 +10,7 @@
 //                 Close() streams them into the archive: the episode is never
 //                 held in memory.
 //   EVENTS.jsonl  per committed tick, the line `hydra-rt run --events` writes
-//                 for it (control/event_json.h): replaying EPISODE.npz with
+//                 for it (io/event_json.h): replaying EPISODE.npz with
 //                 the loop's scene, margin, timeout and tick_seconds gives the
 //                 same lines, byte for byte.
 // Holds are not recorded: the policy did not step on them.

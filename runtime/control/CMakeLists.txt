@@ -4,8 +4,6 @@
 add_library(hydra_control_objects OBJECT
   control_clock.cc
   convex_hull.cc
-  episode_recorder.cc
-  event_json.cc
   fcl_geometry.cc
   live_loop.cc
   mode_machine.cc

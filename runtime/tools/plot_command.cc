@@ -1,11 +1,12 @@
 // hydra-rt plot EVENTS.jsonl --out episode.png [--width W] [--height H]
 //
-// Draws a `run --events` replay (control/event_json.h) like the HYDRA paper's
+// Draws a `run --events` replay (io/event_json.h) like the HYDRA paper's
 // relabeling figure: on top the mode timeline over ticks (the policy's mode
 // and the executed one as sparse/dense bands, latches, releases and
 // rejections marked), below the end-effector path in its x-y and x-z
 // projections, coloured by the executed mode, with the latched waypoints.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -15,119 +16,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/event_json.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "util/json.h"
-#include "util/regular_file.h"
 
 namespace hydra::tools {
 namespace {
-
-constexpr uint64_t kMaxEventsBytes = uint64_t{1} << 30;
-
-struct Event {
-  int tick = 0;
-  bool policy_sparse = false;
-  std::string executed;  // dense, waypoint, hold
-  bool latched_now = false;
-  std::string release;  // empty: none
-  bool rejected = false;
-  bool has_waypoint = false;
-  bool has_object = false;  // a closed-loop episode's object position
-  cv::Point3d waypoint, eef, object;
-};
-
-Status Bad(const std::string& where, const std::string& what) {
-  return Status(StatusCode::kInvalidArgument, where + ": " + what);
-}
-
-// [x, y, z] of finite numbers.
-Status ReadPoint(const json::Value* p, const std::string& where, cv::Point3d* out) {
-  if (!p || !p->is_array() || p->items().size() != 3) return Bad(where, "needs [x, y, z]");
-  double v[3];
-  for (int i = 0; i < 3; ++i) {
-    const json::Value& c = p->items()[i];
-    if (!c.is_number() || !std::isfinite(c.as_number()))
-      return Bad(where, "position holds a non-number");
-    v[i] = c.as_number();
-  }
-  *out = {v[0], v[1], v[2]};
-  return Status::Ok();
-}
-
-Status ReadPosition(const json::Value* pose, const std::string& where, cv::Point3d* out) {
-  const json::Value* p = pose && pose->is_object() ? pose->Find("position") : nullptr;
-  if (!p) return Bad(where, "needs {\"position\": [x, y, z], ...}");
-  return ReadPoint(p, where + ": \"position\"", out);
-}
-
-Status ParseEvent(const std::string& text, const std::string& where, Event* e) {
-  json::Value v;
-  Status s = json::Parse(text, &v);
-  if (!s.ok()) return Bad(where, s.message());
-  if (!v.is_object()) return Bad(where, "not a JSON object");
-  const json::Value* tick = v.Find("tick");
-  const json::Value* mode = v.Find("policy_mode");
-  const json::Value* executed = v.Find("executed");
-  const json::Value* latched_now = v.Find("latched_now");
-  const json::Value* release = v.Find("release");
-  const json::Value* rejection = v.Find("rejection");
-  const json::Value* waypoint = v.Find("waypoint");
-  if (!tick || !json::IsIntegerIn(*tick, 0, 1e9))
-    return Bad(where, "\"tick\" must be an integer >= 0");
-  if (!mode || !mode->is_string() ||
-      (mode->as_string() != "sparse" && mode->as_string() != "dense"))
-    return Bad(where, "\"policy_mode\" must be \"sparse\" or \"dense\"");
-  if (!executed || !executed->is_string()) return Bad(where, "\"executed\" must be a string");
-  if (!latched_now || !latched_now->is_bool()) return Bad(where, "\"latched_now\" must be a bool");
-  if (!release || !(release->is_null() || release->is_string()))
-    return Bad(where, "\"release\" must be null or a string");
-  if (!rejection || !(rejection->is_null() || rejection->is_object()))
-    return Bad(where, "\"rejection\" must be null or an object");
-  if (!waypoint) return Bad(where, "missing \"waypoint\"");
-  e->tick = static_cast<int>(tick->as_number());
-  e->policy_sparse = mode->as_string() == "sparse";
-  e->executed = executed->as_string();
-  e->latched_now = latched_now->as_bool();
-  e->release = release->is_null() ? "" : release->as_string();
-  e->rejected = rejection->is_object();
-  e->has_waypoint = !waypoint->is_null();
-  if (e->has_waypoint) {
-    s = ReadPosition(waypoint, where + ": \"waypoint\"", &e->waypoint);
-    if (!s.ok()) return s;
-  }
-  const json::Value* object = v.Find("object");
-  e->has_object = object != nullptr;
-  if (object) {
-    s = ReadPoint(object, where + ": \"object\"", &e->object);
-    if (!s.ok()) return s;
-  }
-  return ReadPosition(v.Find("eef"), where + ": \"eef\"", &e->eef);
-}
-
-Status ReadEvents(const std::string& path, std::vector<Event>* events) {
-  std::vector<uint8_t> bytes;
-  Status s = ReadRegularFile(path, kMaxEventsBytes, &bytes);
-  if (!s.ok()) return s;
-  const std::string text(bytes.begin(), bytes.end());
-  size_t line = 0;
-  for (size_t at = 0; at < text.size();) {
-    size_t end = text.find('\n', at);
-    if (end == std::string::npos) end = text.size();
-    ++line;
-    if (end > at) {
-      Event e;
-      s = ParseEvent(text.substr(at, end - at), path + ":" + std::to_string(line), &e);
-      if (!s.ok()) return s;
-      if (!events->empty() && e.tick <= events->back().tick)
-        return Bad(path + ":" + std::to_string(line), "ticks must count up");
-      events->push_back(e);
-    }
-    at = end + 1;
-  }
-  if (events->empty()) return Bad(path, "no events");
-  return Status::Ok();
-}
 
 // Colours (BGR): matplotlib's tab10 blue, orange, green, red, purple, grey.
 const cv::Scalar kSparse(180, 119, 31), kDense(14, 127, 255), kLatch(44, 160, 44),
@@ -204,12 +98,12 @@ Axes EqualAspect(const cv::Rect& r, double x0, double x1, double y0, double y1) 
   return {r, cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2};
 }
 
-void DrawTimeline(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events) {
+void DrawTimeline(cv::Mat& img, const cv::Rect& r, const std::vector<EventLine>& events) {
   const double t0 = events.front().tick, t1 = events.back().tick + 1;
   const Axes a{r, t0, t1, 0, 2};
   const int row_h = r.height / 2;
   for (size_t i = 0; i < events.size(); ++i) {
-    const Event& e = events[i];
+    const EventLine& e = events[i];
     const double next = i + 1 < events.size() ? events[i + 1].tick : t1;
     const int x = a.Map(e.tick, 0).x, x_end = a.Map(next, 0).x;
     cv::rectangle(img, cv::Rect(x, r.y + 1, std::max(1, x_end - x), row_h - 2),
@@ -234,12 +128,12 @@ void DrawTimeline(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& eve
   Text(img, "executed", {r.x - 8, r.y + row_h + row_h / 2 + 5}, 0.5, kInk, 1.0);
 }
 
-void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events, int i, int j,
+void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<EventLine>& events, int i, int j,
               const std::string& title) {
-  const auto c = [](const cv::Point3d& p, int k) { return k == 0 ? p.x : k == 1 ? p.y : p.z; };
+  const auto c = [](const std::array<double, 3>& p, int k) { return p[k]; };
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-  for (const Event& e : events) {
-    for (const cv::Point3d* p :
+  for (const EventLine& e : events) {
+    for (const std::array<double, 3>* p :
          {&e.eef, e.has_waypoint ? &e.waypoint : nullptr, e.has_object ? &e.object : nullptr}) {
       if (!p) continue;
       lo[0] = std::min(lo[0], c(*p, i)), hi[0] = std::max(hi[0], c(*p, i));
@@ -250,7 +144,7 @@ void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events,
   const char* names = "xyz";
   DrawAxes(img, a, std::string(1, names[i]) + " (m)",
            title + " (" + names[j] + " over " + names[i] + ", m)", true);
-  const auto map = [&](const cv::Point3d& p) { return a.Map(c(p, i), c(p, j)); };
+  const auto map = [&](const std::array<double, 3>& p) { return a.Map(c(p, i), c(p, j)); };
   for (size_t k = 0; k + 1 < events.size(); ++k) {
     if (events[k].has_object && events[k + 1].has_object)
       cv::line(img, map(events[k].object), map(events[k + 1].object), kObject, 2, cv::LINE_AA);
@@ -261,7 +155,7 @@ void DrawPath(cv::Mat& img, const cv::Rect& r, const std::vector<Event>& events,
   for (size_t k = 0; k + 1 < events.size(); ++k)
     cv::line(img, map(events[k].eef), map(events[k + 1].eef), ExecutedColour(events[k].executed), 3,
              cv::LINE_AA);
-  for (const Event& e : events) {
+  for (const EventLine& e : events) {
     if (e.rejected) cv::drawMarker(img, map(e.eef), kRejection, cv::MARKER_TILTED_CROSS, 9, 1);
     if (!e.latched_now) continue;
     cv::line(img, map(e.eef), map(e.waypoint), kLatch, 1, cv::LINE_AA);
@@ -309,14 +203,14 @@ struct PlotArgs {
 };
 
 int Plot(const PlotArgs& args) {
-  std::vector<Event> events;
-  Status s = ReadEvents(args.events, &events);
+  std::vector<EventLine> events;
+  Status s = ReadEventLines(args.events, &events);
   if (!s.ok()) {
     std::fprintf(stderr, "plot: %s\n", s.message().c_str());
     return 2;
   }
   int latches = 0, releases = 0, rejections = 0;
-  for (const Event& e : events) {
+  for (const EventLine& e : events) {
     latches += e.latched_now;
     releases += !e.release.empty();
     rejections += e.rejected;

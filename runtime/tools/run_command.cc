@@ -13,7 +13,7 @@
 // ModeMachine (with a SegmentChecker on --scene) whose current pose is that
 // tick's recorded end-effector pose (the policy's ee_position/ee_orientation
 // or robot0_eef_pos/robot0_eef_quat inputs), and one JSON line per tick
-// (control/event_json.h) is written.
+// (io/event_json.h) is written.
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -22,16 +22,16 @@
 #include <utility>
 #include <vector>
 
-#include "control/event_json.h"
 #include "hydra/control_clock.h"
 #include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
 #include "hydra/policy.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
+#include "io/event_json.h"
+#include "io/npz.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
-#include "tools/npz.h"
 
 namespace hydra::tools {
 namespace {
@@ -286,7 +286,7 @@ void AddRunCommand(CLI::App* app, int* exit_code) {
   cmd->footer(
       "Event lines: tick, policy_mode, executed, latched, latched_now, shortened, waypoint, "
       "release, rejection {reason, verdict, obstacle, time_of_contact}, detail, segment_ticks, "
-      "segment_seconds, command, eef (see control/event_json.h).\n"
+      "segment_seconds, command, eef (see io/event_json.h).\n"
       "Exit codes: 0 success, 2 bad input or usage (every missing or mis-shaped array is named).");
 }
 

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "control/event_json.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
+#include "io/event_json.h"
 #include "tools/cli.h"
 #include "tools/commands.h"
 

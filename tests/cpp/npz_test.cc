@@ -1,6 +1,6 @@
 // The npz reader on crafted archives: each gives a named error, none reads
 // out of bounds or overflows.
-#include "tools/npz.h"
+#include "io/npz.h"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 
 #include "byte_files.h"
 #include "fifo_guard.h"
-#include "util/npz_writer.h"
+#include "io/npz_writer.h"
 
-namespace hydra::tools {
+namespace hydra {
 namespace {
 
 using testing::Bytes;
@@ -103,9 +103,9 @@ TEST(Npz, ShapeWhoseElementCountOverflowsIsRejected) {
 }
 
 }  // namespace
-}  // namespace hydra::tools
+}  // namespace hydra
 
-namespace hydra::tools {
+namespace hydra {
 namespace {
 
 // The streaming writer in zip64 form, u8 and f32 entries appended in pieces,
@@ -138,4 +138,4 @@ TEST(NpzWriter, Zip64EntriesAppendedInPiecesReadBack) {
 }
 
 }  // namespace
-}  // namespace hydra::tools
+}  // namespace hydra

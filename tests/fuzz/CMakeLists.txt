@@ -9,7 +9,7 @@ endfunction()
 
 hydra_fuzzer(json_fuzzer hydra_util)
 hydra_fuzzer(blob_fuzzer hydra_rt_internal)
-hydra_fuzzer(npz_fuzzer hydra_tools)
+hydra_fuzzer(npz_fuzzer hydra_io)
 hydra_fuzzer(scene_fuzzer hydra_control_internal)
 hydra_fuzzer(reference_fuzzer hydra_tools)
 

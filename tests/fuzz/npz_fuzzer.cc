@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "tools/npz.h"
+#include "io/npz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  std::map<std::string, hydra::tools::NpyArray> arrays;
-  (void)hydra::tools::ParseNpz("input.npz", std::vector<uint8_t>(data, data + size), "", &arrays);
+  std::map<std::string, hydra::NpyArray> arrays;
+  (void)hydra::ParseNpz("input.npz", std::vector<uint8_t>(data, data + size), "", &arrays);
   return 0;
 }

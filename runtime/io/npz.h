@@ -11,7 +11,7 @@
 
 #include "hydra/status.h"
 
-namespace hydra::tools {
+namespace hydra {
 
 struct NpyArray {
   std::string dtype;  // "u1", "f4" or "f8"
@@ -36,7 +36,7 @@ struct NpzEntry {
   const std::vector<float>* values;  // numel(shape) floats
 };
 
-// Writes f32 arrays as an uncompressed .npz readable by np.load (util/npz_writer.h).
+// Writes f32 arrays as an uncompressed .npz readable by np.load (io/npz_writer.h).
 Status WriteNpz(const std::string& path, const std::vector<NpzEntry>& entries);
 
-}  // namespace hydra::tools
+}  // namespace hydra

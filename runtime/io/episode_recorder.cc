@@ -8,8 +8,8 @@
 #include <cstring>
 #include <vector>
 
-#include "control/event_json.h"
-#include "util/npz_writer.h"
+#include "io/event_json.h"
+#include "io/npz_writer.h"
 
 namespace hydra {
 namespace {

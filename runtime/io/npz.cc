@@ -1,14 +1,14 @@
-#include "tools/npz.h"
+#include "io/npz.h"
 
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <memory>
 
-#include "util/npz_writer.h"
+#include "io/npz_writer.h"
 #include "util/regular_file.h"
 
-namespace hydra::tools {
+namespace hydra {
 namespace {
 
 constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50;
@@ -209,4 +209,4 @@ Status WriteNpz(const std::string& path, const std::vector<NpzEntry>& entries) {
   return s.ok() ? w->Close() : s;
 }
 
-}  // namespace hydra::tools
+}  // namespace hydra

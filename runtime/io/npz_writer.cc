@@ -1,4 +1,4 @@
-#include "util/npz_writer.h"
+#include "io/npz_writer.h"
 
 #include <cerrno>
 #include <cstring>
