@@ -1,4 +1,4 @@
-# Control benchmark (runtime/tools/control_bench.h, shared with `hydra-rt bench --control`).
+# Control benchmark (app/control_bench.h, shared with `hydra-rt bench --control`).
 add_executable(control_bench control_bench_main.cc)
 target_link_libraries(control_bench PRIVATE hydra_control_bench)
 

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "tools/control_bench.h"
+#include "app/control_bench.h"
 
 int main(int argc, char** argv) {
   hydra::bench::ControlBenchOptions options;

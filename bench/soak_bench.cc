@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "hydra/policy.h"
-#include "tools/proc_status.h"
-#include "tools/reference_inputs.h"
+#include "app/proc_status.h"
+#include "app/reference_inputs.h"
 #include "util/status_macros.h"
 
 namespace hydra::bench {

@@ -267,7 +267,7 @@ def group_work(config, tensors):
 
 
 def document(table, precision, episode, tick_ms, candidates):
-    """The accuracy table as stored in the blob's metadata (tools/accuracy_table.h)."""
+    """The accuracy table as stored in the blob's metadata (app/accuracy_table.h)."""
     doc = {"format": FORMAT, "episode": os.path.basename(episode), "ticks": table["ticks"],
            "safety": SAFETY, "decoupled_safety": DECOUPLED_SAFETY, "precision": precision,
            "max_abs_error": table["max_abs_error"], "bounds": table["bounds"],

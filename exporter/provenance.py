@@ -8,7 +8,7 @@
      "accuracy": {<exporter/gate.py's table>}}           (accuracy: only after the gate)
 
 Version 2 blobs stored the accuracy table itself as the document
-(format "hydra-accuracy"); runtime/tools/blob_metadata.cc reads both.
+(format "hydra-accuracy"); app/blob_metadata.cc reads both.
 """
 import datetime
 import hashlib

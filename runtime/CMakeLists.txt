@@ -2,7 +2,8 @@
 # hidden visibility): the installed hydra_rt / hydra_control (static or
 # shared, BUILD_SHARED_LIBS; their interface is include/hydra only and a
 # shared build exports only HYDRA_API symbols), and the *_internal static
-# libraries the tool, tests and benchmarks link, with runtime/ on their path.
+# libraries the tool (app/), tests and benchmarks link, with runtime/ on
+# their path.
 set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 
@@ -88,40 +89,8 @@ target_link_libraries(hydra_rt_objects PUBLIC opencv_core opencv_imgproc Threads
 add_library(hydra_rt_internal STATIC)
 target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 
-# hydra-rt: the command-line tool.
-add_library(hydra_tools STATIC
-  tools/reference_inputs.cc
-  tools/parity.cc
-  tools/accuracy_table.cc
-  tools/blob_metadata.cc
-)
-target_link_libraries(hydra_tools PUBLIC hydra_io)
-add_executable(hydra-rt
-  tools/main.cc
-  tools/check_command.cc
-  tools/bench_command.cc
-  tools/run_command.cc
-  tools/inspect_command.cc
-  tools/plot_command.cc
-)
-# `hydra-rt plot` draws with imgproc and writes the image with imgcodecs.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-target_include_directories(hydra-rt SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(hydra-rt PRIVATE opencv_imgproc opencv_imgcodecs)
-set_target_properties(hydra-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_compile_definitions(hydra-rt PRIVATE HYDRA_RT_VERSION="${PROJECT_VERSION}")
-
 add_subdirectory(control)
 add_subdirectory(io)
-# `hydra-rt segment`, the CLI11 driver and the event JSON writer: a library of
-# their own so tests can call them directly.
-find_package(CLI11 CONFIG REQUIRED)
-add_library(hydra_segment_command STATIC tools/segment_command.cc tools/cli.cc)
-target_link_libraries(hydra_segment_command PUBLIC hydra_io CLI11::CLI11)
-# RunControlBench(): `hydra-rt bench --control` and bench/control_bench.
-add_library(hydra_control_bench STATIC tools/control_bench.cc)
-target_link_libraries(hydra_control_bench PUBLIC hydra_control_internal PRIVATE Eigen3::Eigen)
-target_link_libraries(hydra-rt PRIVATE hydra_tools hydra_segment_command hydra_control_bench)
 
 # The installed libraries (cmake/hydra_install.cmake installs and exports them).
 add_library(hydra_rt $<TARGET_OBJECTS:hydra_rt_objects> $<TARGET_OBJECTS:hydra_util_objects>)

@@ -16,9 +16,7 @@ target_include_directories(hydra_sim PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOUR
 target_link_libraries(hydra_sim PUBLIC hydra_io mujoco::mujoco
                                 PRIVATE Eigen3::Eigen)
 
-# `hydra-rt sim demos` and `hydra-rt sim eval`.
-find_package(CLI11 CONFIG REQUIRED)
-add_library(hydra_sim_command STATIC sim_demos_command.cc sim_eval_command.cc)
-target_link_libraries(hydra_sim_command PUBLIC hydra_sim hydra_segment_command CLI11::CLI11)
-target_link_libraries(hydra-rt PRIVATE hydra_sim_command)
-target_compile_definitions(hydra-rt PRIVATE HYDRA_WITH_SIM)
+# `hydra-rt sim demos` and `hydra-rt sim eval`: registered with the app
+# (app/command_registry.h), which links this object library.
+add_library(hydra_sim_command OBJECT sim_demos_command.cc sim_eval_command.cc)
+target_link_libraries(hydra_sim_command PUBLIC hydra_sim hydra_segment_command)

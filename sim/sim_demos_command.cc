@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/command_registry.h"
 #include "sim/demo_writer.h"
 #include "sim/expert.h"
 #include "sim/sim_command.h"
@@ -97,5 +98,10 @@ void AddSimCommand(CLI::App* app, int* exit_code) {
       "--valid-fraction 0.1\n"
       "Exit codes: 0 success (even if the expert failed some attempts), 2 bad input or usage.");
 }
+
+namespace {
+// hydra-rt's main() adds `sim` with its own commands (app/command_registry.h).
+[[maybe_unused]] const bool kRegistered = app::RegisterCommand(&AddSimCommand);
+}  // namespace
 
 }  // namespace hydra::sim

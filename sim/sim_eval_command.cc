@@ -23,7 +23,7 @@
 #include "sim/closed_loop.h"
 #include "sim/eval_summary.h"
 #include "sim/sim_command.h"
-#include "tools/cli.h"
+#include "app/cli.h"
 
 namespace hydra::sim {
 namespace {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "hydra/policy.h"
-#include "tools/reference_inputs.h"
+#include "app/reference_inputs.h"
 
 namespace {
 

@@ -1,6 +1,6 @@
 // The accuracy table stored in a blob's metadata: a valid document parses
 // and prints; a bad one is an error naming the field.
-#include "tools/accuracy_table.h"
+#include "app/accuracy_table.h"
 
 #include <gtest/gtest.h>
 

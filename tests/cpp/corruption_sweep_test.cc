@@ -14,7 +14,7 @@
 #include "fixture_path.h"
 #include "hydra/policy.h"
 #include "hydra/scene.h"
-#include "tools/reference_inputs.h"
+#include "app/reference_inputs.h"
 
 namespace hydra {
 namespace {

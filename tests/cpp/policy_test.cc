@@ -8,8 +8,8 @@
 #include "alloc_counter.h"
 #include "fixture_path.h"
 #include "hydra/policy.h"
-#include "tools/parity.h"
-#include "tools/reference_inputs.h"
+#include "app/parity.h"
+#include "app/reference_inputs.h"
 
 namespace hydra {
 namespace {

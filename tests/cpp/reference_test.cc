@@ -5,7 +5,7 @@
 #include "blob_bytes.h"
 #include "fixture_path.h"
 #include "hydra/policy.h"
-#include "tools/reference_inputs.h"
+#include "app/reference_inputs.h"
 
 namespace hydra {
 namespace {

@@ -9,7 +9,7 @@
 #include "blob_seal.h"
 #include "hydra/blob.h"
 #include "tiny_config.h"
-#include "tools/reference_inputs.h"
+#include "app/reference_inputs.h"
 
 namespace {
 

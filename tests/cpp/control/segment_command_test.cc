@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "tools/cli.h"
-#include "tools/commands.h"
+#include "app/cli.h"
+#include "app/commands.h"
 #include "util/json.h"
 
 namespace hydra::tools {

@@ -2,12 +2,10 @@
 #include <cstdio>
 #include <string>
 
+#include "app/cli.h"
+#include "app/command_registry.h"
+#include "app/commands.h"
 #include "blob/blob_format.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
-#ifdef HYDRA_WITH_SIM
-#include "sim/sim_command.h"
-#endif
 
 int main(int argc, char** argv) {
   CLI::App app("Runs, checks and benchmarks HYDRA policy blobs.", "hydra-rt");
@@ -29,8 +27,6 @@ int main(int argc, char** argv) {
   hydra::tools::AddBenchCommand(&app, &exit_code);
   hydra::tools::AddSegmentCommand(&app, &exit_code);
   hydra::tools::AddPlotCommand(&app, &exit_code);
-#ifdef HYDRA_WITH_SIM
-  hydra::sim::AddSimCommand(&app, &exit_code);
-#endif
+  hydra::app::AddRegisteredCommands(&app, &exit_code);  // sim/'s, when built
   return hydra::tools::RunCli(&app, argc, argv, &exit_code);
 }

@@ -1,4 +1,4 @@
-#include "tools/control_bench.h"
+#include "app/control_bench.h"
 
 #include <algorithm>
 #include <chrono>

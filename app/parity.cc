@@ -1,4 +1,4 @@
-#include "tools/parity.h"
+#include "app/parity.h"
 
 #include <cmath>
 #include <cstdio>

@@ -10,12 +10,12 @@
 #include <memory>
 #include <string>
 
+#include "app/blob_metadata.h"
+#include "app/cli.h"
+#include "app/commands.h"
 #include "hydra/blob.h"
 #include "hydra/model_config.h"
 #include "hydra/policy.h"
-#include "tools/blob_metadata.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
 
 namespace hydra::tools {
 namespace {

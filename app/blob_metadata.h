@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "app/accuracy_table.h"
 #include "hydra/blob.h"
-#include "tools/accuracy_table.h"
 
 namespace hydra::tools {
 

@@ -1,4 +1,4 @@
-#include "tools/blob_metadata.h"
+#include "app/blob_metadata.h"
 
 #include <cctype>
 

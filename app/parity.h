@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "app/reference_inputs.h"
 #include "hydra/policy.h"
-#include "tools/reference_inputs.h"
 
 namespace hydra::tools {
 

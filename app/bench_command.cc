@@ -3,7 +3,7 @@
 // hydra-rt bench --peak [--json]   fp32 FMA / direct conv / int8 GEMM throughput
 // Per-stage and per-tick latency (median / p99 / max), weight and arena
 // bytes, peak RSS; with --control also the segment-check and mode-machine
-// costs (tools/control_bench.h). --json prints one JSON document: the model's
+// costs (app/control_bench.h). --json prints one JSON document: the model's
 // figures with its per-tick samples and, with --control, a "control" member.
 #include <algorithm>
 #include <chrono>
@@ -14,16 +14,16 @@
 #include <utility>
 #include <vector>
 
+#include "app/cli.h"
+#include "app/commands.h"
+#include "app/control_bench.h"
+#include "app/proc_status.h"
+#include "app/reference_inputs.h"
 #include "hydra/policy.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/fast/fma_peak.h"
 #include "kernels/kernel_table.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
-#include "tools/control_bench.h"
-#include "tools/proc_status.h"
-#include "tools/reference_inputs.h"
 
 namespace hydra::tools {
 namespace {

@@ -16,9 +16,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "app/cli.h"
+#include "app/commands.h"
 #include "io/event_json.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
 
 namespace hydra::tools {
 namespace {

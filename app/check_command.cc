@@ -8,11 +8,11 @@
 #include <memory>
 #include <string>
 
+#include "app/blob_metadata.h"
+#include "app/cli.h"
+#include "app/commands.h"
+#include "app/parity.h"
 #include "hydra/policy.h"
-#include "tools/blob_metadata.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
-#include "tools/parity.h"
 
 namespace hydra::tools {
 

@@ -1,4 +1,4 @@
-#include "tools/cli.h"
+#include "app/cli.h"
 
 #include <cerrno>
 #include <cmath>

@@ -22,6 +22,8 @@
 #include <utility>
 #include <vector>
 
+#include "app/cli.h"
+#include "app/commands.h"
 #include "hydra/control_clock.h"
 #include "hydra/live_loop.h"
 #include "hydra/mode_machine.h"
@@ -30,8 +32,6 @@
 #include "hydra/segment_checker.h"
 #include "io/event_json.h"
 #include "io/npz.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
 
 namespace hydra::tools {
 namespace {

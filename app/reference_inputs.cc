@@ -1,4 +1,4 @@
-#include "tools/reference_inputs.h"
+#include "app/reference_inputs.h"
 
 #include <algorithm>
 #include <random>

@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
+#include "app/commands.h"
 #include "hydra/scene.h"
 #include "hydra/segment_checker.h"
 #include "io/event_json.h"
-#include "tools/cli.h"
-#include "tools/commands.h"
 
 namespace hydra::tools {
 namespace {

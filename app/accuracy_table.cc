@@ -1,4 +1,4 @@
-#include "tools/accuracy_table.h"
+#include "app/accuracy_table.h"
 
 #include <cstdio>
 
