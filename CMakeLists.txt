@@ -52,6 +52,12 @@ if(HYDRA_FUZZ)
 endif()
 
 include(GNUInstallDirs)
+# The Python of the module (python/), the fixture exporter and the Python tests
+# (tests/): Debian's interpreter, the one with numpy and torch (a pyenv
+# python3 earlier on PATH is not it), unless -DPython3_EXECUTABLE names another.
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter (numpy, torch)")
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(Threads REQUIRED)

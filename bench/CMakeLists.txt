@@ -23,10 +23,10 @@ find_library(XNNPACK_LIB XNNPACK)
 find_library(PTHREADPOOL_LIB pthreadpool)
 find_package(OpenMP QUIET COMPONENTS CXX)
 if(DNNL_INCLUDE AND DNNL_LIB AND XNNPACK_INCLUDE AND XNNPACK_LIB AND PTHREADPOOL_LIB AND OpenMP_CXX_FOUND)
-  add_executable(conv_peers_bench conv_peers_bench.cc ${PROJECT_SOURCE_DIR}/tests/cpp/alloc_counter.cc)
+  add_executable(conv_peers_bench conv_peers_bench.cc)
   target_include_directories(conv_peers_bench PRIVATE ${PROJECT_SOURCE_DIR}/runtime
-                             ${PROJECT_SOURCE_DIR}/tests/cpp ${DNNL_INCLUDE} ${XNNPACK_INCLUDE})
-  target_link_libraries(conv_peers_bench PRIVATE hydra_rt_internal ${DNNL_LIB} ${XNNPACK_LIB}
+                             ${DNNL_INCLUDE} ${XNNPACK_INCLUDE})
+  target_link_libraries(conv_peers_bench PRIVATE hydra_rt_internal hydra_alloc_counter ${DNNL_LIB} ${XNNPACK_LIB}
                         ${PTHREADPOOL_LIB} OpenMP::OpenMP_CXX)
 else()
   message(STATUS "oneDNN / XNNPACK not found: conv_peers_bench is not built")

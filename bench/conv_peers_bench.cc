@@ -24,12 +24,12 @@
 #include <unordered_map>
 #include <vector>
 
-#include "alloc_counter.h"
 #include "encoder_conv_shapes.h"
 #include "kernels/conv2d.h"
 #include "kernels/fast/fma_peak.h"
 #include "kernels/packing/weight_packing.h"
 #include "net/parallel_ops.h"
+#include "util/alloc_counter.h"
 #include "util/worker_pool.h"
 
 namespace hydra::bench {

@@ -1,10 +1,7 @@
 # hydra_rt, the Python module (pybind11): built when Debian's pybind11 and the
-# headers of /usr/bin/python3 (Debian's interpreter, the one with numpy and
-# torch; a pyenv python3 earlier on PATH is not it) are found. Lands in
-# ${PROJECT_BINARY_DIR}/python (tests/python/test_binding.py imports it there).
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
-endif()
+# headers of Python3_EXECUTABLE (/usr/bin/python3 by default: CMakeLists.txt)
+# are found. Lands in ${PROJECT_BINARY_DIR}/python (tests/python/test_binding.py
+# imports it there).
 find_package(Python3 COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG)
 if(NOT Python3_FOUND OR NOT pybind11_FOUND)

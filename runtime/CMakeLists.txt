@@ -92,6 +92,11 @@ target_link_libraries(hydra_rt_internal PUBLIC hydra_rt_objects hydra_util)
 add_subdirectory(control)
 add_subdirectory(io)
 
+# Counts a process's heap allocations by interposing malloc (tests and
+# benchmarks check that a step allocates nothing); never inside hydra_rt.
+add_library(hydra_alloc_counter STATIC util/alloc_counter.cc)
+target_include_directories(hydra_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The installed libraries (cmake/hydra_install.cmake installs and exports them).
 add_library(hydra_rt $<TARGET_OBJECTS:hydra_rt_objects> $<TARGET_OBJECTS:hydra_util_objects>)
 add_library(hydra_control $<TARGET_OBJECTS:hydra_control_objects>

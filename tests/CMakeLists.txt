@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# The fixture exporter and the Python parity tests run on Python3_EXECUTABLE
+# (/usr/bin/python3 unless configured otherwise: CMakeLists.txt).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
 
 function(hydra_test name)
   add_executable(${name} ${ARGN})
@@ -18,7 +21,7 @@ target_link_libraries(npz_test PRIVATE hydra_io)
 # Seeded random blobs + PyTorch references for the C++ tests (needs python3-torch).
 set(HYDRA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/fixtures)
 add_test(NAME export_fixtures
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.py ${HYDRA_FIXTURE_DIR})
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.py ${HYDRA_FIXTURE_DIR})
 set_tests_properties(export_fixtures PROPERTIES FIXTURES_SETUP blobs TIMEOUT 600)
 
 function(hydra_fixture_test name)
@@ -48,11 +51,12 @@ hydra_fixture_test(blob_test cpp/blob_test.cc)
 hydra_fixture_test(reference_test cpp/reference_test.cc)
 hydra_fixture_test(corruption_sweep_test cpp/corruption_sweep_test.cc)
 target_link_libraries(corruption_sweep_test PRIVATE hydra_control_internal)
-hydra_fixture_test(policy_test cpp/policy_test.cc cpp/alloc_counter.cc)
+hydra_fixture_test(policy_test cpp/policy_test.cc)
+target_link_libraries(policy_test PRIVATE hydra_alloc_counter)
 hydra_fixture_test(policy_metadata_test cpp/policy_metadata_test.cc)
 hydra_fixture_test(frame_encoding_test cpp/frame_encoding_test.cc)
-hydra_fixture_test(live_loop_test cpp/live_loop_test.cc cpp/alloc_counter.cc)
-target_link_libraries(live_loop_test PRIVATE hydra_control_internal)
+hydra_fixture_test(live_loop_test cpp/live_loop_test.cc)
+target_link_libraries(live_loop_test PRIVATE hydra_control_internal hydra_alloc_counter)
 
 add_subdirectory(cpp/control)
 add_subdirectory(c)

@@ -11,9 +11,9 @@
 #include <limits>
 #include <vector>
 
-#include "alloc_counter.h"
 #include "blob_bytes.h"
 #include "fixture_path.h"
+#include "util/alloc_counter.h"
 
 namespace hydra {
 namespace {

@@ -5,11 +5,11 @@
 #include <cstdlib>
 #include <vector>
 
-#include "alloc_counter.h"
-#include "fixture_path.h"
-#include "hydra/policy.h"
 #include "app/parity.h"
 #include "app/reference_inputs.h"
+#include "fixture_path.h"
+#include "hydra/policy.h"
+#include "util/alloc_counter.h"
 
 namespace hydra {
 namespace {

@@ -8,7 +8,7 @@ endfunction()
 add_executable(waypoint_controller_cases waypoint_controller_cases.cc)
 target_link_libraries(waypoint_controller_cases PRIVATE hydra_control_internal)
 add_test(NAME waypoint_controller_parity
-  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
           ${PROJECT_SOURCE_DIR}/tests/python/test_waypoint_controller_parity.py)
 string(JOIN " " hydra_emulator ${CMAKE_CROSSCOMPILING_EMULATOR})
 set_tests_properties(waypoint_controller_parity PROPERTIES

@@ -1,7 +1,7 @@
 // Counts the malloc family: by interposing it over glibc's implementation, or,
 // in a sanitizer build (whose runtime owns malloc, so interposing would mix
 // two allocators), through the sanitizer's own allocation hook.
-#include "alloc_counter.h"
+#include "util/alloc_counter.h"
 
 #include <atomic>
 #include <cerrno>
