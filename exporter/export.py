@@ -29,7 +29,7 @@ from exporter.observations import load_observations
 from exporter.provenance import metadata_document, provenance
 from exporter.quantize import DTYPES, blob_tensors, resolve_precision
 from exporter.reference import random_inputs, write_reference
-from exporter.runtime_cli import HydraRtError, hydra_rt_path
+from exporter.runtime_cli import HydraRtError, check_threads, hydra_rt_path
 from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
 from models.config import ModelConfig
 from models.errors import error_message
@@ -118,8 +118,11 @@ def main(argv=None):
         ap.error("--threads needs --dtype auto")
     if args.held_out and not auto:
         ap.error("--held-out needs --dtype auto")
-    if args.threads is not None and not 1 <= args.threads <= 64:
-        ap.error(f"--threads must be in [1, 64], got {args.threads}")
+    if args.threads is not None:
+        try:
+            check_threads(args.threads)
+        except ValueError as e:
+            ap.error(str(e))
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
         policy = _source_policy(ap, args)

@@ -54,7 +54,8 @@ from exporter.fold import policy_tensors
 from exporter.observations import load_observations
 from exporter.quantize import GROUPS, blob_tensors, fast_options, model_groups, tensor_group
 from exporter.reference import OUTPUTS, record
-from exporter.runtime_cli import HydraRtError, bench_tick_ms, cpu_level, hydra_rt_path, run_episode
+from exporter.runtime_cli import (HydraRtError, bench_tick_ms, check_threads, cpu_level, hydra_rt_path,
+                                  run_episode)
 from models.checkpoint import TRUST_FLAG, CheckpointError, read_policy_checkpoint
 from models.errors import error_message
 
@@ -389,8 +390,7 @@ def main(argv=None):
             raise ValueError(f"the float policy's config differs from {args.blob}'s")
         bounds = parse_bounds(args.bound)
         obs = load_observations(args.observations, policy.cfg)
-        if not 1 <= args.threads <= 64:
-            raise ValueError(f"--threads must be in [1, 64], got {args.threads}")
+        check_threads(args.threads)
         gate = Gate(config, policy_tensors(policy), record(policy, obs), args.observations,
                     bounds, args.hydra_rt, threads=args.threads)
         table = measure(gate.reference, run_episode(args.blob, args.observations, args.hydra_rt),

@@ -12,6 +12,16 @@ import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
+# The most threads a step runs on: hydra::kMaxThreads (include/hydra/policy.h;
+# tests/python/test_gate.py checks they agree).
+MAX_THREADS = 64
+
+
+def check_threads(threads):
+    """Raises ValueError unless hydra-rt runs a step on `threads` threads."""
+    if not 1 <= threads <= MAX_THREADS:
+        raise ValueError(f"--threads must be in [1, {MAX_THREADS}], got {threads}")
+
 
 def hydra_rt_path():
     if os.environ.get("HYDRA_RT"):

@@ -226,13 +226,12 @@ std::unique_ptr<PyPolicy> PolicyFromBytes(const py::buffer& data, int threads,
   return p;
 }
 
+// The input `name`; ValueError naming the inputs when there is none.
 const hydra::InputSpec& FindInput(const hydra::Policy& policy, const std::string& name) {
-  std::string names;
-  for (const hydra::InputSpec& spec : policy.inputs()) {
-    if (spec.name == name) return spec;
-    names += (names.empty() ? "" : ", ") + spec.name;
-  }
-  throw py::value_error("unknown input '" + name + "'; the policy reads: " + names);
+  const hydra::InputSpec* spec = nullptr;
+  const hydra::Status s = policy.FindInput(name, &spec);
+  if (!s.ok()) throw py::value_error(s.message());
+  return *spec;
 }
 
 // Adds one numpy input to `map`. Views when the layout allows: a uint8

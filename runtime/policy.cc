@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 
 #include "arena/arena.h"
 #include "hydra/blob.h"
@@ -101,6 +102,8 @@ class Policy::Impl {
   Status LockMemory() const;
   int CameraIndex(std::string_view name) const;
   int LowDimIndex(std::string_view name) const;
+  Status FindInput(std::string_view name, const InputSpec** spec,
+                   std::optional<InputSpec::Kind> kind) const;
 
   std::unique_ptr<uint8_t[]> blob_copy_;  // LoadFromMemory's aligned copy
   std::unique_ptr<Blob> blob_;
@@ -148,9 +151,10 @@ Status Policy::Impl::Init(std::unique_ptr<Blob> blob, const PolicyOptions& optio
   blob_ = std::move(blob);
   HYDRA_RETURN_IF_ERROR(ModelConfig::FromJson(blob_->config_json(), &config_));
   inputs_ = Specs(config_);
-  if (options.threads < 1 || options.threads > 64)
-    return Status(StatusCode::kInvalidArgument,
-                  "threads must be in [1, 64], got " + std::to_string(options.threads));
+  if (options.threads < 1 || options.threads > kMaxThreads)
+    return Status(StatusCode::kInvalidArgument, "threads must be in [1, " +
+                                                    std::to_string(kMaxThreads) + "], got " +
+                                                    std::to_string(options.threads));
   HYDRA_RETURN_IF_ERROR(ResolveCpuLevel(std::getenv("HYDRA_CPU"), &cpu_level_));
   const KernelTable& kernels = KernelsFor(cpu_level_);
   const bool reference = options.reference_kernels;
@@ -239,6 +243,21 @@ int Policy::Impl::LowDimIndex(std::string_view name) const {
   return -1;
 }
 
+Status Policy::Impl::FindInput(std::string_view name, const InputSpec** spec,
+                               std::optional<InputSpec::Kind> kind) const {
+  for (const InputSpec& input : inputs_) {
+    if (input.name == name && (!kind || input.kind == *kind)) {
+      *spec = &input;
+      return Status::Ok();
+    }
+  }
+  std::string names;
+  for (const InputSpec& input : inputs_) names += (names.empty() ? "" : ", ") + input.name;
+  const char* what = !kind ? "" : *kind == InputSpec::Kind::kImage ? "image " : "low-dim ";
+  return Status(StatusCode::kNotFound, std::string("no ") + what + "input '" + std::string(name) +
+                                           "'; the policy reads: " + names);
+}
+
 void Policy::Impl::Reset() {
   std::fill(h_.begin(), h_.end(), 0.f);
   std::fill(c_.begin(), c_.end(), 0.f);
@@ -269,18 +288,16 @@ Status Policy::Impl::Bind(const InputMap& inputs, Observation* obs) const {
   std::array<bool, kMaxCameras> image_set{};
   std::array<bool, kMaxLowDim> low_dim_set{};
   for (const InputMap::ImageEntry& e : inputs.images()) {
-    const int i = CameraIndex(e.name);
-    if (i < 0)
-      return Status(StatusCode::kNotFound,
-                    "input '" + e.name + "' is not a camera of this policy (see inputs())");
+    const InputSpec* spec = nullptr;
+    HYDRA_RETURN_IF_ERROR(FindInput(e.name, &spec, InputSpec::Kind::kImage));
+    const size_t i = static_cast<size_t>(spec - inputs_.data());  // cameras come first
     o.images[i] = e.view;
     image_set[i] = true;
   }
   for (const InputMap::LowDimEntry& e : inputs.low_dim()) {
-    const int i = LowDimIndex(e.name);
-    if (i < 0)
-      return Status(StatusCode::kNotFound,
-                    "input '" + e.name + "' is not a low-dim input of this policy (see inputs())");
+    const InputSpec* spec = nullptr;
+    HYDRA_RETURN_IF_ERROR(FindInput(e.name, &spec, InputSpec::Kind::kLowDim));
+    const size_t i = static_cast<size_t>(spec - inputs_.data()) - config_.cameras.size();
     o.low_dim[i] = e.data;
     o.low_dim_size[i] = e.size;
     low_dim_set[i] = true;
@@ -462,6 +479,10 @@ const ModelConfig& Policy::config() const { return impl_->config_; }
 const std::vector<InputSpec>& Policy::inputs() const { return impl_->inputs_; }
 int Policy::CameraIndex(std::string_view name) const { return impl_->CameraIndex(name); }
 int Policy::LowDimIndex(std::string_view name) const { return impl_->LowDimIndex(name); }
+Status Policy::FindInput(std::string_view name, const InputSpec** spec,
+                         std::optional<InputSpec::Kind> kind) const {
+  return impl_->FindInput(name, spec, kind);
+}
 int64_t Policy::tick() const { return impl_->tick_; }
 size_t Policy::arena_bytes() const { return impl_->arena_bytes_; }
 size_t Policy::weight_bytes() const { return impl_->program_.weight_bytes; }

@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,12 +36,16 @@
 
 namespace hydra {
 
+// The most threads one step runs on (PolicyOptions::threads is in [1, kMaxThreads]).
+constexpr int kMaxThreads = 64;
+
 struct PolicyOptions {
   // Plain-loop reference kernels instead of the fast ones (for verification;
   // the int8 reference kernels allocate their scratch).
   bool reference_kernels = false;
   // Threads that run one step (the caller's plus threads - 1 workers created
-  // at load). Outputs are bitwise identical for every thread count.
+  // at load), 1 .. kMaxThreads. Outputs are bitwise identical for every
+  // thread count.
   int threads = 1;
   // Optional caller-owned arena: 64-byte aligned, at least
   // RequiredArenaBytes(path, these options).
@@ -55,6 +60,8 @@ struct PolicyOptions {
   int pin_first_cpu = -1;
 };
 
+// The most stages (Policy::stage_names()) a policy's step has; Load() refuses
+// a blob whose program would have more.
 constexpr int kMaxStages = 16;
 
 // Wall time per stage of one Step(), indexed like Policy::stage_names().
@@ -143,6 +150,9 @@ class HYDRA_API Policy {
   const std::vector<InputSpec>& inputs() const;
   int CameraIndex(std::string_view name) const;  // -1 when absent
   int LowDimIndex(std::string_view name) const;  // -1 when absent
+  // The input `name` (of `kind`, if given), else kNotFound naming the inputs.
+  Status FindInput(std::string_view name, const InputSpec** spec,
+                   std::optional<InputSpec::Kind> kind = std::nullopt) const;
   int64_t tick() const;
   size_t arena_bytes() const;
   // Bytes of weights a step reads: packed at load plus read from the blob.

@@ -248,19 +248,6 @@ Status ToOptions(const char* function, const hydra_policy_options* options,
   return s;
 }
 
-// Ok when `name` is an input of `kind`; else kNotFound listing the inputs.
-Status CheckInputName(const hydra::Policy& policy, const char* name, hydra::InputSpec::Kind kind) {
-  std::string names;
-  for (const hydra::InputSpec& spec : policy.inputs()) {
-    if (spec.kind == kind && spec.name == name) return Status::Ok();
-    names += (names.empty() ? "" : ", ") + spec.name;
-  }
-  return Status(StatusCode::kNotFound,
-                std::string("no ") +
-                    (kind == hydra::InputSpec::Kind::kImage ? "image" : "low-dim") + " input '" +
-                    name + "'; the policy reads: " + names);
-}
-
 // A frame view; `encoding` NULL means the configured one.
 Status ToImageView(const uint8_t* data, int height, int width, size_t row_stride,
                    const char* encoding, hydra::ImageView* out) {
@@ -432,8 +419,9 @@ hydra_status hydra_policy_set_frame(hydra_policy* policy, const char* name, cons
     if (name == nullptr) return NullArgument(fn, "name");
     if (data == nullptr) return NullArgument(fn, "data");
     hydra::ImageView view;
+    const hydra::InputSpec* spec = nullptr;
     Status s = ToImageView(data, height, width, row_stride, encoding, &view);
-    if (s.ok()) s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kImage);
+    if (s.ok()) s = policy->policy->FindInput(name, &spec, hydra::InputSpec::Kind::kImage);
     if (s.ok()) policy->inputs.SetImage(name, view);
     return s;
   });
@@ -445,7 +433,8 @@ hydra_status hydra_policy_set_low_dim(hydra_policy* policy, const char* name, co
     if (policy == nullptr) return NullArgument(fn, "policy");
     if (name == nullptr) return NullArgument(fn, "name");
     if (data == nullptr) return NullArgument(fn, "data");
-    Status s = CheckInputName(*policy->policy, name, hydra::InputSpec::Kind::kLowDim);
+    const hydra::InputSpec* spec = nullptr;
+    Status s = policy->policy->FindInput(name, &spec, hydra::InputSpec::Kind::kLowDim);
     if (s.ok()) policy->inputs.SetLowDim(name, data, size);
     return s;
   });

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "hydra/policy.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
@@ -27,7 +28,9 @@ constexpr int kPixelsPerWorker = 2 * kPixelAlign;
 // worker streams only its own half of the weights and keeps whole tiles.
 constexpr int kChannelSplitPixels = 256;
 
+// A step's workers are its threads (PolicyOptions::threads).
 constexpr int kMaxWorkers = 64;
+static_assert(kMaxWorkers >= kMaxThreads, "partial_max needs a slot per thread of a step");
 
 // Worker i of n's output pixels (or Winograd tiles) [p0, p1) x channel
 // blocks [b0, b1) of a conv with `pixels` outputs x `blocks` blocks.

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "blob/blob_format.h"
+#include "hydra/policy.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/packing/weight_packing.h"
@@ -872,7 +873,15 @@ const char* ConvKernelName(ConvKernel kernel) {
 Status BuildProgram(const ModelConfig& config, const Blob& blob, const ProgramOptions& options,
                     Program* program) {
   *program = Program();
-  return Builder(config, blob, options, program).Build();
+  HYDRA_RETURN_IF_ERROR(Builder(config, blob, options, program).Build());
+  // StageTimes holds kMaxStages: a preprocess and an encoder stage per camera
+  // at most, then low-dim preprocessing, the LSTM and the heads.
+  static_assert(2 * kMaxCameras + 3 <= kMaxStages, "StageTimes must hold every stage");
+  if (program->stage_names.size() > static_cast<size_t>(kMaxStages))
+    return Status(StatusCode::kUnsupported,
+                  "the network has " + std::to_string(program->stage_names.size()) +
+                      " stages; this build times at most " + std::to_string(kMaxStages));
+  return Status::Ok();
 }
 
 }  // namespace hydra

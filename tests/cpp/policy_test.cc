@@ -326,9 +326,25 @@ TEST(PolicyInput, NamedInputErrorsNameTheInput) {
   s = policy->Step(named, &out);
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.code(), StatusCode::kNotFound);
-  EXPECT_EQ(s.message(),
-            "input 'gripper_typo' is not a low-dim input of this policy (see inputs())");
+  std::string names;
+  for (const InputSpec& input : policy->inputs()) names += (names.empty() ? "" : ", ") + input.name;
+  EXPECT_EQ(s.message(), "no low-dim input 'gripper_typo'; the policy reads: " + names);
   EXPECT_EQ(policy->tick(), 0);
+}
+
+TEST(PolicyInput, FindInputByNameAndKind) {
+  auto policy = Load("small_two_camera");
+  const InputSpec* spec = nullptr;
+  const std::string camera = policy->config().cameras[0].name;
+  ASSERT_TRUE(policy->FindInput(camera, &spec).ok());
+  EXPECT_EQ(spec, &policy->inputs()[0]);
+  ASSERT_TRUE(policy->FindInput(camera, &spec, InputSpec::Kind::kImage).ok());
+  const Status s = policy->FindInput(camera, &spec, InputSpec::Kind::kLowDim);
+  EXPECT_EQ(s.code(), StatusCode::kNotFound);
+  EXPECT_EQ(s.message().rfind("no low-dim input '" + camera + "'; the policy reads: " + camera, 0),
+            0u)
+      << s.message();
+  EXPECT_EQ(policy->FindInput("nope", &spec).message().rfind("no input 'nope'", 0), 0u);
 }
 
 TEST(PolicyLoad, FromMemoryMatchesFromFile) {

@@ -150,7 +150,7 @@ def test_input_errors_raise_naming_the_input(two_camera):
 
     fails({"gripper_pos": None}, "input 'gripper_pos' (low-dim) is missing")
     fails({"eef_pos": good["ee_position"]},
-          "unknown input 'eef_pos'; the policy reads: image, ego_image, ee_position")
+          "no input 'eef_pos'; the policy reads: image, ego_image, ee_position")
     fails({"image": good["image"][:, :60]}, "'image'")
     fails({"image": good["image"].astype(np.float32)}, "input 'image': expected a uint8 frame")
     fails({"image": good["image"][..., 0]}, "input 'image': expected shape (height, width, 3)")

@@ -2,6 +2,9 @@
 keeps every decision with its safety margin and the bounds, the stored table
 describes the blob's bytes, hydra-rt check / inspect print it, and the gate
 re-runs on an existing blob; bad input is a one-line error (exit 2)."""
+import os
+import re
+
 import numpy as np
 import pytest
 import torch
@@ -13,7 +16,7 @@ from exporter.provenance import accuracy_of
 from exporter.export import export_policy
 from exporter.observations import load_observations
 from exporter.reference import random_inputs, record
-from exporter.runtime_cli import run_episode
+from exporter.runtime_cli import MAX_THREADS, REPO, run_episode
 from hydra_cli import hydra_rt, needs_hydra_rt
 from models.checkpoint import save_policy_checkpoint
 from models.config import ModelConfig
@@ -187,6 +190,13 @@ def test_gate_refuses_a_bad_thread_count(low_dim, capsys):
     assert gate.main([str(blob), "--observations", args[3], "--threads", "0"]) == 2
     err = capsys.readouterr().err
     assert "--threads must be in [1, 64], got 0" in err and "Traceback" not in err, err
+
+
+def test_thread_limit_is_the_runtimes():
+    header = os.path.join(REPO, "include", "hydra", "policy.h")
+    with open(header) as f:
+        limit = re.search(r"constexpr int kMaxThreads = (\d+);", f.read())
+    assert limit and int(limit.group(1)) == MAX_THREADS
 
 
 @pytest.mark.parametrize("extra,message", [

@@ -100,7 +100,7 @@ def test_each_hold_reason(blob_and_inputs):
     with pytest.raises(ValueError, match="input 'gripper_pos': got 2 values, the policy expects 1"):
         loop.set("gripper_pos", np.float32([0, 0]), clock.now)
     assert loop.tick()["hold"] == "invalid_input"
-    with pytest.raises(ValueError, match="unknown input 'nope'"):
+    with pytest.raises(ValueError, match="no input 'nope'"):
         loop.set("nope", np.float32([0]), clock.now)
 
     def broken():
