@@ -18,11 +18,7 @@
 namespace hydra {
 namespace {
 
-Status MakeConvex(const std::vector<std::array<double, 3>>& points,
-                  std::shared_ptr<fcl::CollisionGeometryd>* out) {
-  ConvexHull hull;
-  Status s = ComputeConvexHull(points, &hull);
-  if (!s.ok()) return s;
+Status MakeConvex(const ConvexHull& hull, std::shared_ptr<fcl::CollisionGeometryd>* out) {
   auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
   for (const auto& v : hull.vertices) vertices->emplace_back(v[0], v[1], v[2]);
   auto faces = std::make_shared<std::vector<int>>();
@@ -38,7 +34,7 @@ Status MakeConvex(const std::vector<std::array<double, 3>>& points,
 
 }  // namespace
 
-Status MakeFclGeometry(const Shape& shape, double inflate,
+Status MakeFclGeometry(const Shape& shape, double inflate, const ConvexHull* hull,
                        std::shared_ptr<fcl::CollisionGeometryd>* out) {
   try {
     switch (shape.type) {
@@ -59,7 +55,10 @@ Status MakeFclGeometry(const Shape& shape, double inflate,
         if (inflate != 0.0) {
           return Status(StatusCode::kInvalidArgument, "convex shapes cannot be inflated");
         }
-        return MakeConvex(shape.points, out);
+        if (hull == nullptr || hull->faces.empty()) {
+          return Status(StatusCode::kInvalidArgument, "convex shape without its hull");
+        }
+        return MakeConvex(*hull, out);
     }
   } catch (const std::exception& e) {
     return Status(StatusCode::kUnsupported,

@@ -3,8 +3,7 @@
 #include <set>
 #include <string>
 
-#include "control/convex_hull.h"
-#include "hydra/scene.h"
+#include "control/scene_validate.h"
 
 namespace hydra {
 namespace {
@@ -18,7 +17,8 @@ Status CheckPositive(const std::string& path, double v) {
   return Bad(path, "must be finite and > 0, got " + std::to_string(v));
 }
 
-Status ValidateShape(const Shape& shape, const std::string& path, bool gripper) {
+// `hull`, when given, receives a convex shape's hull.
+Status ValidateShape(const Shape& shape, const std::string& path, bool gripper, ConvexHull* hull) {
   Status s;
   switch (shape.type) {
     case ShapeType::kBox:
@@ -43,8 +43,8 @@ Status ValidateShape(const Shape& shape, const std::string& path, bool gripper) 
           if (!std::isfinite(c)) return Bad(path + ".points", "not finite");
         }
       }
-      ConvexHull hull;
-      s = ComputeConvexHull(shape.points, &hull);
+      ConvexHull computed;
+      s = ComputeConvexHull(shape.points, hull != nullptr ? hull : &computed);
       return s.ok() ? s : Bad(path + ".points", s.message());
     }
   }
@@ -83,12 +83,14 @@ size_t InvalidUtf8At(const std::string& s) {
   return std::string::npos;
 }
 
+// `hulls`, when given, receives each part's convex hull (empty for other shapes).
 Status ValidateParts(const std::vector<ScenePart>& parts, const std::string& list, bool gripper,
-                     size_t max_parts) {
+                     size_t max_parts, std::vector<ConvexHull>* hulls) {
   if (parts.size() > max_parts)
     return Bad(list, std::to_string(parts.size()) + " parts, more than the " +
                          std::to_string(max_parts) + " allowed");
   std::set<std::string> names;
+  if (hulls != nullptr) hulls->assign(parts.size(), ConvexHull());
   for (size_t i = 0; i < parts.size(); ++i) {
     const ScenePart& part = parts[i];
     const std::string path = list + "[" + std::to_string(i) + "]";
@@ -99,7 +101,7 @@ Status ValidateParts(const std::vector<ScenePart>& parts, const std::string& lis
     if (!names.insert(part.name).second) {
       return Bad(path + ".name", "duplicate name \"" + part.name + "\" in " + list);
     }
-    Status s = ValidateShape(part.shape, path, gripper);
+    Status s = ValidateShape(part.shape, path, gripper, hulls != nullptr ? &(*hulls)[i] : nullptr);
     if (!s.ok()) return s;
     s = ValidatePose(part.pose, (path + ".pose").c_str());
     if (!s.ok()) return Status(s.code(), "scene: " + s.message());
@@ -125,10 +127,12 @@ const char* ShapeTypeName(ShapeType type) {
   return "unknown";
 }
 
-Status ValidateScene(const Scene& scene) {
+Status ValidateScene(const Scene& scene) { return ValidateScene(scene, nullptr); }
+
+Status ValidateScene(const Scene& scene, std::vector<ConvexHull>* obstacle_hulls) {
   if (scene.gripper.empty()) return Bad("gripper", "needs at least one part");
-  Status s = ValidateParts(scene.gripper, "gripper", true, kMaxGripperParts);
-  if (s.ok()) s = ValidateParts(scene.obstacles, "obstacles", false, kMaxObstacles);
+  Status s = ValidateParts(scene.gripper, "gripper", true, kMaxGripperParts, nullptr);
+  if (s.ok()) s = ValidateParts(scene.obstacles, "obstacles", false, kMaxObstacles, obstacle_hulls);
   if (!s.ok() || !scene.workspace) return s;
   for (int i = 0; i < 3; ++i) {
     const double lo = scene.workspace->min[i], hi = scene.workspace->max[i];

@@ -15,6 +15,7 @@
 #include "control/fcl_geometry.h"
 #include "control/linear_motion.h"
 #include "control/quaternion.h"
+#include "control/scene_validate.h"
 
 namespace hydra {
 namespace {
@@ -101,7 +102,8 @@ Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& o
         StatusCode::kInvalidArgument,
         "segment checker: margin must be finite and >= 0, got " + std::to_string(options.margin));
   }
-  Status s = ValidateScene(scene);
+  std::vector<ConvexHull> hulls;  // one per obstacle, computed once
+  Status s = ValidateScene(scene, &hulls);
   if (!s.ok()) return s;
   auto impl = std::make_unique<Impl>();
   impl->margin = options.margin;
@@ -109,7 +111,7 @@ Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& o
   for (const ScenePart& part : scene.gripper) {
     GripperPart g;
     g.name = part.name;
-    s = MakeFclGeometry(part.shape, options.margin, &g.geometry);
+    s = MakeFclGeometry(part.shape, options.margin, nullptr, &g.geometry);
     if (!s.ok()) return Status(s.code(), "gripper part \"" + part.name + "\": " + s.message());
     g.in_ee = ToTransform(Normalized(part.pose));
     g.pivot = g.in_ee.inverse() * fcl::Vector3d::Zero();
@@ -118,9 +120,10 @@ Status SegmentChecker::Create(const Scene& scene, const SegmentCheckerOptions& o
     impl->gripper.push_back(std::move(g));
   }
   impl->obstacles.reserve(scene.obstacles.size());  // user data points into this vector
-  for (const ScenePart& part : scene.obstacles) {
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    const ScenePart& part = scene.obstacles[i];
     std::shared_ptr<fcl::CollisionGeometryd> geometry;
-    s = MakeFclGeometry(part.shape, 0.0, &geometry);
+    s = MakeFclGeometry(part.shape, 0.0, &hulls[i], &geometry);
     if (!s.ok()) return Status(s.code(), "obstacle \"" + part.name + "\": " + s.message());
     Obstacle o;
     o.name = part.name;
