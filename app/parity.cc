@@ -46,29 +46,20 @@ bool ParityReport::passed() const {
 Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolerance,
                        ParityReport* report) {
   const ModelConfig& c = policy->config();
-  struct Expected {
-    const char* name;
-    int width;
-  };
-  std::vector<Expected> expected = {{"action", c.action_dim}};
-  if (c.has_mode_head) expected.push_back({"mode_logits", 2});
-  if (c.has_sparse_head) expected.push_back({"waypoint", c.waypoint_dim()});
-  if (c.gmm) {
-    expected.push_back({"gmm_means", c.gmm_modes * c.action_dim});
-    expected.push_back({"gmm_logits", c.gmm_modes});
-  }
+  const std::vector<OutputArray> expected = policy->OutputArrays();  // names and widths
   std::vector<const float*> want;
   *report = ParityReport();
   report->ticks = ref.ticks();
-  for (const Expected& e : expected) {
+  for (const OutputArray& e : expected) {
+    const int width = static_cast<int>(e.values.size());
     const TensorView* t = ref.Output(e.name);
     if (t == nullptr)
-      return Status(StatusCode::kNotFound, std::string("reference has no output '") + e.name + "'");
+      return Status(StatusCode::kNotFound, "reference has no output '" + e.name + "'");
     if (t->dtype != DType::kF32 || t->dims[0] != ref.ticks() ||
-        t->numel() != int64_t{ref.ticks()} * e.width)
-      return Status(StatusCode::kInvalidArgument,
-                    std::string("reference output '") + e.name + "' has shape " + t->ShapeString() +
-                        ", expected [T, " + std::to_string(e.width) + "]");
+        t->numel() != int64_t{ref.ticks()} * width)
+      return Status(StatusCode::kInvalidArgument, "reference output '" + e.name + "' has shape " +
+                                                      t->ShapeString() + ", expected [T, " +
+                                                      std::to_string(width) + "]");
     want.push_back(t->f32());
     OutputError err;
     err.name = e.name;
@@ -87,10 +78,11 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
     ref.Fill(t, &obs);
     Status s = policy->Step(obs, &out);
     if (!s.ok()) return Status(s.code(), "tick " + std::to_string(t) + ": " + s.message());
+    const std::vector<OutputArray> got = policy->OutputArrays(&out);
     for (size_t k = 0; k < expected.size(); ++k) {
-      const int w = expected[k].width;
+      const int w = static_cast<int>(expected[k].values.size());
       const float* row = want[k] + static_cast<size_t>(t) * w;
-      const std::string name = expected[k].name;
+      const std::string& name = expected[k].name;
       if (name == "action" && c.gmm) {
         const int modes = c.gmm_modes;
         const float* logits = ref_logits + static_cast<size_t>(t) * modes;
@@ -109,19 +101,7 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
           }
         }
       }
-      float wp[8];
-      const float* got = nullptr;
-      if (name == "action") got = out.action.data();
-      if (name == "mode_logits") got = out.mode_logits.data();
-      if (name == "gmm_means") got = policy->gmm_means();
-      if (name == "gmm_logits") got = policy->gmm_logits();
-      if (name == "waypoint") {
-        for (int i = 0; i < 3; ++i) wp[i] = out.waypoint_position[i];
-        for (int i = 0; i < 4; ++i) wp[3 + i] = out.waypoint_quat_xyzw[i];
-        wp[7] = out.waypoint_gripper;
-        got = wp;
-      }
-      Compare(got, row, w, t, &report->outputs[k]);
+      Compare(got[k].values.data(), row, w, t, &report->outputs[k]);
       if (name == "mode_logits") {
         ++report->mode_ticks;
         if (TopGap(row, 2) < report->mode_min_margin) {

@@ -191,9 +191,8 @@ int Run(const RunArgs& args) {
     if (!s.ok()) return Fail("", s);
   }
   const size_t T = static_cast<size_t>(in.ticks);
-  const size_t A = static_cast<size_t>(c.action_dim), K = static_cast<size_t>(c.gmm_modes);
-  const size_t W = static_cast<size_t>(c.waypoint_dim());
-  std::vector<float> action, mode_logits, waypoint, gmm_means, gmm_logits;
+  const std::vector<OutputArray> layout = policy->OutputArrays();
+  std::vector<std::vector<float>> series(layout.size());  // per output, T rows
   Observation obs;
   PolicyOutput out;
   for (size_t t = 0; t < T; ++t) {
@@ -209,18 +208,9 @@ int Run(const RunArgs& args) {
     s = policy->Step(obs, &out);
     if (s.ok() && events.enabled()) s = events.Tick(static_cast<int>(t), obs, out);
     if (!s.ok()) return Fail(("tick " + std::to_string(t) + ": ").c_str(), s);
-    action.insert(action.end(), out.action.begin(), out.action.begin() + A);
-    if (c.has_mode_head)
-      mode_logits.insert(mode_logits.end(), out.mode_logits.begin(), out.mode_logits.end());
-    if (c.has_sparse_head) {
-      waypoint.insert(waypoint.end(), out.waypoint_position.begin(), out.waypoint_position.end());
-      waypoint.insert(waypoint.end(), out.waypoint_quat_xyzw.begin(), out.waypoint_quat_xyzw.end());
-      if (W == 8) waypoint.push_back(out.waypoint_gripper);
-    }
-    if (c.gmm) {
-      gmm_means.insert(gmm_means.end(), policy->gmm_means(), policy->gmm_means() + K * A);
-      gmm_logits.insert(gmm_logits.end(), policy->gmm_logits(), policy->gmm_logits() + K);
-    }
+    const std::vector<OutputArray> arrays = policy->OutputArrays(&out);
+    for (size_t k = 0; k < arrays.size(); ++k)
+      series[k].insert(series[k].end(), arrays[k].values.begin(), arrays[k].values.end());
   }
   if (events.enabled()) {
     s = events.Close();
@@ -230,12 +220,11 @@ int Run(const RunArgs& args) {
   }
   if (args.out.empty()) return 0;
   const int64_t t64 = in.ticks;
-  std::vector<NpzEntry> entries = {{"action", {t64, c.action_dim}, &action}};
-  if (c.has_mode_head) entries.push_back({"mode_logits", {t64, 2}, &mode_logits});
-  if (c.has_sparse_head) entries.push_back({"waypoint", {t64, c.waypoint_dim()}, &waypoint});
-  if (c.gmm) {
-    entries.push_back({"gmm_means", {t64, c.gmm_modes, c.action_dim}, &gmm_means});
-    entries.push_back({"gmm_logits", {t64, c.gmm_modes}, &gmm_logits});
+  std::vector<NpzEntry> entries;
+  for (size_t k = 0; k < layout.size(); ++k) {
+    NpzEntry e{layout[k].name, {t64}, &series[k]};
+    e.shape.insert(e.shape.end(), layout[k].shape.begin(), layout[k].shape.end());
+    entries.push_back(std::move(e));
   }
   s = WriteNpz(args.out, entries);
   if (!s.ok()) return Fail("", s);

@@ -81,85 +81,77 @@ py::array_t<double> FromPose(const hydra::Pose& p) {
 
 // ---- PolicyOutput ----
 
-// One step's outputs in the layout `hydra-rt run` writes per tick: action
-// [A], mode_logits [2], waypoint [7|8] (position, quat xyzw, gripper),
-// gmm_means [K, A], gmm_logits [K].
+// One step's outputs as hydra::Policy::OutputArrays names and shapes them
+// (the layout `hydra-rt run` writes per tick); the Python arrays view them.
 struct Output {
-  int action_dim = 0;
-  std::array<float, hydra::kMaxActionDim> action{};
-  bool has_mode = false;
-  std::array<float, 2> mode_logits{};
-  int waypoint_dim = 0;  // 0: no waypoint head
-  std::array<float, 8> waypoint{};
-  int gmm_modes = 0;
-  std::vector<float> gmm_means, gmm_logits;
+  std::vector<hydra::OutputArray> arrays;
 
   static Output From(const hydra::PolicyOutput& o, const hydra::Policy& policy) {
-    Output out;
-    out.action_dim = o.action_dim;
-    out.action = o.action;
-    out.has_mode = o.has_mode;
-    out.mode_logits = o.mode_logits;
-    if (o.has_waypoint) {
-      out.waypoint_dim = o.has_waypoint_gripper ? 8 : 7;
-      std::copy(o.waypoint_position.begin(), o.waypoint_position.end(), out.waypoint.begin());
-      std::copy(o.waypoint_quat_xyzw.begin(), o.waypoint_quat_xyzw.end(), out.waypoint.begin() + 3);
-      out.waypoint[7] = o.waypoint_gripper;
-    }
-    if (policy.gmm_means() != nullptr) {
-      const hydra::ModelConfig& c = policy.config();
-      out.gmm_modes = c.gmm_modes;
-      out.gmm_means.assign(policy.gmm_means(), policy.gmm_means() + c.gmm_modes * c.action_dim);
-      out.gmm_logits.assign(policy.gmm_logits(), policy.gmm_logits() + c.gmm_modes);
-    }
-    return out;
+    return Output{policy.OutputArrays(&o)};
   }
 
+  const hydra::OutputArray* Find(const char* name) const {
+    for (const hydra::OutputArray& a : arrays)
+      if (a.name == name) return &a;
+    return nullptr;
+  }
+
+  // What a mode machine reads, from the arrays (as the views left them).
   hydra::PolicyOutput ToPolicyOutput() const {
     hydra::PolicyOutput o;
-    o.action_dim = action_dim;
-    o.action = action;
-    o.has_mode = has_mode;
-    o.mode_logits = mode_logits;
-    o.has_waypoint = waypoint_dim > 0;
-    std::copy(waypoint.begin(), waypoint.begin() + 3, o.waypoint_position.begin());
-    std::copy(waypoint.begin() + 3, waypoint.begin() + 7, o.waypoint_quat_xyzw.begin());
-    o.has_waypoint_gripper = waypoint_dim == 8;
-    o.waypoint_gripper = waypoint[7];
+    if (const hydra::OutputArray* a = Find("action")) {
+      o.action_dim = static_cast<int>(a->values.size());
+      std::copy(a->values.begin(), a->values.end(), o.action.begin());
+    }
+    if (const hydra::OutputArray* m = Find("mode_logits")) {
+      o.has_mode = true;
+      std::copy(m->values.begin(), m->values.end(), o.mode_logits.begin());
+    }
+    if (const hydra::OutputArray* w = Find("waypoint")) {
+      const std::vector<float>& v = w->values;
+      o.has_waypoint = true;
+      std::copy(v.begin(), v.begin() + 3, o.waypoint_position.begin());
+      std::copy(v.begin() + 3, v.begin() + 7, o.waypoint_quat_xyzw.begin());
+      o.has_waypoint_gripper = v.size() == 8;
+      if (o.has_waypoint_gripper) o.waypoint_gripper = v[7];
+    }
     return o;
   }
 };
 
-// A float32 array viewing data owned by the Output behind `self` (kept alive by the view).
-py::object View(const py::object& self, const float* data, std::vector<py::ssize_t> shape) {
-  return py::array_t<float>(std::move(shape), data, self);
+// The output `name` of the Output behind `self` as a float32 view of its
+// storage (kept alive by the view), or None when it has none.
+py::object OutputView(const py::object& self, const char* name) {
+  const hydra::OutputArray* a = self.cast<const Output&>().Find(name);
+  if (a == nullptr) return py::none();
+  return py::array_t<float>(std::vector<py::ssize_t>(a->shape.begin(), a->shape.end()),
+                            a->values.data(), self);
 }
 
-// Copies a 1-D array of at most N numbers into `dst`; returns how many.
-template <size_t N>
-int CopyFloats(const py::object& obj, const char* what, std::array<float, N>* dst) {
+// A 1-D array of at most `max` numbers as output `name` (copied).
+hydra::OutputArray CopyFloats(const char* name, const py::object& obj, size_t max) {
   auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a || a.ndim() != 1 || static_cast<size_t>(a.shape(0)) > N) {
-    throw py::value_error(std::string(what) + ": expected a 1-D array of at most " +
-                          std::to_string(N) + " numbers" +
+  if (!a || a.ndim() != 1 || static_cast<size_t>(a.shape(0)) > max) {
+    throw py::value_error(std::string(name) + ": expected a 1-D array of at most " +
+                          std::to_string(max) + " numbers" +
                           (a ? ", got shape " + ShapeOf(a) : std::string()));
   }
-  std::copy(a.data(), a.data() + a.shape(0), dst->begin());
-  return static_cast<int>(a.shape(0));
+  return {
+      name, {static_cast<int>(a.shape(0))}, std::vector<float>(a.data(), a.data() + a.shape(0))};
 }
 
 Output MakeOutput(const py::object& action, const py::object& mode_logits,
                   const py::object& waypoint) {
   Output out;
-  out.action_dim = CopyFloats(action, "action", &out.action);
+  out.arrays.push_back(CopyFloats("action", action, hydra::kMaxActionDim));
   if (!mode_logits.is_none()) {
-    out.has_mode = true;
-    if (CopyFloats(mode_logits, "mode_logits", &out.mode_logits) != 2)
+    out.arrays.push_back(CopyFloats("mode_logits", mode_logits, 2));
+    if (out.arrays.back().values.size() != 2)
       throw py::value_error("mode_logits: expected 2 numbers [sparse, dense]");
   }
   if (!waypoint.is_none()) {
-    out.waypoint_dim = CopyFloats(waypoint, "waypoint", &out.waypoint);
-    if (out.waypoint_dim < 7)
+    out.arrays.push_back(CopyFloats("waypoint", waypoint, 8));
+    if (out.arrays.back().values.size() < 7)
       throw py::value_error(
           "waypoint: expected 7 or 8 numbers [x, y, z, qx, qy, qz, qw(, gripper)]");
   }
@@ -168,13 +160,9 @@ Output MakeOutput(const py::object& action, const py::object& mode_logits,
 
 py::dict OutputDict(const Output& o) {
   py::dict d;
-  d["action"] = py::array_t<float>(o.action_dim, o.action.data());
-  if (o.has_mode) d["mode_logits"] = py::array_t<float>(2, o.mode_logits.data());
-  if (o.waypoint_dim > 0) d["waypoint"] = py::array_t<float>(o.waypoint_dim, o.waypoint.data());
-  if (o.gmm_modes > 0) {
-    d["gmm_means"] = py::array_t<float>({o.gmm_modes, o.action_dim}, o.gmm_means.data());
-    d["gmm_logits"] = py::array_t<float>(o.gmm_modes, o.gmm_logits.data());
-  }
+  for (const hydra::OutputArray& a : o.arrays)
+    d[a.name.c_str()] = py::array_t<float>(std::vector<py::ssize_t>(a.shape.begin(), a.shape.end()),
+                                           a.values.data());
   return d;
 }
 
@@ -625,37 +613,15 @@ PolicyOutput(action, mode_logits=None, waypoint=None) builds one by hand
 (the numbers are copied).)doc")
       .def(py::init(&MakeOutput), "action"_a, "mode_logits"_a = py::none(),
            "waypoint"_a = py::none())
-      .def_property_readonly("action",
-                             [](py::object self) {
-                               const Output& o = self.cast<const Output&>();
-                               return View(self, o.action.data(), {o.action_dim});
-                             })
+      .def_property_readonly("action", [](py::object self) { return OutputView(self, "action"); })
       .def_property_readonly("mode_logits",
-                             [](py::object self) {
-                               const Output& o = self.cast<const Output&>();
-                               return o.has_mode ? View(self, o.mode_logits.data(), {2})
-                                                 : py::none();
-                             })
+                             [](py::object self) { return OutputView(self, "mode_logits"); })
       .def_property_readonly("waypoint",
-                             [](py::object self) {
-                               const Output& o = self.cast<const Output&>();
-                               return o.waypoint_dim > 0
-                                          ? View(self, o.waypoint.data(), {o.waypoint_dim})
-                                          : py::none();
-                             })
+                             [](py::object self) { return OutputView(self, "waypoint"); })
       .def_property_readonly("gmm_means",
-                             [](py::object self) {
-                               const Output& o = self.cast<const Output&>();
-                               return o.gmm_modes > 0 ? View(self, o.gmm_means.data(),
-                                                             {o.gmm_modes, o.action_dim})
-                                                      : py::none();
-                             })
-      .def_property_readonly(
-          "gmm_logits",
-          [](py::object self) {
-            const Output& o = self.cast<const Output&>();
-            return o.gmm_modes > 0 ? View(self, o.gmm_logits.data(), {o.gmm_modes}) : py::none();
-          })
+                             [](py::object self) { return OutputView(self, "gmm_means"); })
+      .def_property_readonly("gmm_logits",
+                             [](py::object self) { return OutputView(self, "gmm_logits"); })
       .def_property_readonly(
           "mode", [](const Output& o) { return o.ToPolicyOutput().Mode(); },
           "0 sparse, 1 dense: argmax of mode_logits (1 without a mode head)")

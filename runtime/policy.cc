@@ -477,6 +477,36 @@ Status Policy::RestoreState(const PolicyState& state) {
 }
 const ModelConfig& Policy::config() const { return impl_->config_; }
 const std::vector<InputSpec>& Policy::inputs() const { return impl_->inputs_; }
+std::vector<OutputArray> Policy::OutputArrays(const PolicyOutput* out) const {
+  const ModelConfig& c = config();
+  const PolicyOutput none;
+  const PolicyOutput& o = out != nullptr ? *out : none;
+  std::vector<OutputArray> arrays;
+  arrays.push_back({"action", {c.action_dim}, {o.action.begin(), o.action.begin() + c.action_dim}});
+  if (c.has_mode_head)
+    arrays.push_back({"mode_logits", {2}, {o.mode_logits.begin(), o.mode_logits.end()}});
+  if (c.has_sparse_head) {
+    OutputArray w{"waypoint", {c.waypoint_dim()}, {}};
+    w.values.assign(o.waypoint_position.begin(), o.waypoint_position.end());
+    w.values.insert(w.values.end(), o.waypoint_quat_xyzw.begin(), o.waypoint_quat_xyzw.end());
+    if (c.waypoint_dim() == 8) w.values.push_back(o.waypoint_gripper);
+    arrays.push_back(std::move(w));
+  }
+  if (c.gmm) {
+    const size_t k = static_cast<size_t>(c.gmm_modes), a = static_cast<size_t>(c.action_dim);
+    const float* means = out != nullptr ? gmm_means() : nullptr;
+    const float* logits = out != nullptr ? gmm_logits() : nullptr;
+    arrays.push_back(
+        {"gmm_means",
+         {c.gmm_modes, c.action_dim},
+         means ? std::vector<float>(means, means + k * a) : std::vector<float>(k * a)});
+    arrays.push_back({"gmm_logits",
+                      {c.gmm_modes},
+                      logits ? std::vector<float>(logits, logits + k) : std::vector<float>(k)});
+  }
+  return arrays;
+}
+
 int Policy::CameraIndex(std::string_view name) const { return impl_->CameraIndex(name); }
 int Policy::LowDimIndex(std::string_view name) const { return impl_->LowDimIndex(name); }
 Status Policy::FindInput(std::string_view name, const InputSpec** spec,

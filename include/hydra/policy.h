@@ -83,6 +83,17 @@ struct InputSpec {
   int crop_height = 0, crop_width = 0;
 };
 
+// One output of a step as a flat float array, named and shaped as `hydra-rt
+// run` writes it per tick (its npz adds a leading T): action [A], mode_logits
+// [2] (mode heads), waypoint [7 | 8] (sparse heads: position, quat xyzw, and
+// the gripper when the head has one), gmm_means [K, A] and gmm_logits [K]
+// (GMM heads).
+struct OutputArray {
+  std::string name;
+  std::vector<int> shape;
+  std::vector<float> values;
+};
+
 // The recurrent state of a policy: LSTM h and c (layers x hidden each) and
 // the tick counter. Policy::SaveState then RestoreState undoes the steps in
 // between (LiveLoop does when it drops a tick). Saving into the same
@@ -172,6 +183,10 @@ class HYDRA_API Policy {
   const std::vector<OpKernel>& kernels() const;
   // Wall time Load() took, in milliseconds.
   double load_ms() const;
+
+  // The outputs this policy has, in the order of OutputArray, holding `out`
+  // (this policy's last Step; nullptr: zeros) and the last GMM components.
+  std::vector<OutputArray> OutputArrays(const PolicyOutput* out = nullptr) const;
 
   // GMM heads: the last step's K component means (K x action_dim, after tanh)
   // and logits; nullptr for deterministic heads. Valid until the next Step.
