@@ -571,17 +571,8 @@ void SetPyLogCallback(const py::object& callback) {
       nullptr);
 }
 
-}  // namespace
-
-PYBIND11_MODULE(hydra_rt, module) {
-  module.doc() = "hydra-rt: HYDRA policies, the mode machine and the FCL segment checker.";
-  py::register_exception<HydraError>(module, "Error", PyExc_RuntimeError);
-  module.attr("__version__") = hydra::Version();
-  module.def("set_log_callback", &SetPyLogCallback, "callback"_a,
-             "callback(level, message) for what the runtime reports (level 'info' or "
-             "'warning'; at load: blob version, weight and arena bytes, threads, the kernels' CPU "
-             "level); None stops it.");
-
+// hydra_rt.InputSpec.
+void BindInputSpec(py::module_& module) {
   py::class_<hydra::InputSpec>(module, "InputSpec",
                                "One input a policy reads, named as in its config.")
       .def_readonly("name", &hydra::InputSpec::name)
@@ -601,7 +592,10 @@ PYBIND11_MODULE(hydra_rt, module) {
                KindName(s.kind) + ", " +
                py::repr(py::tuple(py::cast(s.shape))).cast<std::string>() + ")";
       });
+}
 
+// hydra_rt.PolicyOutput.
+void BindPolicyOutput(py::module_& module) {
   py::class_<Output>(module, "PolicyOutput", R"doc(
 One policy step's prediction, the ModeMachine's input.
 
@@ -628,7 +622,10 @@ PolicyOutput(action, mode_logits=None, waypoint=None) builds one by hand
       .def("as_dict", &OutputDict,
            "The outputs as copies, keyed like `hydra-rt run`'s npz: action, mode_logits, "
            "waypoint, gmm_means, gmm_logits (those the policy has).");
+}
 
+// hydra_rt.Policy.
+void BindPolicy(py::module_& module) {
   py::class_<PyPolicy>(module, "Policy", R"doc(
 A HYDRA policy loaded from a blob: Policy(path, threads=1, reference_kernels=False).
 
@@ -677,7 +674,10 @@ frames are refused. The GIL is released while the network runs.)doc")
       .def_property_readonly(
           "config", [](const PyPolicy& p) { return ConfigSummary(*p.policy); },
           "A summary of the model config: cameras, low_dim, heads, LSTM, reset_every, sizes.");
+}
 
+// hydra_rt.Scene.
+void BindScene(py::module_& module) {
   py::class_<hydra::Scene>(module, "Scene",
                            "Gripper, obstacles and workspace (schema: hydra/scene.h).")
       .def_static(
@@ -706,7 +706,10 @@ frames are refused. The GIL is released while the network runs.)doc")
                                : py::object(py::none());
           },
           "(min, max) corners of the box bounding the controlled point, or None.");
+}
 
+// hydra_rt.SegmentChecker.
+void BindSegmentChecker(py::module_& module) {
   py::class_<PyChecker>(module, "SegmentChecker", R"doc(
 SegmentChecker(scene, margin=0.0): may the gripper sweep between two poses?
 
@@ -733,7 +736,10 @@ and returns {"verdict", "safe", "piece", "time_of_contact", "obstacle"}.)doc")
             return CheckDict(check);
           },
           "from_pose"_a, "to_pose"_a);
+}
 
+// hydra_rt.ModeMachine.
+void BindModeMachine(py::module_& module) {
   py::class_<PyModeMachine>(module, "ModeMachine", R"doc(
 HYDRA's test-time execution (hydra/mode_machine.h), one tick per control tick.
 
@@ -752,7 +758,10 @@ any waypoint, and the robot should hold.)doc")
       .def("reset", [](PyModeMachine& m) { m.machine->Reset(); })
       .def_property_readonly("latched",
                              [](const PyModeMachine& m) { return m.machine->latched(); });
+}
 
+// hydra_rt.LiveLoop.
+void BindLiveLoop(py::module_& module) {
   py::class_<PyLiveLoop>(module, "LiveLoop", R"doc(
 The robot-side loop (hydra/live_loop.h): a policy, its mode machine and an
 optional segment checker; observations kept with their stamps as they
@@ -820,4 +829,23 @@ command's gripper.)doc")
       .def_property_readonly("policy_tick", [](PyLiveLoop& l) {
         return l.Locked([](hydra::LiveLoop& loop) { return loop.policy().tick(); });
       });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(hydra_rt, module) {
+  module.doc() = "hydra-rt: HYDRA policies, the mode machine and the FCL segment checker.";
+  py::register_exception<HydraError>(module, "Error", PyExc_RuntimeError);
+  module.attr("__version__") = hydra::Version();
+  module.def("set_log_callback", &SetPyLogCallback, "callback"_a,
+             "callback(level, message) for what the runtime reports (level 'info' or "
+             "'warning'; at load: blob version, weight and arena bytes, threads, the kernels' CPU "
+             "level); None stops it.");
+  BindInputSpec(module);
+  BindPolicyOutput(module);
+  BindPolicy(module);
+  BindScene(module);
+  BindSegmentChecker(module);
+  BindModeMachine(module);
+  BindLiveLoop(module);
 }
