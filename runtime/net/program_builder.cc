@@ -442,18 +442,36 @@ class Builder {
     return BindConvWeights(s, op.kernel, w);
   }
 
+  // A batch of feature maps, NHWC.
+  struct FeatureMap {
+    Slot slot;
+    int channels = 0, height = 0, width = 0;
+  };
+
   // ResNet-18 trunk `trunk` run once over `cams` (a batch: the cameras of a
   // shared trunk), then SpatialSoftmax [+ Linear + ReLU] per camera into x_t
   // at x_offset[camera].
   Status EncoderPass(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset) {
     const int nb = static_cast<int>(cams.size());
+    std::string names;
+    const Slot image = PreprocessBatch(cams, &names);
+    stage_ = Stage("encoder:" + names);
+    FeatureMap map;
+    HYDRA_RETURN_IF_ERROR(Stem(trunk, nb, image, c_.cameras[cams[0]], &map));
+    HYDRA_RETURN_IF_ERROR(ResidualStages(trunk, nb, &map));
+    return Keypoints(trunk, cams, x_offset, map);
+  }
+
+  // Each camera's preprocess op (a stage of its own) into one NHWC batch;
+  // *names joins the cameras' names with '+'.
+  Slot PreprocessBatch(const std::vector<int>& cams, std::string* names) {
+    const int nb = static_cast<int>(cams.size());
     const CameraConfig& c0 = c_.cameras[cams[0]];
     const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
     const Slot image = NewBuffer(3 * nb * plane);  // NHWC, like every feature map
-    std::string names;
     for (int b = 0; b < nb; ++b) {
       const CameraConfig& cc = c_.cameras[cams[b]];
-      names += (b ? "+" : "") + cc.name;
+      *names += (b ? "+" : "") + cc.name;
       stage_ = Stage("preprocess:" + cc.name);
       PreprocessOp op;
       op.camera = cams[b];
@@ -461,30 +479,36 @@ class Builder {
       op.scratch = NewBuffer(PreprocessScratchFloats(cc));
       Emit(op);
     }
-    stage_ = Stage("encoder:" + names);
-    int h = c0.crop_height, w = c0.crop_width;
+    return image;
+  }
+
+  // The stem over the crops of camera `c0`'s size: 7x7/2 conv + ReLU, then
+  // 3x3/2 max pooling.
+  Status Stem(int trunk, int nb, Slot image, const CameraConfig& c0, FeatureMap* out) {
     Slot cur;
-    ConvShape s{3, h, w, 64, 7, 2, 3, nb};
+    ConvShape s{3, c0.crop_height, c0.crop_width, 64, 7, 2, 3, nb};
     HYDRA_RETURN_IF_ERROR(
         Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur));
-    h = s.out_height();
-    w = s.out_width();
-    {
-      const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
-      const Slot pooled = NewBuffer(size_t{64} * nb * ph * pw);
-      MaxPoolOp op;
-      op.in = cur;
-      op.out = pooled;
-      op.images = nb;
-      op.channels = 64;
-      op.height = h;
-      op.width = w;
-      Emit(op);
-      cur = pooled;
-      h = ph;
-      w = pw;
-    }
-    int ch = 64;
+    const int h = s.out_height(), w = s.out_width();
+    const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
+    const Slot pooled = NewBuffer(size_t{64} * nb * ph * pw);
+    MaxPoolOp op;
+    op.in = cur;
+    op.out = pooled;
+    op.images = nb;
+    op.channels = 64;
+    op.height = h;
+    op.width = w;
+    Emit(op);
+    *out = FeatureMap{pooled, 64, ph, pw};
+    return Status::Ok();
+  }
+
+  // Layers 1-4 of two basic blocks each (a downsampling shortcut where the
+  // stride or width changes), over *map in place.
+  Status ResidualStages(int trunk, int nb, FeatureMap* map) {
+    Slot cur = map->slot;
+    int ch = map->channels, h = map->height, w = map->width;
     for (int layer = 1; layer <= 4; ++layer) {
       const int out_ch = 64 << (layer - 1);
       for (int block = 0; block < 2; ++block) {
@@ -509,19 +533,27 @@ class Builder {
         w = s2.out_width();
       }
     }
-    const int k = c_.num_keypoints;
+    *map = FeatureMap{cur, ch, h, w};
+    return Status::Ok();
+  }
+
+  // SpatialSoftmax [+ Linear + ReLU] over each camera's 512-channel map into
+  // x_t at x_offset[camera].
+  Status Keypoints(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset,
+                   const FeatureMap& map) {
+    const int k = c_.num_keypoints, h = map.height, w = map.width;
     const float *kw = nullptr, *kb = nullptr;
     const std::string keypoints = TensorName(kKeypoints, {{"trunk", trunk}});
     HYDRA_RETURN_IF_ERROR(Weight(keypoints + kWeightSuffix, {k, 512}, &kw));
     HYDRA_RETURN_IF_ERROR(Weight(keypoints + kBiasSuffix, {k}, &kb));
     const bool feature = c_.keypoint_feature_dim > 0;
-    for (int b = 0; b < nb; ++b) {
+    for (size_t b = 0; b < cams.size(); ++b) {
       const Slot x_slot{x_.buffer, x_offset[cams[b]]};
       const Slot kp = feature ? NewBuffer(2 * k) : x_slot;
       SpatialSoftmaxOp op;
       op.weight = kw;
       op.bias = kb;
-      op.in = Slot{cur.buffer, b * h * w * 512};
+      op.in = Slot{map.slot.buffer, static_cast<int>(b) * h * w * 512};
       op.out = kp;
       op.channels = 512;
       op.height = h;
