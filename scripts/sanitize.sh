@@ -5,7 +5,7 @@
 #   worker pool, and the policy tests that step with 2 or more threads).
 # Any report fails the run: UBSan does not recover, ASan, LSan and TSan stop
 # at the first error. The malloc-counting test counts through the
-# sanitizer's allocation hook in these builds (tests/cpp/alloc_counter.cc).
+# sanitizer's allocation hook in these builds (runtime/util/alloc_counter.cc).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="$(nproc)"

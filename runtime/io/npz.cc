@@ -6,15 +6,13 @@
 #include <memory>
 
 #include "io/npz_writer.h"
+#include "io/zip_format.h"
 #include "util/regular_file.h"
 
 namespace hydra {
 namespace {
 
-constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50;
-constexpr uint32_t kZip64EndSig = 0x06064b50, kZip64LocatorSig = 0x07064b50;
-constexpr uint32_t k32 = 0xFFFFFFFFu;
-constexpr char kNpyMagic[] = "\x93NUMPY";
+using namespace zip;
 
 // Bounds-checked little-endian reads over a byte buffer.
 struct Bytes {

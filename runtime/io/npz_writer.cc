@@ -3,15 +3,13 @@
 #include <cerrno>
 #include <cstring>
 
+#include "io/zip_format.h"
 #include "util/crc32.h"
 
 namespace hydra {
 namespace {
 
-constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50;
-constexpr uint32_t kZip64EndSig = 0x06064b50, kZip64LocatorSig = 0x07064b50;
-constexpr uint64_t k32 = 0xFFFFFFFFu;
-constexpr char kNpyMagic[] = "\x93NUMPY";
+using namespace zip;
 
 void Put(std::string* b, uint64_t v, int n) {
   for (int i = 0; i < n; ++i) b->push_back(static_cast<char>(v >> (8 * i)));
