@@ -11,7 +11,7 @@ add_library(hydra_tools STATIC
   blob_metadata.cc
 )
 target_include_directories(hydra_tools PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hydra_tools PUBLIC hydra_io)
+target_link_libraries(hydra_tools PUBLIC hydra_rt_internal)
 
 # `hydra-rt segment`, the CLI11 driver and the command registry: a library of
 # their own so tests (and sim/'s commands) can call them directly.

@@ -13,7 +13,7 @@ add_library(hydra_sim STATIC
 )
 target_include_directories(hydra_sim PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include
                                             ${PROJECT_SOURCE_DIR}/runtime)
-target_link_libraries(hydra_sim PUBLIC hydra_io mujoco::mujoco
+target_link_libraries(hydra_sim PUBLIC hydra_io hydra_control_internal mujoco::mujoco
                                 PRIVATE Eigen3::Eigen)
 
 # `hydra-rt sim demos` and `hydra-rt sim eval`: registered with the app
