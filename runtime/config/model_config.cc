@@ -98,6 +98,78 @@ int ModelConfig::input_dim() const {
   return n;
 }
 
+namespace {
+
+// The inputs: cameras, low-dim inputs and the feature order naming each once.
+Status ParseInputs(Fields& f, ModelConfig* c) {
+  const json::Value* cams = f.Get("cameras");
+  if (cams == nullptr || !cams->is_array() || cams->items().size() > kMaxCameras)
+    return FieldError("cameras", "must be a list of at most 4 cameras");
+  for (size_t i = 0; i < cams->items().size(); ++i) {
+    CameraConfig cam;
+    HYDRA_RETURN_IF_ERROR(
+        ParseCamera(cams->items()[i], "cameras[" + std::to_string(i) + "]", &cam));
+    c->cameras.push_back(cam);
+  }
+  const json::Value* low = f.Get("low_dim");
+  if (low == nullptr || !low->is_array() || low->items().size() > kMaxLowDim)
+    return FieldError("low_dim", "must be a list of at most 16 inputs");
+  for (size_t i = 0; i < low->items().size(); ++i) {
+    LowDimConfig d;
+    HYDRA_RETURN_IF_ERROR(ParseLowDim(low->items()[i], "low_dim[" + std::to_string(i) + "]", &d));
+    c->low_dim.push_back(d);
+  }
+  const json::Value* order = f.Get("feature_order");
+  if (order == nullptr || !order->is_array()) return FieldError("feature_order", "must be a list");
+  std::multiset<std::string> want, got;
+  for (const auto& cam : c->cameras) want.insert(cam.name);
+  for (const auto& d : c->low_dim) want.insert(d.name);
+  for (const auto& n : order->items()) {
+    if (!n.is_string()) return FieldError("feature_order", "must list names");
+    c->feature_order.push_back(n.as_string());
+    got.insert(n.as_string());
+  }
+  if (std::set<std::string>(want.begin(), want.end()).size() != want.size())
+    return FieldError("cameras/low_dim", "have duplicate names");
+  if (want != got)
+    return FieldError("feature_order", "must name every camera and low-dim input exactly once");
+  return Status::Ok();
+}
+
+// The network's sizes, heads, reset period and normalization.
+Status ParseNetwork(Fields& f, ModelConfig* c) {
+  HYDRA_RETURN_IF_ERROR(f.Bool("shared_trunk", &c->shared_trunk));
+  HYDRA_RETURN_IF_ERROR(f.Float("image_scale", 0.0, 1.0, &c->image_scale));
+  HYDRA_RETURN_IF_ERROR(f.Int("num_keypoints", 1, 1024, &c->num_keypoints));
+  HYDRA_RETURN_IF_ERROR(f.Float("keypoint_temperature", 0.0, 1e6, &c->keypoint_temperature));
+  HYDRA_RETURN_IF_ERROR(f.Int("keypoint_feature_dim", 0, 16384, &c->keypoint_feature_dim));
+  HYDRA_RETURN_IF_ERROR(f.Int("lstm_layers", 1, 8, &c->lstm_layers));
+  HYDRA_RETURN_IF_ERROR(f.Int("lstm_hidden", 1, 16384, &c->lstm_hidden));
+  HYDRA_RETURN_IF_ERROR(f.Int("post_lstm_dim", 0, 16384, &c->post_lstm_dim));
+  HYDRA_RETURN_IF_ERROR(f.Int("action_dim", 1, 16, &c->action_dim));
+  HYDRA_RETURN_IF_ERROR(f.Widths("action_hidden", false, &c->action_hidden, nullptr));
+  std::string head;
+  HYDRA_RETURN_IF_ERROR(f.String("action_head", &head));
+  if (head != "deterministic" && head != "gmm")
+    return FieldError("action_head", "must be \"deterministic\" or \"gmm\"");
+  c->gmm = head == "gmm";
+  HYDRA_RETURN_IF_ERROR(f.Int("gmm_modes", 1, 32, &c->gmm_modes));
+  HYDRA_RETURN_IF_ERROR(f.Widths("mode_hidden", true, &c->mode_hidden, &c->has_mode_head));
+  HYDRA_RETURN_IF_ERROR(f.Widths("sparse_hidden", true, &c->sparse_hidden, &c->has_sparse_head));
+  HYDRA_RETURN_IF_ERROR(f.Bool("waypoint_gripper", &c->waypoint_gripper));
+  HYDRA_RETURN_IF_ERROR(f.Int("reset_every", 1, 1000000, &c->reset_every));
+  bool train_random_crop = false;  // training-only; read so that it is validated
+  HYDRA_RETURN_IF_ERROR(f.Bool("train_random_crop", &train_random_crop));
+  HYDRA_RETURN_IF_ERROR(ParseInputNormalization(f.Get("input_normalization"), c));
+  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "action_normalization", c->action_dim, true,
+                                                 &c->action_normalization));
+  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "waypoint_normalization", c->waypoint_dim(),
+                                                 c->has_sparse_head, &c->waypoint_normalization));
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status ModelConfig::FromJson(std::string_view text, ModelConfig* out) {
   json::Value root;
   Status s = json::Parse(text, &root);
@@ -110,65 +182,8 @@ Status ModelConfig::FromJson(std::string_view text, ModelConfig* out) {
   if (format != "hydra-policy")
     return FieldError("format", "is \"" + format + "\", expected \"hydra-policy\"");
 
-  const json::Value* cams = f.Get("cameras");
-  if (cams == nullptr || !cams->is_array() || cams->items().size() > kMaxCameras)
-    return FieldError("cameras", "must be a list of at most 4 cameras");
-  for (size_t i = 0; i < cams->items().size(); ++i) {
-    CameraConfig cam;
-    HYDRA_RETURN_IF_ERROR(
-        ParseCamera(cams->items()[i], "cameras[" + std::to_string(i) + "]", &cam));
-    c.cameras.push_back(cam);
-  }
-  const json::Value* low = f.Get("low_dim");
-  if (low == nullptr || !low->is_array() || low->items().size() > kMaxLowDim)
-    return FieldError("low_dim", "must be a list of at most 16 inputs");
-  for (size_t i = 0; i < low->items().size(); ++i) {
-    LowDimConfig d;
-    HYDRA_RETURN_IF_ERROR(ParseLowDim(low->items()[i], "low_dim[" + std::to_string(i) + "]", &d));
-    c.low_dim.push_back(d);
-  }
-  const json::Value* order = f.Get("feature_order");
-  if (order == nullptr || !order->is_array()) return FieldError("feature_order", "must be a list");
-  std::multiset<std::string> want, got;
-  for (const auto& cam : c.cameras) want.insert(cam.name);
-  for (const auto& d : c.low_dim) want.insert(d.name);
-  for (const auto& n : order->items()) {
-    if (!n.is_string()) return FieldError("feature_order", "must list names");
-    c.feature_order.push_back(n.as_string());
-    got.insert(n.as_string());
-  }
-  if (std::set<std::string>(want.begin(), want.end()).size() != want.size())
-    return FieldError("cameras/low_dim", "have duplicate names");
-  if (want != got)
-    return FieldError("feature_order", "must name every camera and low-dim input exactly once");
-
-  HYDRA_RETURN_IF_ERROR(f.Bool("shared_trunk", &c.shared_trunk));
-  HYDRA_RETURN_IF_ERROR(f.Float("image_scale", 0.0, 1.0, &c.image_scale));
-  HYDRA_RETURN_IF_ERROR(f.Int("num_keypoints", 1, 1024, &c.num_keypoints));
-  HYDRA_RETURN_IF_ERROR(f.Float("keypoint_temperature", 0.0, 1e6, &c.keypoint_temperature));
-  HYDRA_RETURN_IF_ERROR(f.Int("keypoint_feature_dim", 0, 16384, &c.keypoint_feature_dim));
-  HYDRA_RETURN_IF_ERROR(f.Int("lstm_layers", 1, 8, &c.lstm_layers));
-  HYDRA_RETURN_IF_ERROR(f.Int("lstm_hidden", 1, 16384, &c.lstm_hidden));
-  HYDRA_RETURN_IF_ERROR(f.Int("post_lstm_dim", 0, 16384, &c.post_lstm_dim));
-  HYDRA_RETURN_IF_ERROR(f.Int("action_dim", 1, 16, &c.action_dim));
-  HYDRA_RETURN_IF_ERROR(f.Widths("action_hidden", false, &c.action_hidden, nullptr));
-  std::string head;
-  HYDRA_RETURN_IF_ERROR(f.String("action_head", &head));
-  if (head != "deterministic" && head != "gmm")
-    return FieldError("action_head", "must be \"deterministic\" or \"gmm\"");
-  c.gmm = head == "gmm";
-  HYDRA_RETURN_IF_ERROR(f.Int("gmm_modes", 1, 32, &c.gmm_modes));
-  HYDRA_RETURN_IF_ERROR(f.Widths("mode_hidden", true, &c.mode_hidden, &c.has_mode_head));
-  HYDRA_RETURN_IF_ERROR(f.Widths("sparse_hidden", true, &c.sparse_hidden, &c.has_sparse_head));
-  HYDRA_RETURN_IF_ERROR(f.Bool("waypoint_gripper", &c.waypoint_gripper));
-  HYDRA_RETURN_IF_ERROR(f.Int("reset_every", 1, 1000000, &c.reset_every));
-  bool train_random_crop = false;  // training-only; read so that it is validated
-  HYDRA_RETURN_IF_ERROR(f.Bool("train_random_crop", &train_random_crop));
-  HYDRA_RETURN_IF_ERROR(ParseInputNormalization(f.Get("input_normalization"), &c));
-  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "action_normalization", c.action_dim, true,
-                                                 &c.action_normalization));
-  HYDRA_RETURN_IF_ERROR(ParseOutputNormalization(f, "waypoint_normalization", c.waypoint_dim(),
-                                                 c.has_sparse_head, &c.waypoint_normalization));
+  HYDRA_RETURN_IF_ERROR(ParseInputs(f, &c));
+  HYDRA_RETURN_IF_ERROR(ParseNetwork(f, &c));
   HYDRA_RETURN_IF_ERROR(f.NoUnknown());
 
   if (c.shared_trunk)
