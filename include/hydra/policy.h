@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,12 +36,16 @@
 
 namespace hydra {
 
+// The most threads one step runs on (PolicyOptions::threads is in [1, kMaxThreads]).
+constexpr int kMaxThreads = 64;
+
 struct PolicyOptions {
   // Plain-loop reference kernels instead of the fast ones (for verification;
   // the int8 reference kernels allocate their scratch).
   bool reference_kernels = false;
   // Threads that run one step (the caller's plus threads - 1 workers created
-  // at load). Outputs are bitwise identical for every thread count.
+  // at load), 1 .. kMaxThreads. Outputs are bitwise identical for every
+  // thread count.
   int threads = 1;
   // Optional caller-owned arena: 64-byte aligned, at least
   // RequiredArenaBytes(path, these options).
@@ -55,6 +60,8 @@ struct PolicyOptions {
   int pin_first_cpu = -1;
 };
 
+// The most stages (Policy::stage_names()) a policy's step has; Load() refuses
+// a blob whose program would have more.
 constexpr int kMaxStages = 16;
 
 // Wall time per stage of one Step(), indexed like Policy::stage_names().
@@ -74,6 +81,17 @@ struct InputSpec {
   // center crop the network sees. Empty and 0 for low-dim inputs.
   std::string encoding;
   int crop_height = 0, crop_width = 0;
+};
+
+// One output of a step as a flat float array, named and shaped as `hydra-rt
+// run` writes it per tick (its npz adds a leading T): action [A], mode_logits
+// [2] (mode heads), waypoint [7 | 8] (sparse heads: position, quat xyzw, and
+// the gripper when the head has one), gmm_means [K, A] and gmm_logits [K]
+// (GMM heads).
+struct OutputArray {
+  std::string name;
+  std::vector<int> shape;
+  std::vector<float> values;
 };
 
 // The recurrent state of a policy: LSTM h and c (layers x hidden each) and
@@ -143,6 +161,9 @@ class HYDRA_API Policy {
   const std::vector<InputSpec>& inputs() const;
   int CameraIndex(std::string_view name) const;  // -1 when absent
   int LowDimIndex(std::string_view name) const;  // -1 when absent
+  // The input `name` (of `kind`, if given), else kNotFound naming the inputs.
+  Status FindInput(std::string_view name, const InputSpec** spec,
+                   std::optional<InputSpec::Kind> kind = std::nullopt) const;
   int64_t tick() const;
   size_t arena_bytes() const;
   // Bytes of weights a step reads: packed at load plus read from the blob.
@@ -162,6 +183,10 @@ class HYDRA_API Policy {
   const std::vector<OpKernel>& kernels() const;
   // Wall time Load() took, in milliseconds.
   double load_ms() const;
+
+  // The outputs this policy has, in the order of OutputArray, holding `out`
+  // (this policy's last Step; nullptr: zeros) and the last GMM components.
+  std::vector<OutputArray> OutputArrays(const PolicyOutput* out = nullptr) const;
 
   // GMM heads: the last step's K component means (K x action_dim, after tanh)
   // and logits; nullptr for deterministic heads. Valid until the next Step.
