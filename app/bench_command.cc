@@ -267,7 +267,8 @@ void AddBenchCommand(CLI::App* app, int* exit_code) {
   cmd->add_flag("--json", args->json,
                 "print one JSON document (with the per-tick samples, tick_ms_samples)");
   cmd->footer(
-      "HYDRA_CPU=baseline|avx2|avx512|avx512vnni|avx512bf16 (x86-64) or baseline|dotprod|fp16 "
+      "HYDRA_CPU=baseline|avx2|avxvnni|avx512|avx512vnni|avx512bf16 (x86-64) or "
+      "baseline|dotprod|fp16 "
       "(aarch64) caps "
       "the kernels' instruction set; any other value is refused.\n"
       "Exit codes: 0 success, 2 bad input or usage.");
