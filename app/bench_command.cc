@@ -96,7 +96,7 @@ int KernelPeaks(bool json) {
   volatile float sink = 0.f;
   const double fma_flops = FmaFlopsPerIteration(kt) * kIterations /
                            best([&] { sink = sink + kt.fma_chains(kIterations); });
-  const ConvShape s{64, 12, 12, 64, 3, 1, 1, 1};
+  const ConvShape s = ConvShape{}.InChannels(64).InSize(12, 12).OutChannels(64).Kernel(3).Pad(1);
   std::vector<float> in(s.in_pixels() * s.in_channels, 0.5f),
       w(size_t(s.out_channels) * s.patch(), 0.25f), out(size_t(s.out_columns()) * s.out_channels);
   const double conv_flops = 2.0 * s.out_channels * s.patch() * s.out_columns() /

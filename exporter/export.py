@@ -64,7 +64,7 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
     return size, ref
 
 
-def main(argv=None):
+def _parser():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--preset", help="seeded random policy of a preset layout: "
@@ -106,23 +106,50 @@ def main(argv=None):
     ap.add_argument("--held-out", metavar="EPISODE.npz,...",
                     help="auto: episodes held out of the gate's search; the pick must keep "
                     "every decision on them too (default: the last third of --observations)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _check_auto_options(ap, args):
+    """The options that only --dtype auto takes, and what it needs."""
     auto = args.dtype == "auto"
     if auto and not args.observations:
         ap.error("--dtype auto needs --observations EPISODE.npz (the gate measures on it)")
     if auto and args.precision:
         ap.error("--precision and --dtype auto exclude each other")
-    if args.bound and not auto:
-        ap.error("--bound needs --dtype auto")
-    if args.threads is not None and not auto:
-        ap.error("--threads needs --dtype auto")
-    if args.held_out and not auto:
-        ap.error("--held-out needs --dtype auto")
+    for flag, value in (("--bound", args.bound), ("--threads", args.threads),
+                        ("--held-out", args.held_out)):
+        if value is not None and not auto:
+            ap.error(f"{flag} needs --dtype auto")
     if args.threads is not None:
         try:
             check_threads(args.threads)
         except ValueError as e:
             ap.error(str(e))
+    if args.ticks < 1:
+        ap.error("--ticks must be >= 1")
+
+
+def _export(policy, args, observations, bounds):
+    """Gates (--dtype auto) and writes the blob and reference; returns export_policy's."""
+    dtype, precision, accuracy = args.dtype, args.precision, None
+    if args.dtype == "auto":
+        held_out = [e for e in (args.held_out or "").split(",") if e]
+        chosen, accuracy, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
+                                           threads=args.threads or 1, held_out=held_out)
+        dtype, precision = "f32", describe(chosen)
+        print_document(accuracy, reasons)
+    return export_policy(policy, args.out, args.reference, observations=observations,
+                         ticks=args.ticks, seed=args.seed,
+                         source=args.observations and f"observations {args.observations}",
+                         dtype=dtype, precision=precision, accuracy=accuracy,
+                         origin=_origin(args))
+
+
+def main(argv=None):
+    ap = _parser()
+    args = ap.parse_args(argv)
+    _check_auto_options(ap, args)
+    auto = args.dtype == "auto"
     torch.set_num_threads(max(1, torch.get_num_threads()))
     try:
         policy = _source_policy(ap, args)
@@ -137,21 +164,8 @@ def main(argv=None):
     except (OSError, ValueError) as e:
         print(f"export: {error_message(e)}", file=sys.stderr)
         return 2
-    if args.ticks < 1:
-        ap.error("--ticks must be >= 1")
-    dtype, precision, accuracy = args.dtype, args.precision, None
     try:
-        if auto:
-            held_out = [e for e in (args.held_out or "").split(",") if e]
-            chosen, accuracy, reasons = choose(policy, args.observations, bounds, args.hydra_rt,
-                                               threads=args.threads or 1, held_out=held_out)
-            dtype, precision = "f32", describe(chosen)
-            print_document(accuracy, reasons)
-        size, ref = export_policy(policy, args.out, args.reference, observations=observations,
-                                  ticks=args.ticks, seed=args.seed,
-                                  source=args.observations and f"observations {args.observations}",
-                                  dtype=dtype, precision=precision, accuracy=accuracy,
-                                  origin=_origin(args))
+        size, ref = _export(policy, args, observations, bounds)
     except (OSError, ValueError, HydraRtError) as e:
         print(f"export: {error_message(e)}", file=sys.stderr)
         return 2

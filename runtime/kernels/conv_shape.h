@@ -8,9 +8,21 @@
 namespace hydra {
 
 struct ConvShape {
-  int in_channels, in_height, in_width;
-  int out_channels, kernel, stride, pad;
+  int in_channels = 0, in_height = 0, in_width = 0;
+  int out_channels = 0, kernel = 1, stride = 1, pad = 0;
   int batch = 1;
+  // Named fields, for building one readably:
+  //   ConvShape{}.InChannels(3).InSize(h, w).OutChannels(64).Kernel(7).Stride(2).Pad(3)
+  constexpr ConvShape InChannels(int c) const { return With(&ConvShape::in_channels, c); }
+  constexpr ConvShape InSize(int height, int width) const {
+    return With(&ConvShape::in_height, height).With(&ConvShape::in_width, width);
+  }
+  constexpr ConvShape OutChannels(int c) const { return With(&ConvShape::out_channels, c); }
+  constexpr ConvShape Kernel(int k) const { return With(&ConvShape::kernel, k); }
+  constexpr ConvShape Stride(int s) const { return With(&ConvShape::stride, s); }
+  constexpr ConvShape Pad(int p) const { return With(&ConvShape::pad, p); }
+  constexpr ConvShape Batch(int b) const { return With(&ConvShape::batch, b); }
+
   int out_height() const { return (in_height + 2 * pad - kernel) / stride + 1; }
   int out_width() const { return (in_width + 2 * pad - kernel) / stride + 1; }
   int patch() const { return in_channels * kernel * kernel; }             // GEMM depth
@@ -20,6 +32,13 @@ struct ConvShape {
   // 4-byte groups), and the GEMM depth over them.
   int int8_channels() const { return (in_channels + 3) / 4 * 4; }
   int int8_patch() const { return int8_channels() * kernel * kernel; }
+
+ private:
+  constexpr ConvShape With(int ConvShape::*field, int value) const {
+    ConvShape s = *this;
+    s.*field = value;
+    return s;
+  }
 };
 
 // The fast f32 and f16 convs' packed weights are blocked by 16 output

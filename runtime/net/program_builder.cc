@@ -46,19 +46,19 @@ struct PackJob {
 class Builder {
  public:
   Builder(const ModelConfig& c, const Blob& blob, const ProgramOptions& o, Program* p)
-      : c_(c),
+      : config_(c),
         blob_(blob),
-        o_(o),
-        p_(p),
+        options_(o),
+        program_(p),
         legacy_(blob.version() <= blob::kLastKernelLayoutVersion) {}
 
   Status Build() {
-    p_->kernels = o_.kernels;
-    x_ = NewBuffer(c_.input_dim());
-    p_->x = x_;
+    program_->kernels = options_.kernels;
+    lstm_input_ = NewBuffer(config_.input_dim());
+    program_->x = lstm_input_;
     HYDRA_RETURN_IF_ERROR(Encoders());
     HYDRA_RETURN_IF_ERROR(DenseNet());
-    if (c_.has_sparse_head) HYDRA_RETURN_IF_ERROR(SparseNet());
+    if (config_.has_sparse_head) HYDRA_RETURN_IF_ERROR(SparseNet());
     for (const auto& t : blob_.tensors())
       if (!used_.count(t.name))
         return Status(StatusCode::kInvalidArgument,
@@ -77,8 +77,8 @@ class Builder {
       offsets.push_back(total);
       total += (job.bytes + kAlign - 1) / kAlign * kAlign;
     }
-    p_->packed = PackedWeights(total);
-    uint8_t* data = p_->packed.data();
+    program_->packed = PackedWeights(total);
+    uint8_t* data = program_->packed.data();
     if (total > 0 && data == nullptr)
       return Status(StatusCode::kIoError,
                     "cannot map " + std::to_string(total) + " bytes for the packed weights");
@@ -89,15 +89,15 @@ class Builder {
       for (const Canonical& c : packs_[i].sources)
         if (!c.copy) blob_.ReleasePages(*c.tensor);
     }
-    p_->weight_bytes += total;
+    program_->weight_bytes += total;
     return Status::Ok();
   }
 
   template <class P>
   P& OpAt(size_t index) {
-    return *std::get_if<P>(&p_->ops[index].params);
+    return *std::get_if<P>(&program_->ops[index].params);
   }
-  size_t LastOp() const { return p_->ops.size() - 1; }
+  size_t LastOp() const { return program_->ops.size() - 1; }
 
   void AddPack(size_t bytes, std::vector<Canonical> sources, std::function<void(uint8_t*)> fill,
                std::function<void(uint8_t*)> bind) {
@@ -105,18 +105,18 @@ class Builder {
   }
 
   Slot NewBuffer(size_t floats) {
-    p_->buffer_floats.push_back(floats);
-    return Slot{static_cast<int>(p_->buffer_floats.size()) - 1, 0};
+    program_->buffer_floats.push_back(floats);
+    return Slot{static_cast<int>(program_->buffer_floats.size()) - 1, 0};
   }
   int Stage(const std::string& name) {
-    for (size_t i = 0; i < p_->stage_names.size(); ++i)
-      if (p_->stage_names[i] == name) return static_cast<int>(i);
-    p_->stage_names.push_back(name);
-    return static_cast<int>(p_->stage_names.size()) - 1;
+    for (size_t i = 0; i < program_->stage_names.size(); ++i)
+      if (program_->stage_names[i] == name) return static_cast<int>(i);
+    program_->stage_names.push_back(name);
+    return static_cast<int>(program_->stage_names.size()) - 1;
   }
   template <class P>
   void Emit(const P& params) {
-    p_->ops.push_back(Op{stage_, params});
+    program_->ops.push_back(Op{stage_, params});
   }
 
   // The tensor `name` with exactly `dims`; marks it used.
@@ -143,8 +143,8 @@ class Builder {
   // lock_memory.
   Status InPlace(const TensorView* t) {
     HYDRA_RETURN_IF_ERROR(CheckData(Canonical{t, t->data}));
-    p_->in_place.push_back(t);
-    p_->weight_bytes += t->bytes + sizeof(float) * t->scale_count;
+    program_->in_place.push_back(t);
+    program_->weight_bytes += t->bytes + sizeof(float) * t->scale_count;
     return Status::Ok();
   }
 
@@ -280,12 +280,12 @@ class Builder {
   void PackRowSums(Matrix* (*matrix)(Op&)) {
     const size_t at = LastOp();
     AddPack(
-        sizeof(int32_t) * matrix(p_->ops[at])->rows, {},
+        sizeof(int32_t) * matrix(program_->ops[at])->rows, {},
         [=](uint8_t* d) {
-          const Matrix& m = *matrix(p_->ops[at]);
+          const Matrix& m = *matrix(program_->ops[at]);
           Int8RowSums(m.rows, m.cols, m.i8, Sums(d));
         },
-        [=](uint8_t* d) { matrix(p_->ops[at])->row_sums = Sums(d); });
+        [=](uint8_t* d) { matrix(program_->ops[at])->row_sums = Sums(d); });
   }
   static int32_t* Sums(uint8_t* d) { return reinterpret_cast<int32_t*>(d); }
 
@@ -311,7 +311,7 @@ class Builder {
         &t));
     HYDRA_RETURN_IF_ERROR(CheckData(Canonical{t, t->data}));
     std::vector<uint8_t>& copy =
-        p_->legacy.emplace_back(DTypeSize(t->dtype) * s.out_channels * s.patch());
+        program_->legacy.emplace_back(DTypeSize(t->dtype) * s.out_channels * s.patch());
     if (t->dtype == DType::kF32)
       UnpackConvBlocked(s, t->f32(), reinterpret_cast<float*>(copy.data()));
     else if (t->dtype == DType::kF16)
@@ -335,21 +335,21 @@ class Builder {
 
   // The kernel for a conv with weights `w`.
   ConvKernel ChooseConvKernel(const Canonical& w, const ConvShape& s) const {
-    const bool fast = o_.fast_kernels;
+    const bool fast = options_.fast_kernels;
     const DType dtype = w.dtype();
     if (dtype == DType::kI8) {
       if (!fast) return ConvKernel::kReferenceInt8;
       const bool direct_shape = s.out_channels % kConvBlock == 0 &&
                                 s.kernel * s.int8_channels() <= fast::kDirectConvMaxRow;
-      if (direct_shape && o_.kernels->conv_int8_direct) return ConvKernel::kDirectInt8;
-      if (direct_shape && o_.kernels->conv_int8_direct7 && SevenBit(s, w))
+      if (direct_shape && options_.kernels->conv_int8_direct) return ConvKernel::kDirectInt8;
+      if (direct_shape && options_.kernels->conv_int8_direct7 && SevenBit(s, w))
         return ConvKernel::kDirectInt7;
       return ConvKernel::kGemmInt8;
     }
     if (dtype == DType::kF16)
-      return fast && o_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
+      return fast && options_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
     if (dtype == DType::kBf16)
-      return fast && o_.kernels->conv_bf16 ? ConvKernel::kBf16 : ConvKernel::kReferenceBf16;
+      return fast && options_.kernels->conv_bf16 ? ConvKernel::kBf16 : ConvKernel::kReferenceBf16;
     if (!fast) return ConvKernel::kReferenceF32;
     return fast::WinogradSuits(s) ? ConvKernel::kWinogradF32 : ConvKernel::kDirectF32;
   }
@@ -373,7 +373,7 @@ class Builder {
       case ConvKernel::kReferenceInt8:
       case ConvKernel::kReferenceBf16:
         if (w.copy)
-          p_->weight_bytes += DTypeSize(w.dtype()) * values;
+          program_->weight_bytes += DTypeSize(w.dtype()) * values;
         else
           HYDRA_RETURN_IF_ERROR(InPlace(w.tensor));
         set(src);
@@ -465,7 +465,7 @@ class Builder {
     if (op.hweight || op.bweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
     if (op.kernel == ConvKernel::kWinogradF32)
-      op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * o_.workers);
+      op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * options_.workers);
     Emit(op);
     return BindConvWeights(s, op.kernel, w);
   }
@@ -485,7 +485,7 @@ class Builder {
     const Slot image = PreprocessBatch(cams, &names);
     stage_ = Stage("encoder:" + names);
     FeatureMap map;
-    HYDRA_RETURN_IF_ERROR(Stem(trunk, nb, image, c_.cameras[cams[0]], &map));
+    HYDRA_RETURN_IF_ERROR(Stem(trunk, nb, image, config_.cameras[cams[0]], &map));
     HYDRA_RETURN_IF_ERROR(ResidualStages(trunk, nb, &map));
     return Keypoints(trunk, cams, x_offset, map);
   }
@@ -494,11 +494,11 @@ class Builder {
   // *names joins the cameras' names with '+'.
   Slot PreprocessBatch(const std::vector<int>& cams, std::string* names) {
     const int nb = static_cast<int>(cams.size());
-    const CameraConfig& c0 = c_.cameras[cams[0]];
+    const CameraConfig& c0 = config_.cameras[cams[0]];
     const size_t plane = size_t{1} * c0.crop_height * c0.crop_width;
     const Slot image = NewBuffer(3 * nb * plane);  // NHWC, like every feature map
     for (int b = 0; b < nb; ++b) {
-      const CameraConfig& cc = c_.cameras[cams[b]];
+      const CameraConfig& cc = config_.cameras[cams[b]];
       *names += (b ? "+" : "") + cc.name;
       stage_ = Stage("preprocess:" + cc.name);
       PreprocessOp op;
@@ -514,7 +514,14 @@ class Builder {
   // 3x3/2 max pooling.
   Status Stem(int trunk, int nb, Slot image, const CameraConfig& c0, FeatureMap* out) {
     Slot cur;
-    ConvShape s{3, c0.crop_height, c0.crop_width, 64, 7, 2, 3, nb};
+    const ConvShape s = ConvShape{}
+                            .InChannels(3)
+                            .InSize(c0.crop_height, c0.crop_width)
+                            .OutChannels(64)
+                            .Kernel(7)
+                            .Stride(2)
+                            .Pad(3)
+                            .Batch(nb);
     HYDRA_RETURN_IF_ERROR(
         Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur));
     const int h = s.out_height(), w = s.out_width();
@@ -546,14 +553,21 @@ class Builder {
         };
         const int stride = (layer > 1 && block == 0) ? 2 : 1;
         Slot shortcut = cur;
-        ConvShape s1{ch, h, w, out_ch, 3, stride, 1, nb};
+        const ConvShape in_shape = ConvShape{}.InChannels(ch).InSize(h, w).Batch(nb);
+        const ConvShape s1 = in_shape.OutChannels(out_ch).Kernel(3).Stride(stride).Pad(1);
         if (stride != 1 || ch != out_ch) {
-          ConvShape sd{ch, h, w, out_ch, 1, stride, 0, nb};
+          const ConvShape sd = in_shape.OutChannels(out_ch).Kernel(1).Stride(stride).Pad(0);
           HYDRA_RETURN_IF_ERROR(Conv(conv_name("downsample"), sd, cur, Slot{}, false, &shortcut));
         }
         Slot mid, out;
         HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv1"), s1, cur, Slot{}, true, &mid));
-        ConvShape s2{out_ch, s1.out_height(), s1.out_width(), out_ch, 3, 1, 1, nb};
+        const ConvShape s2 = ConvShape{}
+                                 .InChannels(out_ch)
+                                 .InSize(s1.out_height(), s1.out_width())
+                                 .OutChannels(out_ch)
+                                 .Kernel(3)
+                                 .Pad(1)
+                                 .Batch(nb);
         HYDRA_RETURN_IF_ERROR(Conv(conv_name("conv2"), s2, mid, shortcut, true, &out));
         cur = out;
         ch = out_ch;
@@ -569,14 +583,14 @@ class Builder {
   // x_t at x_offset[camera].
   Status Keypoints(int trunk, const std::vector<int>& cams, const std::vector<int>& x_offset,
                    const FeatureMap& map) {
-    const int k = c_.num_keypoints, h = map.height, w = map.width;
+    const int k = config_.num_keypoints, h = map.height, w = map.width;
     const float *kw = nullptr, *kb = nullptr;
     const std::string keypoints = TensorName(kKeypoints, {{"trunk", trunk}});
     HYDRA_RETURN_IF_ERROR(Weight(keypoints + kWeightSuffix, {k, 512}, &kw));
     HYDRA_RETURN_IF_ERROR(Weight(keypoints + kBiasSuffix, {k}, &kb));
-    const bool feature = c_.keypoint_feature_dim > 0;
+    const bool feature = config_.keypoint_feature_dim > 0;
     for (size_t b = 0; b < cams.size(); ++b) {
-      const Slot x_slot{x_.buffer, x_offset[cams[b]]};
+      const Slot x_slot{lstm_input_.buffer, x_offset[cams[b]]};
       const Slot kp = feature ? NewBuffer(2 * k) : x_slot;
       SpatialSoftmaxOp op;
       op.weight = kw;
@@ -591,7 +605,7 @@ class Builder {
       Emit(op);
       if (feature)
         HYDRA_RETURN_IF_ERROR(Linear(TensorName(kFeature, {{"trunk", trunk}}),
-                                     c_.keypoint_feature_dim, 2 * k, kp, x_slot,
+                                     config_.keypoint_feature_dim, 2 * k, kp, x_slot,
                                      Activation::kRelu));
     }
     return Status::Ok();
@@ -630,35 +644,35 @@ class Builder {
 
   Status Encoders() {
     // x_t offsets in feature_order
-    std::vector<int> cam_offset(c_.cameras.size()), low_offset(c_.low_dim.size());
+    std::vector<int> cam_offset(config_.cameras.size()), low_offset(config_.low_dim.size());
     int offset = 0;
-    for (const std::string& name : c_.feature_order) {
-      for (size_t i = 0; i < c_.cameras.size(); ++i)
-        if (c_.cameras[i].name == name) {
+    for (const std::string& name : config_.feature_order) {
+      for (size_t i = 0; i < config_.cameras.size(); ++i)
+        if (config_.cameras[i].name == name) {
           cam_offset[i] = offset;
-          offset += c_.camera_feature_dim();
+          offset += config_.camera_feature_dim();
         }
-      for (size_t i = 0; i < c_.low_dim.size(); ++i)
-        if (c_.low_dim[i].name == name) {
+      for (size_t i = 0; i < config_.low_dim.size(); ++i)
+        if (config_.low_dim[i].name == name) {
           low_offset[i] = offset;
-          offset += c_.low_dim[i].dim;
+          offset += config_.low_dim[i].dim;
         }
     }
-    if (c_.shared_trunk && !c_.cameras.empty()) {
-      std::vector<int> all(c_.cameras.size());
+    if (config_.shared_trunk && !config_.cameras.empty()) {
+      std::vector<int> all(config_.cameras.size());
       for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
       HYDRA_RETURN_IF_ERROR(EncoderPass(0, all, cam_offset));
     } else {
-      for (size_t i = 0; i < c_.cameras.size(); ++i)
+      for (size_t i = 0; i < config_.cameras.size(); ++i)
         HYDRA_RETURN_IF_ERROR(EncoderPass(static_cast<int>(i), {static_cast<int>(i)}, cam_offset));
     }
-    for (size_t i = 0; i < c_.low_dim.size(); ++i) {
+    for (size_t i = 0; i < config_.low_dim.size(); ++i) {
       stage_ = Stage("preprocess:low_dim");
       LowDimOp op;
       op.input = static_cast<int>(i);
-      op.out = Slot{x_.buffer, low_offset[i]};
-      op.dim = c_.low_dim[i].dim;
-      const AffineMap& m = c_.low_dim[i].normalization;
+      op.out = Slot{lstm_input_.buffer, low_offset[i]};
+      op.dim = config_.low_dim[i].dim;
+      const AffineMap& m = config_.low_dim[i].normalization;
       if (!m.empty()) {
         op.offset = m.offset.data();
         op.scale = m.scale.data();
@@ -670,14 +684,14 @@ class Builder {
 
   Status DenseNet() {
     stage_ = Stage("lstm");
-    const int hdim = c_.lstm_hidden;
-    for (int l = 0; l < c_.lstm_layers; ++l) {
-      const int in_dim = l == 0 ? c_.input_dim() : hdim;
+    const int hdim = config_.lstm_hidden;
+    for (int l = 0; l < config_.lstm_layers; ++l) {
+      const int in_dim = l == 0 ? config_.input_dim() : hdim;
       const std::string p = TensorName(kLstm, {{"layer", l}});
       LstmOp op;
       op.layer = l;
       op.hidden = hdim;
-      op.in = l == 0 ? x_ : Slot{Slot::kLstmH, (l - 1) * hdim};
+      op.in = l == 0 ? lstm_input_ : Slot{Slot::kLstmH, (l - 1) * hdim};
       op.h = Slot{Slot::kLstmH, l * hdim};
       op.xh = NewBuffer(in_dim + hdim);
       op.gates = NewBuffer(4 * hdim);
@@ -689,51 +703,54 @@ class Builder {
       }
       if (op.w.i8) PackRowSums([](Op& o) { return &std::get_if<LstmOp>(&o.params)->w; });
     }
-    Slot e{Slot::kLstmH, (c_.lstm_layers - 1) * hdim};
+    Slot e{Slot::kLstmH, (config_.lstm_layers - 1) * hdim};
     stage_ = Stage("heads");
-    if (c_.post_lstm_dim > 0) {
-      const Slot pe = NewBuffer(c_.post_lstm_dim);
-      HYDRA_RETURN_IF_ERROR(Linear(kPostLstm, c_.post_lstm_dim, hdim, e, pe, Activation::kNone));
+    if (config_.post_lstm_dim > 0) {
+      const Slot pe = NewBuffer(config_.post_lstm_dim);
+      HYDRA_RETURN_IF_ERROR(
+          Linear(kPostLstm, config_.post_lstm_dim, hdim, e, pe, Activation::kNone));
       e = pe;
     }
-    const int ed = c_.embed_dim(), a = c_.action_dim;
-    const AffineMap& am = c_.action_normalization;
-    p_->action = NewBuffer(a);
-    if (c_.gmm) {
+    const int ed = config_.embed_dim(), a = config_.action_dim;
+    const AffineMap& am = config_.action_normalization;
+    program_->action = NewBuffer(a);
+    if (config_.gmm) {
       Slot z = e;
       int zd = ed;
-      if (!c_.action_hidden.empty()) {
-        const std::vector<int> inner(c_.action_hidden.begin(), c_.action_hidden.end() - 1);
-        z = NewBuffer(c_.action_hidden.back());
+      if (!config_.action_hidden.empty()) {
+        const std::vector<int> inner(config_.action_hidden.begin(),
+                                     config_.action_hidden.end() - 1);
+        z = NewBuffer(config_.action_hidden.back());
         HYDRA_RETURN_IF_ERROR(
-            Mlp("action", ed, inner, c_.action_hidden.back(), e, z, Activation::kRelu));
-        zd = c_.action_hidden.back();
+            Mlp("action", ed, inner, config_.action_hidden.back(), e, z, Activation::kRelu));
+        zd = config_.action_hidden.back();
       }
-      const int k = c_.gmm_modes;
-      p_->gmm_means = NewBuffer(static_cast<size_t>(k) * a);
-      p_->gmm_logits = NewBuffer(k);
-      const bool relu_z = !c_.action_hidden.empty();
-      const Slot means = am.empty() ? p_->gmm_means : NewBuffer(static_cast<size_t>(k) * a);
+      const int k = config_.gmm_modes;
+      program_->gmm_means = NewBuffer(static_cast<size_t>(k) * a);
+      program_->gmm_logits = NewBuffer(k);
+      const bool relu_z = !config_.action_hidden.empty();
+      const Slot means = am.empty() ? program_->gmm_means : NewBuffer(static_cast<size_t>(k) * a);
       HYDRA_RETURN_IF_ERROR(Linear(kGmmMean, k * a, zd, z, means, Activation::kTanh, relu_z));
-      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, k, means, p_->gmm_means);
+      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, k, means, program_->gmm_means);
       HYDRA_RETURN_IF_ERROR(
-          Linear(kGmmLogits, k, zd, z, p_->gmm_logits, Activation::kNone, relu_z));
+          Linear(kGmmLogits, k, zd, z, program_->gmm_logits, Activation::kNone, relu_z));
       GmmSelectOp op;
-      op.means = p_->gmm_means;
-      op.logits = p_->gmm_logits;
-      op.out = p_->action;
+      op.means = program_->gmm_means;
+      op.logits = program_->gmm_logits;
+      op.out = program_->action;
       op.modes = k;
       op.action_dim = a;
       Emit(op);
     } else {
-      const Slot action = am.empty() ? p_->action : NewBuffer(a);
-      HYDRA_RETURN_IF_ERROR(Mlp("action", ed, c_.action_hidden, a, e, action, Activation::kTanh));
-      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, 1, action, p_->action);
-    }
-    if (c_.has_mode_head) {
-      p_->mode_logits = NewBuffer(2);
+      const Slot action = am.empty() ? program_->action : NewBuffer(a);
       HYDRA_RETURN_IF_ERROR(
-          Mlp("mode", ed, c_.mode_hidden, 2, e, p_->mode_logits, Activation::kNone));
+          Mlp("action", ed, config_.action_hidden, a, e, action, Activation::kTanh));
+      if (!am.empty()) Affine(am.offset.data(), am.scale.data(), a, 1, action, program_->action);
+    }
+    if (config_.has_mode_head) {
+      program_->mode_logits = NewBuffer(2);
+      HYDRA_RETURN_IF_ERROR(
+          Mlp("mode", ed, config_.mode_hidden, 2, e, program_->mode_logits, Activation::kNone));
     }
     return Status::Ok();
   }
@@ -815,10 +832,10 @@ class Builder {
   }
 
   Status SparseNet() {
-    const int wd = c_.waypoint_dim();
+    const int wd = config_.waypoint_dim();
     const Slot wn = NewBuffer(wd);
-    HYDRA_RETURN_IF_ERROR(
-        Mlp("sparse", c_.input_dim(), c_.sparse_hidden, wd, x_, wn, Activation::kNone));
+    HYDRA_RETURN_IF_ERROR(Mlp("sparse", config_.input_dim(), config_.sparse_hidden, wd, lstm_input_,
+                              wn, Activation::kNone));
     const float *offset = nullptr, *scale = nullptr;
     HYDRA_RETURN_IF_ERROR(WaypointMap(wd, &offset, &scale));
     Slot w = wn;
@@ -826,10 +843,10 @@ class Builder {
       w = NewBuffer(wd);
       Affine(offset, scale, wd, 1, wn, w);
     }
-    p_->waypoint = NewBuffer(wd);
+    program_->waypoint = NewBuffer(wd);
     WaypointOp op;
     op.in = w;
-    op.out = p_->waypoint;
+    op.out = program_->waypoint;
     op.dim = wd;
     Emit(op);
     return Status::Ok();
@@ -839,7 +856,7 @@ class Builder {
   // the config held it, the tensors waypoint.mean (offset) and waypoint.std
   // (scale); none when neither is there.
   Status WaypointMap(int wd, const float** offset, const float** scale) {
-    const AffineMap& m = c_.waypoint_normalization;
+    const AffineMap& m = config_.waypoint_normalization;
     if (!m.empty()) {
       *offset = m.offset.data();
       *scale = m.scale.data();
@@ -864,11 +881,11 @@ class Builder {
     Emit(op);
   }
 
-  const ModelConfig& c_;
+  const ModelConfig& config_;
   const Blob& blob_;
-  const ProgramOptions& o_;
-  Program* p_;
-  Slot x_;
+  const ProgramOptions& options_;
+  Program* program_;
+  Slot lstm_input_;  // x_t: the features and low-dim inputs, the LSTM's input
   int stage_ = 0;
   std::set<std::string> used_;
   const bool legacy_;  // format 1/2: the old kernel layouts

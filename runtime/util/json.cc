@@ -50,13 +50,13 @@ const char* TypeName(Type type) {
 
 class Parser {
  public:
-  explicit Parser(std::string_view text) : s_(text) {}
+  explicit Parser(std::string_view text) : text_(text) {}
 
   Status ParseDocument(Value* out) {
     SkipSpace();
     if (!ParseValue(out, 0)) return Error();
     SkipSpace();
-    if (pos_ != s_.size()) {
+    if (pos_ != text_.size()) {
       error_ = "trailing characters after the document";
       return Error();
     }
@@ -73,20 +73,20 @@ class Parser {
     return false;
   }
   void SkipSpace() {
-    while (pos_ < s_.size() &&
-           (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n' || s_[pos_] == '\r'))
+    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' ||
+                                   text_[pos_] == '\n' || text_[pos_] == '\r'))
       ++pos_;
   }
   bool Literal(std::string_view word) {
-    if (s_.substr(pos_, word.size()) != word) return Fail("unknown literal");
+    if (text_.substr(pos_, word.size()) != word) return Fail("unknown literal");
     pos_ += word.size();
     return true;
   }
 
   bool ParseValue(Value* v, int depth) {
     if (depth > kMaxDepth) return Fail("nesting deeper than 64");
-    if (pos_ >= s_.size()) return Fail("unexpected end of input");
-    const char c = s_[pos_];
+    if (pos_ >= text_.size()) return Fail("unexpected end of input");
+    const char c = text_[pos_];
     if (c == '{') return ParseObject(v, depth);
     if (c == '[') return ParseArray(v, depth);
     if (c == '"') {
@@ -110,29 +110,29 @@ class Parser {
     v->type_ = Type::kObject;
     ++pos_;
     SkipSpace();
-    if (pos_ < s_.size() && s_[pos_] == '}') {
+    if (pos_ < text_.size() && text_[pos_] == '}') {
       ++pos_;
       return true;
     }
     for (;;) {
       SkipSpace();
-      if (pos_ >= s_.size() || s_[pos_] != '"') return Fail("expected a string key");
+      if (pos_ >= text_.size() || text_[pos_] != '"') return Fail("expected a string key");
       std::string key;
       if (!ParseString(&key)) return false;
       if (v->Find(key) != nullptr) return Fail("duplicate key in object");
       SkipSpace();
-      if (pos_ >= s_.size() || s_[pos_] != ':') return Fail("expected ':'");
+      if (pos_ >= text_.size() || text_[pos_] != ':') return Fail("expected ':'");
       ++pos_;
       SkipSpace();
       Value child;
       if (!ParseValue(&child, depth + 1)) return false;
       v->members_.emplace_back(std::move(key), std::move(child));
       SkipSpace();
-      if (pos_ < s_.size() && s_[pos_] == ',') {
+      if (pos_ < text_.size() && text_[pos_] == ',') {
         ++pos_;
         continue;
       }
-      if (pos_ < s_.size() && s_[pos_] == '}') {
+      if (pos_ < text_.size() && text_[pos_] == '}') {
         ++pos_;
         return true;
       }
@@ -144,7 +144,7 @@ class Parser {
     v->type_ = Type::kArray;
     ++pos_;
     SkipSpace();
-    if (pos_ < s_.size() && s_[pos_] == ']') {
+    if (pos_ < text_.size() && text_[pos_] == ']') {
       ++pos_;
       return true;
     }
@@ -154,11 +154,11 @@ class Parser {
       if (!ParseValue(&child, depth + 1)) return false;
       v->items_.push_back(std::move(child));
       SkipSpace();
-      if (pos_ < s_.size() && s_[pos_] == ',') {
+      if (pos_ < text_.size() && text_[pos_] == ',') {
         ++pos_;
         continue;
       }
-      if (pos_ < s_.size() && s_[pos_] == ']') {
+      if (pos_ < text_.size() && text_[pos_] == ']') {
         ++pos_;
         return true;
       }
@@ -174,10 +174,10 @@ class Parser {
   }
 
   bool ParseHex4(unsigned* out) {
-    if (pos_ + 4 > s_.size()) return Fail("truncated \\u escape");
+    if (pos_ + 4 > text_.size()) return Fail("truncated \\u escape");
     unsigned v = 0;
     for (int i = 0; i < 4; ++i) {
-      const int d = HexDigit(s_[pos_ + i]);
+      const int d = HexDigit(text_[pos_ + i]);
       if (d < 0) return Fail("bad \\u escape");
       v = v * 16 + static_cast<unsigned>(d);
     }
@@ -207,16 +207,16 @@ class Parser {
   bool ParseString(std::string* out) {
     ++pos_;  // opening quote
     for (;;) {
-      if (pos_ >= s_.size()) return Fail("unterminated string");
-      const char c = s_[pos_++];
+      if (pos_ >= text_.size()) return Fail("unterminated string");
+      const char c = text_[pos_++];
       if (c == '"') return true;
       if (static_cast<unsigned char>(c) < 0x20) return Fail("control character in string");
       if (c != '\\') {
         out->push_back(c);
         continue;
       }
-      if (pos_ >= s_.size()) return Fail("unterminated escape");
-      const char e = s_[pos_++];
+      if (pos_ >= text_.size()) return Fail("unterminated escape");
+      const char e = text_[pos_++];
       switch (e) {
         case '"':
           out->push_back('"');
@@ -247,7 +247,7 @@ class Parser {
           if (!ParseHex4(&cp)) return false;
           if (cp >= 0xD800 && cp <= 0xDBFF) {
             unsigned lo = 0;
-            if (s_.substr(pos_, 2) != "\\u") return Fail("unpaired surrogate");
+            if (text_.substr(pos_, 2) != "\\u") return Fail("unpaired surrogate");
             pos_ += 2;
             if (!ParseHex4(&lo)) return false;
             if (lo < 0xDC00 || lo > 0xDFFF) return Fail("unpaired surrogate");
@@ -266,34 +266,36 @@ class Parser {
 
   bool ParseNumber(Value* v) {
     const size_t start = pos_;
-    if (s_[pos_] == '-') ++pos_;
-    if (pos_ >= s_.size()) return Fail("truncated number");
-    if (s_[pos_] == '0') {
+    if (text_[pos_] == '-') ++pos_;
+    if (pos_ >= text_.size()) return Fail("truncated number");
+    if (text_[pos_] == '0') {
       ++pos_;
-    } else if (s_[pos_] >= '1' && s_[pos_] <= '9') {
-      while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
+    } else if (text_[pos_] >= '1' && text_[pos_] <= '9') {
+      while (pos_ < text_.size() && text_[pos_] >= '0' && text_[pos_] <= '9') ++pos_;
     } else {
       return Fail("bad number");
     }
-    if (pos_ < s_.size() && s_[pos_] == '.') {
+    if (pos_ < text_.size() && text_[pos_] == '.') {
       ++pos_;
-      if (pos_ >= s_.size() || s_[pos_] < '0' || s_[pos_] > '9') return Fail("bad fraction");
-      while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
+      if (pos_ >= text_.size() || text_[pos_] < '0' || text_[pos_] > '9')
+        return Fail("bad fraction");
+      while (pos_ < text_.size() && text_[pos_] >= '0' && text_[pos_] <= '9') ++pos_;
     }
-    if (pos_ < s_.size() && (s_[pos_] == 'e' || s_[pos_] == 'E')) {
+    if (pos_ < text_.size() && (text_[pos_] == 'e' || text_[pos_] == 'E')) {
       ++pos_;
-      if (pos_ < s_.size() && (s_[pos_] == '+' || s_[pos_] == '-')) ++pos_;
-      if (pos_ >= s_.size() || s_[pos_] < '0' || s_[pos_] > '9') return Fail("bad exponent");
-      while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
+      if (pos_ < text_.size() && (text_[pos_] == '+' || text_[pos_] == '-')) ++pos_;
+      if (pos_ >= text_.size() || text_[pos_] < '0' || text_[pos_] > '9')
+        return Fail("bad exponent");
+      while (pos_ < text_.size() && text_[pos_] >= '0' && text_[pos_] <= '9') ++pos_;
     }
-    const std::string text(s_.substr(start, pos_ - start));
+    const std::string text(text_.substr(start, pos_ - start));
     v->type_ = Type::kNumber;
     v->number_ = StrtodC(text.c_str());
     if (!std::isfinite(v->number_)) return Fail("number out of range");
     return true;
   }
 
-  std::string_view s_;
+  std::string_view text_;
   size_t pos_ = 0;
   std::string error_;
 };

@@ -108,11 +108,78 @@ struct Ymm7 : Ymm {
   }
 };
 
+// One tile of R pixels x NB blocks of the conv `c` (an Int8Conv), written
+// once and compiled into each target below: its vector values must live in a
+// function of their instruction set (clang refuses them elsewhere).
+#define HYDRA_INT8_DIRECT_TILE_BODY                                                           \
+  using Vec = typename Conv::Vectors;                                                         \
+  constexpr int NV = NB * Vec::kPerBlock; /* vectors per pixel */                             \
+  const ConvShape& s = c.s;                                                                   \
+  const int k = s.kernel, quads = k * s.in_channels / 4;                                      \
+  const TileWindows<uint8_t, R> windows(s, c.in, p0);                                         \
+  const int8_t* w[NB];                                                                        \
+  for (int b = 0; b < NB; ++b)                                                                \
+    w[b] = c.weight + static_cast<size_t>(block + b) * k * quads * kQuadBytes;                \
+  typename Vec::Int acc[R][NV];                                                               \
+  for (int r = 0; r < R; ++r)                                                                 \
+    for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Zero();                                     \
+  alignas(64) uint8_t buffer[R][kDirectConvMaxRow];                                           \
+  for (int ky = 0; ky < k; ++ky) {                                                            \
+    const uint8_t* x[R];                                                                      \
+    windows.Rows(s, ky, buffer, x);                                                           \
+    const size_t row = static_cast<size_t>(ky) * quads * kQuadBytes;                          \
+    for (int j = 0; j < quads; ++j) {                                                         \
+      typename Vec::Int wv[NV];                                                               \
+      for (int v = 0; v < NV; ++v)                                                            \
+        wv[v] = Vec::Load(w[v / Vec::kPerBlock] + row + static_cast<size_t>(j) * kQuadBytes + \
+                          (v % Vec::kPerBlock) * 4 * Vec::kLanes);                            \
+      for (int r = 0; r < R; ++r) {                                                           \
+        const typename Vec::Int xr = Vec::Broadcast(x[r] + 4 * j);                            \
+        for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Dot(acc[r][v], xr, wv[v]);              \
+      }                                                                                       \
+    }                                                                                         \
+  }                                                                                           \
+  /* float(acc) * (w_scale * x_scale) + bias (0 without one), + residual, ReLU. */            \
+  const ConvEpilogue& e = c.e;                                                                \
+  for (int b = 0; b < NB; ++b) {                                                              \
+    const int oc = (block + b) * kConvBlock;                                                  \
+    alignas(64) float scale[kConvBlock];                                                      \
+    Vec::Scale(c.w_scale + oc, c.x_scale, scale);                                             \
+    for (int r = 0; r < R; ++r) {                                                             \
+      const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc;                     \
+      for (int h = 0; h < Vec::kPerBlock; ++h) {                                              \
+        const int at = h * Vec::kLanes;                                                       \
+        Vec::Finish(acc[r][b * Vec::kPerBlock + h], scale + at,                               \
+                    e.bias ? e.bias + oc + at : nullptr,                                      \
+                    e.residual ? e.residual + o + at : nullptr, e.relu, c.out + o + at);      \
+      }                                                                                       \
+    }                                                                                         \
+  }
+
+// The targets: a tile, and each tile shape's walk as one function of its own
+// (flatten inlines the tiles and the Vectors' functions into it).
+#define HYDRA_INT8_DIRECT_TARGET(Name, TARGET)                                               \
+  struct Name {                                                                              \
+    template <int R, int NB, typename Conv>                                                  \
+    TARGET static void Tile(const Conv& c, int p0, int block) {                              \
+      HYDRA_INT8_DIRECT_TILE_BODY                                                            \
+    }                                                                                        \
+    template <int R, int NB, typename Conv>                                                  \
+    TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1, \
+                                                              int block) {                   \
+      TilePixels<Conv, R, NB>(c, p0, p1, block);                                             \
+    }                                                                                        \
+  };
+HYDRA_INT8_DIRECT_TARGET(ZmmTarget, HYDRA_ZMM_TARGET)
+HYDRA_INT8_DIRECT_TARGET(YmmTarget, HYDRA_AVXVNNI_TARGET)
+HYDRA_INT8_DIRECT_TARGET(Ymm7Target, HYDRA_YMM_TARGET)
+#undef HYDRA_INT8_DIRECT_TARGET
+#undef HYDRA_INT8_DIRECT_TILE_BODY
+
 // One conv range's operands; `s` counts the padded channels (int8_channels).
-// Its tiles are compiled into the target of `Target::Run`, which flattens
-// them (the Vectors' functions carry that target too).
 template <typename Vec, typename Target>
 struct Int8Conv {
+  using Vectors = Vec;
   static constexpr int kWideTilePixels = Vec::kWideTilePixels,
                        kWideTileBlocks = Vec::kWideTileBlocks;
   const ConvShape& s;
@@ -125,74 +192,11 @@ struct Int8Conv {
 
   template <int R, int NB>
   void Tile(int p0, int block) const {
-    constexpr int NV = NB * Vec::kPerBlock;  // vectors per pixel
-    const int k = s.kernel, quads = k * s.in_channels / 4;
-    const TileWindows<uint8_t, R> windows(s, in, p0);
-    const int8_t* w[NB];
-    for (int b = 0; b < NB; ++b)
-      w[b] = weight + static_cast<size_t>(block + b) * k * quads * kQuadBytes;
-    typename Vec::Int acc[R][NV];
-    for (int r = 0; r < R; ++r)
-      for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Zero();
-    alignas(64) uint8_t buffer[R][kDirectConvMaxRow];
-    for (int ky = 0; ky < k; ++ky) {
-      const uint8_t* x[R];
-      windows.Rows(s, ky, buffer, x);
-      const size_t row = static_cast<size_t>(ky) * quads * kQuadBytes;
-      for (int j = 0; j < quads; ++j) {
-        typename Vec::Int wv[NV];
-        for (int v = 0; v < NV; ++v)
-          wv[v] = Vec::Load(w[v / Vec::kPerBlock] + row + static_cast<size_t>(j) * kQuadBytes +
-                            (v % Vec::kPerBlock) * 4 * Vec::kLanes);
-        for (int r = 0; r < R; ++r) {
-          const typename Vec::Int xr = Vec::Broadcast(x[r] + 4 * j);
-          for (int v = 0; v < NV; ++v) acc[r][v] = Vec::Dot(acc[r][v], xr, wv[v]);
-        }
-      }
-    }
-    // float(acc) * (w_scale * x_scale) + bias (0 without one), + residual, ReLU.
-    for (int b = 0; b < NB; ++b) {
-      const int oc = (block + b) * kConvBlock;
-      alignas(64) float scale[kConvBlock];
-      Vec::Scale(w_scale + oc, x_scale, scale);
-      for (int r = 0; r < R; ++r) {
-        const size_t o = static_cast<size_t>(p0 + r) * s.out_channels + oc;
-        for (int h = 0; h < Vec::kPerBlock; ++h) {
-          const int c = h * Vec::kLanes;
-          Vec::Finish(acc[r][b * Vec::kPerBlock + h], scale + c, e.bias ? e.bias + oc + c : nullptr,
-                      e.residual ? e.residual + o + c : nullptr, e.relu, out + o + c);
-        }
-      }
-    }
+    Target::template Tile<R, NB>(*this, p0, block);
   }
-
   template <int R, int NB>
   static void Blocks(const Int8Conv& c, int p0, int p1, int block) {
     Target::template Run<R, NB>(c, p0, p1, block);
-  }
-};
-
-// The targets a tile shape is compiled for, one function each (flatten
-// inlines the Vectors' functions only into a function of their target).
-struct ZmmTarget {
-  template <int R, int NB, typename Conv>
-  HYDRA_ZMM_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1,
-                                                                      int block) {
-    TilePixels<Conv, R, NB>(c, p0, p1, block);
-  }
-};
-struct YmmTarget {
-  template <int R, int NB, typename Conv>
-  HYDRA_AVXVNNI_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0,
-                                                                          int p1, int block) {
-    TilePixels<Conv, R, NB>(c, p0, p1, block);
-  }
-};
-struct Ymm7Target {
-  template <int R, int NB, typename Conv>
-  HYDRA_YMM_TARGET __attribute__((flatten, noinline)) static void Run(const Conv& c, int p0, int p1,
-                                                                      int block) {
-    TilePixels<Conv, R, NB>(c, p0, p1, block);
   }
 };
 

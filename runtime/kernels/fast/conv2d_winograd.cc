@@ -140,7 +140,7 @@ void WinogradWeights(const ConvShape& s, const float* oihw, float* u) {
   // U = G g G^T, G = [1 0 0; 1/2 1/2 1/2; 1/2 -1/2 1/2; 0 0 1], in double.
   static constexpr double kG[4][3] = {{1, 0, 0}, {.5, .5, .5}, {.5, -.5, .5}, {0, 0, 1}};
   const int cin = s.in_channels, cout = s.out_channels;
-  const ConvShape one{cin, 1, 1, cout, 1, 1, 0};
+  const ConvShape one = ConvShape{}.InChannels(cin).InSize(1, 1).OutChannels(cout);  // 1x1
   for (int o = 0; o < cout; ++o)
     for (int c = 0; c < cin; ++c) {
       double g[3][3];
@@ -166,7 +166,8 @@ void Conv2dWinogradRange(const KernelTable& k, const ConvShape& s, const float* 
   for (int t0 = tile0; t0 < tile1; t0 += kWinogradChunkTiles) {
     const int t1 = std::min(tile1, t0 + kWinogradChunkTiles), n = t1 - t0;
     k.winograd_input(s, in, t0, t1, v);
-    const ConvShape gemm{cin, 1, n, cout, 1, 1, 0};  // the tiles as a row of n pixels
+    // The tiles as a row of n pixels, a 1x1 conv.
+    const ConvShape gemm = ConvShape{}.InChannels(cin).InSize(1, n).OutChannels(cout);
     for (int xi = 0; xi < kPositions; ++xi)
       Conv2dRange(k, gemm, v + static_cast<size_t>(xi) * n * cin,
                   u + static_cast<size_t>(xi) * cout * cin, ConvEpilogue{}, 0, n, block0, block1,
