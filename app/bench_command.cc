@@ -141,94 +141,75 @@ int BenchControlOnly(bool json) {
   return 0;
 }
 
-int Bench(const BenchArgs& args) {
-  if (args.peak) return KernelPeaks(args.json);
-  if (args.model.empty() && !args.control) {
-    std::fprintf(stderr, "bench: give a MODEL, --control or --peak (see hydra-rt bench --help)\n");
-    return 2;
-  }
-  if (args.model.empty()) return BenchControlOnly(args.json);
-  const std::string& model = args.model;
-  const PolicyOptions& options = args.options;
-  const int ticks = args.ticks, warmup = args.warmup;
-  const bool json = args.json;
-  std::unique_ptr<Policy> policy;
-  Status s = Policy::Load(model, options, &policy);
-  if (!s.ok()) {
-    std::fprintf(stderr, "bench: %s\n", s.message().c_str());
-    return 2;
-  }
-  std::unique_ptr<ReferenceInputs> inputs;
-  if (!args.reference.empty()) {
-    s = ReferenceInputs::Open(args.reference, policy->config(), &inputs);
-    if (!s.ok()) {
-      std::fprintf(stderr, "bench: %s\n", s.message().c_str());
-      return 2;
-    }
-  } else {
-    inputs = ReferenceInputs::Synthetic(policy->config(), 16, 1234);
-  }
-  const std::vector<std::string>& stages = policy->stage_names();
-  std::vector<std::vector<double>> stage_s(stages.size(), std::vector<double>(ticks));
-  std::vector<double> tick_s(ticks);
+// Per-tick and per-stage seconds of `ticks` timed steps after `warmup`.
+struct Timings {
+  std::vector<double> tick_s;
+  std::vector<std::vector<double>> stage_s;  // [stage][tick]
+};
+
+Status TimeSteps(Policy* policy, ReferenceInputs* inputs, int warmup, int ticks, Timings* t) {
+  const size_t stages = policy->stage_names().size();
+  t->tick_s.assign(ticks, 0.0);
+  t->stage_s.assign(stages, std::vector<double>(ticks));
   Observation obs;
   PolicyOutput out;
-  for (int t = 0; t < warmup + ticks; ++t) {
-    inputs->Fill(t % inputs->ticks(), &obs);
+  for (int i = 0; i < warmup + ticks; ++i) {
+    inputs->Fill(i % inputs->ticks(), &obs);
     StageTimes times;
     const auto t0 = std::chrono::steady_clock::now();
-    s = policy->Step(obs, &out, &times);
+    const Status s = policy->Step(obs, &out, &times);
     const auto t1 = std::chrono::steady_clock::now();
-    if (!s.ok()) {
-      std::fprintf(stderr, "bench: tick %d: %s\n", t, s.message().c_str());
-      return 2;
-    }
-    if (t < warmup) continue;
-    tick_s[t - warmup] = std::chrono::duration<double>(t1 - t0).count();
-    for (size_t k = 0; k < stages.size(); ++k) stage_s[k][t - warmup] = times.seconds[k];
+    if (!s.ok()) return Status(s.code(), "tick " + std::to_string(i) + ": " + s.message());
+    if (i < warmup) continue;
+    t->tick_s[i - warmup] = std::chrono::duration<double>(t1 - t0).count();
+    for (size_t k = 0; k < stages; ++k) t->stage_s[k][i - warmup] = times.seconds[k];
   }
-  const Summary tick = Summarize(tick_s);
-  const long rss = PeakRssKiB();
-  if (json) {
-    std::string control_json;
-    if (args.control) {
-      s = RunControl(json, &control_json);
-      if (!s.ok()) return ControlFailed(s);
-    }
-    std::printf(
-        "{\"model\": \"%s\", \"cpu\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": "
-        "%zu, "
-        "\"arena_bytes\": %zu, \"load_ms\": %.2f, "
-        "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
-        "\"max\": %.4f}, \"stages\": {",
-        model.c_str(), policy->cpu_level(), options.threads, ticks, policy->weight_bytes(),
-        policy->arena_bytes(), policy->load_ms(), rss, tick.median_ms, tick.p99_ms, tick.max_ms);
-    for (size_t k = 0; k < stages.size(); ++k) {
-      const Summary st = Summarize(stage_s[k]);
-      std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
-                  stages[k].c_str(), st.median_ms, st.p99_ms, st.max_ms);
-    }
-    std::printf("}, \"tick_ms_samples\": [");
-    for (int t = 0; t < ticks; ++t) std::printf("%s%.4f", t ? ", " : "", 1e3 * tick_s[t]);
-    std::printf("]");
-    if (args.control) std::printf(", \"control\": %s", control_json.c_str());
-    std::printf("}\n");
-    return 0;
+  return Status::Ok();
+}
+
+void PrintJson(const BenchArgs& args, const Policy& policy, const Timings& t, long rss,
+               const std::string& control_json) {
+  const Summary tick = Summarize(t.tick_s);
+  const std::vector<std::string>& stages = policy.stage_names();
+  std::printf(
+      "{\"model\": \"%s\", \"cpu\": \"%s\", \"threads\": %d, \"ticks\": %d, \"weight_bytes\": "
+      "%zu, "
+      "\"arena_bytes\": %zu, \"load_ms\": %.2f, "
+      "\"peak_rss_kib\": %ld, \"tick_ms\": {\"median\": %.4f, \"p99\": %.4f, "
+      "\"max\": %.4f}, \"stages\": {",
+      args.model.c_str(), policy.cpu_level(), args.options.threads, args.ticks,
+      policy.weight_bytes(), policy.arena_bytes(), policy.load_ms(), rss, tick.median_ms,
+      tick.p99_ms, tick.max_ms);
+  for (size_t k = 0; k < stages.size(); ++k) {
+    const Summary st = Summarize(t.stage_s[k]);
+    std::printf("%s\"%s\": {\"median\": %.4f, \"p99\": %.4f, \"max\": %.4f}", k ? ", " : "",
+                stages[k].c_str(), st.median_ms, st.p99_ms, st.max_ms);
   }
+  std::printf("}, \"tick_ms_samples\": [");
+  for (int i = 0; i < args.ticks; ++i) std::printf("%s%.4f", i ? ", " : "", 1e3 * t.tick_s[i]);
+  std::printf("]");
+  if (!control_json.empty()) std::printf(", \"control\": %s", control_json.c_str());
+  std::printf("}\n");
+}
+
+void PrintTable(const BenchArgs& args, const Policy& policy, const Timings& t, long rss) {
+  const Summary tick = Summarize(t.tick_s);
+  const std::vector<std::string>& stages = policy.stage_names();
   std::printf("hydra-rt bench %s: %d ticks after %d warm-up, %d thread(s), fast kernels (%s)\n",
-              model.c_str(), ticks, warmup, options.threads, policy->cpu_level());
+              args.model.c_str(), args.ticks, args.warmup, args.options.threads,
+              policy.cpu_level());
   std::printf("%-26s %10s %10s %10s\n", "stage", "median_ms", "p99_ms", "max_ms");
   for (size_t k = 0; k < stages.size(); ++k) {
-    const Summary st = Summarize(stage_s[k]);
+    const Summary st = Summarize(t.stage_s[k]);
     std::printf("%-26s %10.3f %10.3f %10.3f\n", stages[k].c_str(), st.median_ms, st.p99_ms,
                 st.max_ms);
   }
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "tick", tick.median_ms, tick.p99_ms, tick.max_ms);
   std::printf("weight bytes %zu, arena bytes %zu, load %.1f ms, peak RSS %.1f MiB\n",
-              policy->weight_bytes(), policy->arena_bytes(), policy->load_ms(), rss / 1024.0);
+              policy.weight_bytes(), policy.arena_bytes(), policy.load_ms(), rss / 1024.0);
   // Each kernel once, in order of first use, with its op count.
   std::vector<std::pair<std::string, int>> kernels;
-  for (const Policy::OpKernel& op : policy->kernels()) {
+  for (const Policy::OpKernel& op : policy.kernels()) {
     auto it = std::find_if(kernels.begin(), kernels.end(),
                            [&](const auto& k) { return k.first == op.kernel; });
     if (it == kernels.end())
@@ -236,10 +217,43 @@ int Bench(const BenchArgs& args) {
     else
       ++it->second;
   }
-  std::printf("kernels at CPU level %s:", policy->cpu_level());
+  std::printf("kernels at CPU level %s:", policy.cpu_level());
   for (const auto& [kernel, count] : kernels) std::printf(" %s x%d;", kernel.c_str(), count);
   std::printf("\n");
-  return args.control ? BenchControlOnly(json) : 0;
+}
+
+int Bench(const BenchArgs& args) {
+  if (args.peak) return KernelPeaks(args.json);
+  if (args.model.empty() && !args.control) {
+    std::fprintf(stderr, "bench: give a MODEL, --control or --peak (see hydra-rt bench --help)\n");
+    return 2;
+  }
+  if (args.model.empty()) return BenchControlOnly(args.json);
+  std::unique_ptr<Policy> policy;
+  Status s = Policy::Load(args.model, args.options, &policy);
+  std::unique_ptr<ReferenceInputs> inputs;
+  if (s.ok() && !args.reference.empty())
+    s = ReferenceInputs::Open(args.reference, policy->config(), &inputs);
+  else if (s.ok())
+    inputs = ReferenceInputs::Synthetic(policy->config(), 16, 1234);
+  Timings timings;
+  if (s.ok()) s = TimeSteps(policy.get(), inputs.get(), args.warmup, args.ticks, &timings);
+  if (!s.ok()) {
+    std::fprintf(stderr, "bench: %s\n", s.message().c_str());
+    return 2;
+  }
+  const long rss = PeakRssKiB();
+  if (!args.json) {
+    PrintTable(args, *policy, timings, rss);
+    return args.control ? BenchControlOnly(false) : 0;
+  }
+  std::string control_json;
+  if (args.control) {
+    s = RunControl(true, &control_json);
+    if (!s.ok()) return ControlFailed(s);
+  }
+  PrintJson(args, *policy, timings, rss, control_json);
+  return 0;
 }
 
 }  // namespace
