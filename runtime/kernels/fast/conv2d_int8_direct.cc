@@ -20,7 +20,7 @@
 #include "kernels/fast/direct_tiles.h"
 
 #define HYDRA_ZMM_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni")))
-// Not always_inline: Run's flatten inlines them (a generic Tile calls them).
+// Not always_inline: each target's flattened Run inlines them.
 #define HYDRA_ZMM HYDRA_ZMM_TARGET inline
 // No "fma": the epilogue's product and sum stay two roundings, as the reference's.
 #define HYDRA_YMM_TARGET __attribute__((target("avx2")))
