@@ -88,18 +88,14 @@ void ConvInt8(const Op& op, const StepContext& ctx) {
                    Epilogue(p, ctx), ctx.Bytes(p.scratch), ctx.Floats(p.out));
 }
 
+// The direct int8 conv of the table member `kConv` (conv_int8_direct, or
+// conv_int8_direct7 for 7-bit weights).
+template <ConvInt8RangeFn KernelTable::*kConv>
 void ConvInt8Direct(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
-  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, ctx.kernels->conv_int8_direct, p.shape,
-                         ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
-                         ctx.Bytes(p.scratch), ctx.Floats(p.out));
-}
-
-void ConvInt7Direct(const Op& op, const StepContext& ctx) {
-  const ConvOp& p = Params<ConvOp>(op);
-  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, ctx.kernels->conv_int8_direct7, p.shape,
-                         ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
-                         ctx.Bytes(p.scratch), ctx.Floats(p.out));
+  ParallelConvInt8Direct(ctx.pool, *ctx.kernels, ctx.kernels->*kConv, p.shape, ctx.Floats(p.in),
+                         p.qweight, p.scale, Epilogue(p, ctx), ctx.Bytes(p.scratch),
+                         ctx.Floats(p.out));
 }
 
 void ConvInt8Reference(const Op& op, const StepContext& ctx) {
@@ -259,9 +255,9 @@ Evaluator ForConv(ConvKernel kernel) {
     case ConvKernel::kGemmInt8:
       return ConvInt8;
     case ConvKernel::kDirectInt8:
-      return ConvInt8Direct;
+      return ConvInt8Direct<&KernelTable::conv_int8_direct>;
     case ConvKernel::kDirectInt7:
-      return ConvInt7Direct;
+      return ConvInt8Direct<&KernelTable::conv_int8_direct7>;
     case ConvKernel::kReferenceBf16:
       return ConvBf16Reference;
     case ConvKernel::kBf16:

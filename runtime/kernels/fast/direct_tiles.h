@@ -5,9 +5,9 @@
 // is a type with
 //   template <int R, int NB> void Tile(int p, int block) const;  // its ISA's target
 //   template <int R, int NB> static void Blocks(const Conv&, int p0, int p1, int block);
-// where Blocks is TilePixels<Conv, R, NB> under the conv's target, flattened
-// and not inlined: each tile shape its own function (inlined into one, the
-// tiles' accumulators spill).
+// where Blocks runs TilePixels<Conv, R, NB> in a function of the conv's
+// target, flattened and not inlined: each tile shape its own function
+// (inlined into one, the tiles' accumulators spill).
 #pragma once
 
 #include <algorithm>
