@@ -117,8 +117,9 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
 }
 
 double DefaultTolerance(const Blob& blob, std::string* precision) {
-  bool f16 = false, f16_conv = false, bf16_conv = false;
+  bool f16 = false, f16_conv = false, bf16_conv = false, int16_stem = false;
   for (const TensorView& t : blob.tensors()) {
+    int16_stem = int16_stem || t.dtype == DType::kI16;  // only the stem may be int16
     if (t.dtype == DType::kI8) {
       *precision = "int8";
       return 5e-2;
@@ -135,8 +136,12 @@ double DefaultTolerance(const Blob& blob, std::string* precision) {
     *precision = "f16-compute convs";
     return 2e-2;
   }
-  *precision = f16 ? "f16" : "f32";
-  return f16 ? 1e-3 : 1e-4;
+  if (f16 || int16_stem) {
+    *precision = f16 && int16_stem ? "f16, int16 stem" : f16 ? "f16" : "int16 stem";
+    return 1e-3;
+  }
+  *precision = "f32";
+  return 1e-4;
 }
 
 std::string FormatParityTable(const ParityReport& r) {

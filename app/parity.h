@@ -45,7 +45,7 @@ Status ReplayReference(Policy* policy, const ReferenceInputs& ref, double tolera
 // check's default tolerance for a blob: its documented bound for the
 // loosest weight precision it holds (int8 5e-2; bf16 convs 4e-2, above the
 // sensitive fixtures' 2.8e-2 (README); f16 convs, computed in half, 2e-2;
-// f16 Linear/LSTM 1e-3; f32 1e-4);
+// f16 Linear/LSTM or an int16 stem 1e-3; f32 1e-4);
 // *precision names that precision.
 double DefaultTolerance(const Blob& blob, std::string* precision);
 

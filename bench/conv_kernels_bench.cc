@@ -6,7 +6,7 @@
 // as Winograd F(2x2, 3x3) (including layer4, which the runtime keeps
 // direct); its GMAC/s counts the direct conv's MACs, so the rates compare.
 // bf16/conv[2t] runs the bf16 compute conv (input rounding included) where
-// the CPU has AVX512_BF16.
+// the CPU has AVX512_BF16; int16/conv[2t] the stem's int16 conv of pixels.
 //   build/bench/conv_kernels_bench [--benchmark_filter=int8]
 #include <benchmark/benchmark.h>
 
@@ -21,6 +21,7 @@
 #include "encoder_conv_shapes.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_bf16.h"
+#include "kernels/conv2d_int16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/packing/weight_packing.h"
 #include "kernels/quantize.h"
@@ -104,10 +105,10 @@ void ConvWinograd(benchmark::State& state, ConvShape s, int threads) {
 void ConvBf16(benchmark::State& state, ConvShape s, int threads) {
   Data d = MakeData(s);
   const ConvEpilogue e = d.Epilogue();
-  std::vector<uint16_t> oihw(d.weight.size()), packed(PackedConvBf16Values(s));
+  std::vector<uint16_t> oihw(d.weight.size()), packed(PackedConvRowPairValues(s));
   std::vector<uint16_t> in_bf16(d.in.size());
   ref::RoundToBf16(oihw.size(), d.weight.data(), oihw.data());
-  PackConvBf16Pairs(s, oihw.data(), packed.data());
+  PackConvRowPairs(s, oihw.data(), packed.data());
   WorkerPool pool(threads);
   for (auto _ : state)
     ParallelConvBf16(&pool, Kernels(), s, d.in.data(), packed.data(), e, in_bf16.data(),
@@ -136,6 +137,26 @@ void ConvInt8Direct(benchmark::State& state, ConvShape s, int threads) {
   for (auto _ : state)
     ParallelConvInt8Direct(&pool, Kernels(), Kernels().conv_int8_direct, s, d.in.data(),
                            packed.data(), d.w_scale.data(), e, in_q.data(), d.out.data());
+  SetRate(state, s);
+}
+
+// The int16 conv of pixels (the stem only: depth <= kInt16MaxDepth): the
+// input is whole pixel values 0..255, as a frame's.
+void ConvInt16(benchmark::State& state, ConvShape s, int threads) {
+  Data d = MakeData(s);
+  for (auto& v : d.in) v = static_cast<float>(static_cast<int>(v * 255.f));
+  const ConvEpilogue e = d.Epilogue();
+  std::vector<int16_t> oihw(size_t(s.out_channels) * s.patch());
+  for (size_t i = 0; i < oihw.size(); ++i)
+    oihw[i] = static_cast<int16_t>(int(i * 7919 % 65535) - 32767);
+  std::vector<uint16_t> packed(PackedConvRowPairValues(s));
+  PackConvRowPairs(s, reinterpret_cast<const uint16_t*>(oihw.data()), packed.data());
+  std::vector<int16_t> in_q(size_t(s.in_channels) * s.in_pixels() + kInt16InputSlack);
+  WorkerPool pool(threads);
+  for (auto _ : state)
+    ParallelConvInt16(&pool, Kernels(), s, d.in.data(),
+                      reinterpret_cast<const int16_t*>(packed.data()), d.w_scale.data(), 1.f, e,
+                      in_q.data(), d.out.data());
   SetRate(state, s);
 }
 
@@ -221,6 +242,11 @@ int Register() {
     if (Kernels().conv_int8_direct) {
       benchmark::RegisterBenchmark(("int8/direct/" + name).c_str(), ConvInt8Direct, n.shape, 1);
       benchmark::RegisterBenchmark(("int8/direct2t/" + name).c_str(), ConvInt8Direct, n.shape, 2)
+          ->UseRealTime();
+    }
+    if (Kernels().conv_int16 && n.shape.patch() <= kInt16MaxDepth) {
+      benchmark::RegisterBenchmark(("int16/conv/" + name).c_str(), ConvInt16, n.shape, 1);
+      benchmark::RegisterBenchmark(("int16/conv2t/" + name).c_str(), ConvInt16, n.shape, 2)
           ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("int8/quantize/" + name).c_str(), Int8Quantize, n.shape);

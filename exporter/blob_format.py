@@ -15,12 +15,13 @@ runtime/blob/blob_reader.cc; keep the two in step.
 
 Header (offsets in bytes)                 Tensor entry
   0  magic "HYDRARTB"                        0  name, NUL-padded (<= 63 bytes)
-  8  u32 format version (1 to 3)             64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8, 5 bf16)
+  8  u32 format version (1 to 3)             64  u32 dtype (1 f32, 2 f16, 3 i8, 4 u8, 5 bf16,
+                                                       6 i16)
  12  u32 header size (128)                  68  u32 rank (0..4)
  16  u64 file size                          72  u32 dims[4] (unused = 0)
  24  u32 endian tag 0x01020304              88  u64 data offset (from data start)
  28  u32 flags (v3: 1, canonical layouts)  96  u64 data bytes
- 32  u64 config offset, 40 u64 size        104  u64 scale offset (i8: f32 per channel)
+ 32  u64 config offset, 40 u64 size        104  u64 scale offset (i8, i16: f32 per channel)
  48  u64 table offset, 56 u32 count        112  u32 scale count
  60  u32 table entry size (128)            116  u32 quantization axis
  64  u64 data offset, 72 u64 data size     120  u64 reserved (0)
@@ -51,8 +52,8 @@ NAME_BYTES = 64
 # one-field dtype hold the bit patterns (to_bf16, bf16_to_f32).
 BF16 = np.dtype([("bf16", "<u2")])
 DTYPES = {np.dtype(np.float32): 1, np.dtype(np.float16): 2, np.dtype(np.int8): 3,
-          np.dtype(np.uint8): 4, BF16: 5}
-DTYPE_NAMES = {1: "f32", 2: "f16", 3: "i8", 4: "u8", 5: "bf16"}
+          np.dtype(np.uint8): 4, BF16: 5, np.dtype(np.int16): 6}
+DTYPE_NAMES = {1: "f32", 2: "f16", 3: "i8", 4: "u8", 5: "bf16", 6: "i16"}
 
 _HEADER = struct.Struct("<8sIIQIIQQQIIQQIIIQQ20x")
 _ENTRY = struct.Struct("<64sII4IQQQIIQ")
@@ -79,7 +80,7 @@ def _align(n, a=ALIGN):
 
 
 class Tensor:
-    """A named array; int8 tensors carry per-channel f32 scales along `axis`."""
+    """A named array; int8 and int16 tensors carry per-channel f32 scales along `axis`."""
 
     def __init__(self, name, array, scales=None, axis=0):
         array = np.ascontiguousarray(array)

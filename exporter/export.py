@@ -27,7 +27,7 @@ from exporter.import_muse import import_muse
 from exporter.import_robomimic import import_robomimic
 from exporter.observations import load_observations
 from exporter.provenance import metadata_document, provenance
-from exporter.quantize import DTYPES, blob_tensors, resolve_precision
+from exporter.quantize import DTYPES, blob_tensors, check_precision, resolve_precision
 from exporter.reference import random_inputs, write_reference
 from exporter.runtime_cli import HydraRtError, check_threads, hydra_rt_path
 from models.checkpoint import TRUST_FLAG, read_policy_checkpoint
@@ -52,6 +52,7 @@ def export_policy(policy: HydraPolicy, blob_path, reference_path=None, observati
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"tensor {name} holds NaN or Inf; refusing to export")
     groups = resolve_precision(tensors, dtype, precision)
+    check_precision(policy.cfg.to_dict(), groups)
     metadata = metadata_document(provenance(origin[0], groups, checkpoint=origin[1]), accuracy)
     size = write_blob(blob_path, policy.cfg.to_dict(), blob_tensors(tensors, groups), metadata)
     ref = None

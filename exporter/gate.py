@@ -17,7 +17,8 @@ Search (greedy per group; exporter/accuracy.py defines "kept"):
  1. all f32; if it already fails, the blob is fp32 and the reasons are given;
  2. each group alone at each of its reduced options (KIND_OPTIONS order, most
     accurate first, without those the runtime's CPU level has no fast kernel
-    for: quantize.fast_options; a failed option stops that group's list), the
+    for or the group does not take: quantize.group_options; a failed option
+    stops that group's list), the
     rest f32;
  3. every group at its fastest option that passed alone; while that mix fails,
     one group goes back one option: of the groups whose option alone cost at
@@ -60,7 +61,7 @@ from exporter.provenance import with_accuracy
 from exporter.blob_to_torch import load_blob_policy
 from exporter.fold import policy_tensors
 from exporter.observations import load_observations
-from exporter.quantize import (GROUPS, INT_MAX, blob_tensors, fast_options, model_groups,
+from exporter.quantize import (GROUPS, INT_MAX, blob_tensors, group_options, model_groups,
                                tensor_group)
 from exporter.reference import OUTPUTS, record
 from exporter.runtime_cli import (HydraRtError, bench_stages, bench_tick_ms, check_threads,
@@ -75,7 +76,7 @@ TIMING_ROUNDS = 3
 SPEED_TOLERANCE = 0.05  # a mix must beat fp32's tick by 5% to be kept
 HELD_OUT_FRACTION = 1 / 3
 BLOB_DTYPE_PRECISION = {np.dtype(np.float32): "f32", np.dtype(np.float16): "f16",
-                        np.dtype(np.int8): "int8", BF16: "bf16"}
+                        np.dtype(np.int8): "int8", BF16: "bf16", np.dtype(np.int16): "int16"}
 
 
 def parse_bounds(text):
@@ -228,7 +229,7 @@ class Gate:
         allowed = {g: ["f32"] for g in self.groups}
         alone = {}  # (group, option) -> its severity alone
         for g in self.groups:
-            for option in fast_options(GROUPS[g], self.cpu)[1:]:
+            for option in group_options(g, self.cpu, self.config)[1:]:
                 table, why = self.evaluate({**self.f32, g: option}, final=False)
                 if why:
                     break
@@ -248,7 +249,7 @@ class Gate:
         """Every reduced group one option back towards f32 (int8 -> f16 -> f32)."""
         back = {}
         for g, option in precision.items():
-            options = fast_options(GROUPS[g], self.cpu)
+            options = group_options(g, self.cpu, self.config)
             back[g] = options[max(0, options.index(option) - 1)]
         return back
 

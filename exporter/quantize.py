@@ -33,6 +33,12 @@ the runtime runs one GEMV over [x; h].
 int7 (convs only): int8 with scale max|w_row| / 63, every |q| <= 63, so the
 AVX2 direct conv's VPMADDUBSW pair sums cannot saturate (CPU_OPTIONS).
 
+int16 (the stem only, of cameras without a resize): weights symmetric per
+output channel, scale max|w_row| / 32767; the input is the frame's pixels
+themselves (0..255, exact), so the int32 sums are exact and the only error
+is the weights' rounding (runtime/kernels/conv2d_int16.h). As fast as bf16
+on the stem (VPMADDWD), far more accurate.
+
 --dtype presets: f32 everywhere; f16 = f16 Linear/LSTM, f32 convs; int8 =
 int8 convs, f16 Linear/LSTM (int8 there adds error and saves little time:
 the convs dominate an int8 tick). A precision spec
@@ -47,7 +53,7 @@ from exporter.tensor_names import tensor_group
 
 # Each kind of group and the precisions its kernels run, slowest first.
 KIND_OPTIONS = {
-    "conv": ("f32", "f16", "bf16", "int8", "int7"),
+    "conv": ("f32", "f16", "int16", "bf16", "int8", "int7"),
     "linear": ("f32", "f16", "int8"),
 }
 # (kind, option) -> the runtime CPU levels (`hydra-rt bench --json` "cpu") where
@@ -63,17 +69,39 @@ CPU_OPTIONS = {("conv", "f16"): ("fp16", "armv86"),
                ("conv", "bf16"): ("avx512bf16", "armv86"),
                ("conv", "int8"): ("avxvnni", "avx512", "avx512vnni", "avx512bf16", "dotprod",
                                   "fp16", "armv86"),
-               ("conv", "int7"): ("avx2", "avx512")}
+               ("conv", "int7"): ("avx2", "avx512"),
+               ("conv", "int16"): ("avx2", "avx512", "avxvnni", "avx512vnni", "avx512bf16")}
+# Options only some groups take: int16 needs the camera's pixels as its input.
+GROUP_ONLY = {"int16": ("stem",)}
 # int7: int8 storage with |q| <= 63 per row (scale max|w| / 63), for the AVX2
 # direct conv's VPMADDUBSW (exact only while its pair sums cannot saturate);
 # offered where there is no int8 dot product. Elsewhere int7 weights run the
 # int8 kernels (correct; int8 is as fast and more accurate there).
-INT_MAX = {"int8": 127, "int7": 63}
+INT_MAX = {"int8": 127, "int7": 63, "int16": 32767}
 
 
 def fast_options(kind, cpu):
     """KIND_OPTIONS[kind] without the options that are slow on runtime CPU level `cpu`."""
     return tuple(o for o in KIND_OPTIONS[kind] if cpu in CPU_OPTIONS.get((kind, o), (cpu,)))
+
+
+def camera_pixels(config):
+    """Whether every camera's crop is its frame's pixels (no resize): int16 needs them."""
+    return all(not c.get("resize") for c in config.get("cameras", []))
+
+
+def group_options(group, cpu, config):
+    """fast_options of the group's kind that this group of this model (config dict) takes."""
+    return tuple(o for o in fast_options(GROUPS[group], cpu)
+                 if group in GROUP_ONLY.get(o, (group,))
+                 and (o != "int16" or camera_pixels(config)))
+
+
+def check_precision(config, precision):
+    """ValueError when {group: precision} cannot run on this model (config dict)."""
+    if precision.get("stem") == "int16" and not camera_pixels(config):
+        raise ValueError("precision: stem=int16 needs each camera's own pixels, but a camera "
+                         "resizes its frames (camera_sizes); use bf16 or f32 for the stem")
 GROUPS = {"stem": "conv", "layer1": "conv", "layer2": "conv", "layer3": "conv",
           "layer4": "conv", "feature": "linear", "lstm": "linear", "post_lstm": "linear",
           "action": "linear", "mode": "linear", "sparse": "linear"}
@@ -111,6 +139,9 @@ def resolve_precision(tensors, dtype="f32", spec=""):
             if value not in KIND_OPTIONS[GROUPS[g]]:
                 raise ValueError(f"precision: {g} ({GROUPS[g]}) takes "
                                  f"{' / '.join(KIND_OPTIONS[GROUPS[g]])}, not '{value}'")
+            if g not in GROUP_ONLY.get(value, (g,)):
+                raise ValueError(f"precision: {value} is for {' / '.join(GROUP_ONLY[value])} "
+                                 f"only (its input is the camera's pixels), not {g}")
             precision[g] = value
     return precision
 
@@ -120,13 +151,14 @@ def _row_peak(array):
 
 
 def quantize_per_row(array, peak=None, qmax=127):
-    """float array [rows, ...] -> (int8 array in [-qmax, qmax], float32 scales
+    """float array [rows, ...] -> (int8 array in [-qmax, qmax] (int16 past 127), float32 scales
     [rows]); `peak`: the rows' max |w| when it spans more than `array` (an
     LSTM's two halves)."""
     rows = array.reshape(array.shape[0], -1).astype(np.float64)
     peak = _row_peak(array) if peak is None else peak
     scales = np.where(peak > 0, peak / qmax, 1.0)
-    q = np.clip(np.rint(rows / scales[:, None]), -qmax, qmax).astype(np.int8)
+    q = np.clip(np.rint(rows / scales[:, None]), -qmax, qmax).astype(
+        np.int8 if qmax <= 127 else np.int16)
     return q.reshape(array.shape), scales.astype(np.float32)
 
 
@@ -169,5 +201,6 @@ def quantize_blob(src, dst, dtype="int8", spec=""):
         raise ValueError(f"{src}: already quantized")
     tensors = {t.name: np.array(t.array) for t in canonical}
     precision = resolve_precision(tensors, dtype, spec)
+    check_precision(config, precision)
     return write_blob(dst, config, blob_tensors(tensors, precision),
                       requantized_metadata(metadata, precision))

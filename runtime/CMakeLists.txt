@@ -79,6 +79,7 @@ add_library(hydra_rt_objects OBJECT
   kernels/reference/lstm_cell_reference.cc
   kernels/reference/relu_reference.cc
   kernels/reference/tanh_reference.cc
+  kernels/reference/conv2d_int16_reference.cc
   kernels/reference/conv2d_int8_reference.cc
   kernels/reference/linear_int8_reference.cc
   kernels/reference/linear_f16_reference.cc

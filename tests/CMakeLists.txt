@@ -33,7 +33,8 @@ endfunction()
 
 # Every kernel test runs once per CPU level of the architecture (a test
 # parameter; the levels this CPU lacks are skipped, saying so).
-hydra_test(kernels_test cpp/kernels_test.cc cpp/conv_winograd_test.cc cpp/bfdot_test.cc)
+hydra_test(kernels_test cpp/kernels_test.cc cpp/conv_winograd_test.cc cpp/bfdot_test.cc
+           cpp/conv_int16_test.cc)
 target_link_libraries(kernels_test PRIVATE hydra_rt_internal)
 if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   # The emulated CPU (qemu -cpu max) must be detected at the armv86 level.

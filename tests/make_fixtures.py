@@ -40,14 +40,14 @@ FIXTURES = {
 
 TICKS = {"tiny": 6}
 
-# Quantized twins: the same policies with f16 / int8 / bf16 / mixed weights
-# (exporter/quantize.py); _int8 is int8 everywhere (the int8 Linear/LSTM
-# kernels), _bf16 bf16 compute convs (rest f32), _mixed one of each
-# precision across its groups.
+# Quantized twins: the same policies with f16 / int8 / bf16 / int16 / mixed
+# weights (exporter/quantize.py); _int8 is int8 everywhere (the int8
+# Linear/LSTM kernels), _bf16 bf16 compute convs (rest f32), _int16 the int16
+# stem (rest f32), _mixed one of each precision across its groups.
 QUANTIZED = ("small_two_camera", "small_gmm")
 PRECISIONS = {"f32": ("f32", ""), "f16": ("f16", ""), "int8": ("int8", "linear=int8"),
-              "bf16": ("f32", "conv=bf16"),
-              "mixed": ("f32", "layer1=int8,layer3=int8,lstm=f16,action=int8")}
+              "bf16": ("f32", "conv=bf16"), "int16": ("f32", "stem=int16"),
+              "mixed": ("f32", "stem=int16,layer1=int8,layer3=int8,lstm=f16,action=int8")}
 
 
 def main(out_dir):

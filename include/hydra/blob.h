@@ -25,7 +25,8 @@
 
 namespace hydra {
 
-enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4, kBf16 = 5 };
+// kI16: int16 weights with per-channel scales, as kI8 (the stem's int16 conv).
+enum class DType : uint32_t { kF32 = 1, kF16 = 2, kI8 = 3, kU8 = 4, kBf16 = 5, kI16 = 6 };
 
 HYDRA_API const char* DTypeName(DType dtype);
 HYDRA_API size_t DTypeSize(DType dtype);
@@ -37,7 +38,7 @@ struct HYDRA_API TensorView {
   std::array<int64_t, 4> dims{};  // dims[i] for i < rank
   const void* data = nullptr;     // 64-byte aligned, inside the mapping
   size_t bytes = 0;
-  const float* scales = nullptr;  // i8 only: one scale per index along quant_axis
+  const float* scales = nullptr;  // i8 and i16 only: one scale per index along quant_axis
   size_t scale_count = 0;
   int quant_axis = 0;
 

@@ -192,7 +192,7 @@ Status ParseEntry(const uint8_t* p, const Layout& l, uint32_t i,
   const std::string tw = "tensor '" + t.name + "'";
   if (!names->insert(t.name).second) return Corrupt(tw + " appears twice in the table");
   const uint32_t dtype = Load<uint32_t>(e + kEntDtype);
-  if (dtype < 1 || dtype > 5) return Corrupt(tw + ": unknown dtype " + U64(dtype));
+  if (dtype < 1 || dtype > 6) return Corrupt(tw + ": unknown dtype " + U64(dtype));
   t.dtype = static_cast<DType>(dtype);
   const uint32_t rank = Load<uint32_t>(e + kEntRank);
   if (rank > 4) return Corrupt(tw + ": rank " + U64(rank) + " > 4");
@@ -225,7 +225,7 @@ Status ParseEntry(const uint8_t* p, const Layout& l, uint32_t i,
   const uint64_t scale_off = Load<uint64_t>(e + kEntScaleOffset);
   const uint32_t scale_count = Load<uint32_t>(e + kEntScaleCount);
   const uint32_t axis = Load<uint32_t>(e + kEntQuantAxis);
-  if (t.dtype == DType::kI8) {
+  if (t.dtype == DType::kI8 || t.dtype == DType::kI16) {
     if (axis >= rank) return Corrupt(tw + ": quantization axis " + U64(axis) + " >= rank");
     if (scale_count != t.dims[axis])
       return Corrupt(tw + ": " + U64(scale_count) + " scales for " + U64(t.dims[axis]) +
@@ -277,6 +277,8 @@ const char* DTypeName(DType dtype) {
       return "u8";
     case DType::kBf16:
       return "bf16";
+    case DType::kI16:
+      return "i16";
   }
   return "?";
 }
@@ -287,6 +289,7 @@ size_t DTypeSize(DType dtype) {
       return 4;
     case DType::kF16:
     case DType::kBf16:
+    case DType::kI16:
       return 2;
     case DType::kI8:
     case DType::kU8:

@@ -1,7 +1,7 @@
 // bf16 compute conv (one definition in two arithmetics; the reference
 // emulates both, each native kernel is held bitwise to its own):
 //  - the weights are bf16 (canonical OIHW for the reference, channel pairs
-//    for the native kernels, PackConvBf16Pairs, packed at load);
+//    for the native kernels, PackConvRowPairs, packed at load);
 //  - the input map is rounded to bf16 first (RoundToBf16, ties to even);
 //  - each output (pixel, channel) starts from +0 and, per kernel row ky in
 //    order, takes the k * Cin contiguous NHWC values of that row (padding taps
@@ -44,7 +44,7 @@ namespace fast {
 // conv_bf16 kernel's CPUs); the reference elsewhere.
 void RoundToBf16(size_t n, const float* in, uint16_t* out);
 // ref::Conv2dBf16 with VDPBF16PS (the kernel table's conv_bf16 at the
-// avx512bf16 level), bitwise, on PackConvBf16Pairs weights: a tile of output
+// avx512bf16 level), bitwise, on PackConvRowPairs weights: a tile of output
 // pixels x 16-channel blocks (6 x 4, else 12 x 2 or 12 x 1) accumulates in
 // registers, one instruction per pixel, block and value pair. Ranges as in fast::Conv2dRange; any
 // split gives bitwise the same output. x86-64 only.

@@ -79,6 +79,9 @@ using Im2colU8Fn = void (*)(const ConvShape& s, const uint8_t* in_q, int j0, int
 using ConvInt8RangeFn = void (*)(const ConvShape& s, const uint8_t* in_q, const int8_t* weight,
                                  const float* w_scale, float x_scale, const ConvEpilogue& e, int p0,
                                  int p1, int block0, int block1, float* out);
+using ConvInt16RangeFn = void (*)(const ConvShape& s, const int16_t* in_q, const int16_t* weight,
+                                  const float* w_scale, float x_scale, const ConvEpilogue& e,
+                                  int p0, int p1, int block0, int block1, float* out);
 using QuantizePixelsFn = void (*)(int channels, int c4, const float* in, float inv, size_t p0,
                                   size_t p1, uint8_t* in_q);
 using LinearRowsFn = void (*)(int row0, int row1, int k, const float* w, const float* b,
@@ -117,6 +120,9 @@ struct KernelTable {
   // The same for 7-bit weights (|w| <= 63, AVX2 VPMADDUBSW) where the CPU
   // has AVX2 and no int8 dot product (avx2, avx512); nullptr elsewhere.
   ConvInt8RangeFn conv_int8_direct7 = nullptr;
+  // The int16 conv of a camera's pixels (kernels/conv2d_int16.h) at avx2 and
+  // above (PackConvRowPairs weights); nullptr elsewhere (the reference runs).
+  ConvInt16RangeFn conv_int16 = nullptr;
   Im2colU8Fn im2col_u8 = nullptr;
   QuantizePixelsFn quantize_pixels = nullptr;
   LinearRowsFn linear_f32 = nullptr;
@@ -130,6 +136,7 @@ struct KernelTable {
   const char* gemm_u8s8_isa = "";
   const char* conv_int8_direct_isa = "";
   const char* conv_int8_direct7_isa = "";
+  const char* conv_int16_isa = "";
   const char* linear_isa = "";
   const char* linear_int8_isa = "";
   const char* linear_f16_isa = "";

@@ -40,10 +40,28 @@ float MaxOf(size_t n, const float* x) { return MaxBody(n, x); }
 
 float U8Scale(size_t n, const float* x) { return U8ScaleOfMax(MaxOf(n, x)); }
 
-void QuantizeU8(size_t n, const float* x, float scale, uint8_t* q) {
+namespace {
+
+// Clamped as MAXPS / MINPS do (NaN to 0), so vector versions match bitwise.
+template <typename T>
+void QuantizeU8Into(size_t n, const float* x, float scale, T* q) {
   const float inv = 1.f / scale;
-  for (size_t i = 0; i < n; ++i)
-    q[i] = static_cast<uint8_t>(static_cast<int>(std::clamp(x[i] * inv, 0.f, 255.f) + 0.5f));
+  for (size_t i = 0; i < n; ++i) {
+    float v = x[i] * inv;
+    v = v > 0.f ? v : 0.f;
+    v = v < 255.f ? v : 255.f;
+    q[i] = static_cast<T>(static_cast<int>(v + 0.5f));
+  }
+}
+
+}  // namespace
+
+void QuantizeU8(size_t n, const float* x, float scale, uint8_t* q) {
+  QuantizeU8Into(n, x, scale, q);
+}
+
+void QuantizeU8(size_t n, const float* x, float scale, int16_t* q) {
+  QuantizeU8Into(n, x, scale, q);
 }
 
 float S8Scale(size_t n, const float* x) {

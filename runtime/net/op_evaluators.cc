@@ -7,10 +7,12 @@
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
+#include "kernels/conv2d_int16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/elementwise.h"
 #include "kernels/linear.h"
 #include "kernels/maxpool2d.h"
+#include "kernels/quantize.h"
 #include "kernels/spatial_softmax.h"
 #include "net/parallel_ops.h"
 #include "preprocess/frame_preprocess.h"
@@ -103,6 +105,22 @@ void ConvInt8Reference(const Op& op, const StepContext& ctx) {
   const ConvOp& p = Params<ConvOp>(op);
   ref::Conv2dInt8(p.shape, ctx.Floats(p.in), p.qweight, p.scale, Epilogue(p, ctx),
                   ctx.Floats(p.out));
+}
+
+void ConvInt16(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  ParallelConvInt16(ctx.pool, *ctx.kernels, p.shape, ctx.Floats(p.in), p.i16weight, p.scale,
+                    p.pixel_scale, Epilogue(p, ctx),
+                    reinterpret_cast<int16_t*>(ctx.Bytes(p.scratch)), ctx.Floats(p.out));
+}
+
+void ConvInt16Reference(const Op& op, const StepContext& ctx) {
+  const ConvOp& p = Params<ConvOp>(op);
+  int16_t* in_q = reinterpret_cast<int16_t*>(ctx.Bytes(p.scratch));
+  QuantizeU8(static_cast<size_t>(p.shape.in_channels) * p.shape.in_pixels(), ctx.Floats(p.in),
+             p.pixel_scale, in_q);
+  ref::Conv2dInt16(p.shape, in_q, p.i16weight, p.scale, p.pixel_scale, Epilogue(p, ctx),
+                   ctx.Floats(p.out));
 }
 
 void MaxPool(const Op& op, const StepContext& ctx) {
@@ -263,6 +281,10 @@ Evaluator ForConv(ConvKernel kernel) {
       return ConvBf16Reference;
     case ConvKernel::kBf16:
       return ConvBf16;
+    case ConvKernel::kReferenceInt16:
+      return ConvInt16Reference;
+    case ConvKernel::kInt16:
+      return ConvInt16;
   }
   return ConvF32Reference;
 }
@@ -291,6 +313,7 @@ std::string KernelDescription(const Op& op, bool reference, const KernelTable& k
                             : c == ConvKernel::kDirectInt7 ? k.conv_int8_direct7_isa
                             : c == ConvKernel::kFp16       ? k.conv_f16_isa
                             : c == ConvKernel::kBf16       ? k.conv_bf16_isa
+                            : c == ConvKernel::kInt16      ? k.conv_int16_isa
                             : c == ConvKernel::kDirectF32 || c == ConvKernel::kWinogradF32
                                 ? k.conv_isa
                                 : "reference";

@@ -6,6 +6,7 @@
 #include "kernels/conv2d.h"
 #include "kernels/conv2d_bf16.h"
 #include "kernels/conv2d_f16.h"
+#include "kernels/conv2d_int16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/maxpool2d.h"
 #include "kernels/quantize.h"
@@ -183,6 +184,21 @@ void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, ConvInt8Rang
     int p0, p1, b0, b1;
     ConvPart(s, i, n, &p0, &p1, &b0, &b1);
     conv(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
+  });
+}
+
+void ParallelConvInt16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                       const int16_t* weight, const float* w_scale, float x_scale,
+                       const ConvEpilogue& e, int16_t* in_q, float* out) {
+  ParallelFor(pool, [&](int i, int n) {
+    int v0, v1;  // 64-value cuts: each worker writes its own cache lines
+    SplitRange(static_cast<int>(s.in_channels * s.in_pixels()), 64, i, n, &v0, &v1);
+    fast::QuantizePixels16(v1 - v0, in + v0, x_scale, in_q + v0);
+  });
+  ParallelFor(pool, [&](int i, int n) {
+    int p0, p1, b0, b1;
+    ConvPart(s, i, n, &p0, &p1, &b0, &b1);
+    k.conv_int16(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
   });
 }
 

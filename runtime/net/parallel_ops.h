@@ -35,7 +35,7 @@ void ParallelLinearF16(WorkerPool* pool, const KernelTable& k, int n, int k_cols
 // then the conv split like ParallelConv.
 void ParallelConvF16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                      const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_half, float* out);
-// bf16 compute on PackConvBf16Pairs weights with the table's conv_bf16: the
+// bf16 compute on PackConvRowPairs weights with the table's conv_bf16: the
 // input rounded to bf16 into `in_bf16`, then split like ParallelConv.
 void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                       const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_bf16, float* out);
@@ -49,6 +49,12 @@ void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s
 void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, ConvInt8RangeFn conv,
                             const ConvShape& s, const float* in, const int8_t* weight,
                             const float* w_scale, const ConvEpilogue& e, uint8_t* in_q, float* out);
+// int16 of a camera's pixels (kernels/conv2d_int16.h) on PackConvRowPairs
+// weights with the table's conv_int16: the input quantized at `x_scale` into
+// `in_q` (Cin x pixels int16), then split like ParallelConv.
+void ParallelConvInt16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
+                       const int16_t* weight, const float* w_scale, float x_scale,
+                       const ConvEpilogue& e, int16_t* in_q, float* out);
 // `x_scratch` holds k_cols bytes; `unsigned_input`: x >= 0, quantized as uint8.
 void ParallelLinearInt8(WorkerPool* pool, const KernelTable& k, int n, int k_cols, const int8_t* w,
                         const float* w_scale, const int32_t* row_sums, const float* b,

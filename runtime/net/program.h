@@ -54,22 +54,25 @@ struct PreprocessOp {
 // Which kernel runs a conv, chosen at load; its weights are in that
 // kernel's layout (kernels/packing/weight_packing.h).
 enum class ConvKernel {
-  kReferenceF32,   // canonical OIHW
-  kDirectF32,      // blocked
-  kWinogradF32,    // transformed (fast::WinogradWeights)
-  kReferenceF16,   // canonical halves
-  kFp16,           // blocked halves, the table's conv_f16
-  kReferenceInt8,  // canonical int8
-  kGemmInt8,       // [Cout][k][k][Cin4] int8
-  kDirectInt8,     // int8 row quads (PackConvInt8Quads), the table's conv_int8_direct
-  kDirectInt7,     // the same for 7-bit weights, the table's conv_int8_direct7
-  kReferenceBf16,  // canonical bf16
-  kBf16,           // bf16 row pairs (PackConvBf16Pairs), the table's conv_bf16
+  kReferenceF32,    // canonical OIHW
+  kDirectF32,       // blocked
+  kWinogradF32,     // transformed (fast::WinogradWeights)
+  kReferenceF16,    // canonical halves
+  kFp16,            // blocked halves, the table's conv_f16
+  kReferenceInt8,   // canonical int8
+  kGemmInt8,        // [Cout][k][k][Cin4] int8
+  kDirectInt8,      // int8 row quads (PackConvInt8Quads), the table's conv_int8_direct
+  kDirectInt7,      // the same for 7-bit weights, the table's conv_int8_direct7
+  kReferenceBf16,   // canonical bf16
+  kBf16,            // bf16 row pairs (PackConvRowPairs), the table's conv_bf16
+  kReferenceInt16,  // canonical int16 (a camera's pixels in)
+  kInt16,           // int16 row pairs (PackConvRowPairs), the table's conv_int16
 };
 const char* ConvKernelName(ConvKernel kernel);
 
 // conv + bias [+ residual] [+ ReLU] with f32, f16 (f16 compute), bf16 (bf16
-// compute) or int8 (per output channel `scale`) weights in `kernel`'s layout.
+// compute), int8 or int16 (per output channel `scale`) weights in `kernel`'s
+// layout.
 struct ConvOp {
   ConvShape shape{};
   ConvKernel kernel = ConvKernel::kReferenceF32;
@@ -77,11 +80,13 @@ struct ConvOp {
   const uint16_t* hweight = nullptr;
   const uint16_t* bweight = nullptr;  // bf16 bit patterns
   const int8_t* qweight = nullptr;
+  const int16_t* i16weight = nullptr;
   const float* scale = nullptr;
+  float pixel_scale = 0.f;  // int16: the input is pixels times this (image_scale)
   const float* bias = nullptr;
   bool relu = false;
   // scratch: int8, fast::ConvInt8ScratchBytes; f16 / bf16, the input rounded
-  // to half / bf16;
+  // to half / bf16; int16, the input's pixels (+ kInt16InputSlack);
   // Winograd, fast::WinogradScratchFloats per worker.
   Slot in, residual, out, scratch;
   auto Slots() const { return std::array{in, residual, out, scratch}; }

@@ -12,6 +12,7 @@
 #include "blob/blob_format.h"
 #include "hydra/policy.h"
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_int16.h"
 #include "kernels/conv2d_int8.h"
 #include "kernels/packing/weight_packing.h"
 #include "net/program.h"
@@ -195,15 +196,19 @@ class Builder {
   // largest int32 accumulation (127 * 255 per column of the GEMV's row) times
   // it stays a finite float: then an input with |x| <= 255 cannot overflow
   // the output.
+  // The same for int16 with 32767 for 127.
   static Status CheckScales(const std::string& name, const TensorView& t, int64_t cols) {
-    const double bound = std::numeric_limits<float>::max() / (127.0 * 255.0 * cols);
+    const bool i16 = t.dtype == DType::kI16;
+    const double bound =
+        std::numeric_limits<float>::max() / ((i16 ? kInt16Max : 127.0) * 255.0 * cols);
     for (size_t i = 0; i < t.scale_count; ++i)
       if (!(t.scales[i] > 0.f) || !(t.scales[i] <= bound)) {
         char text[160];
         std::snprintf(text, sizeof text,
-                      "has scale %g at row %zu; int8 scales must be in (0, %.3g] (FLT_MAX / "
-                      "(127 * 255 * %lld columns))",
-                      t.scales[i], i, bound, static_cast<long long>(cols));
+                      "has scale %g at row %zu; %s scales must be in (0, %.3g] (FLT_MAX / "
+                      "(%d * 255 * %lld columns))",
+                      t.scales[i], i, i16 ? "int16" : "int8", bound, i16 ? kInt16Max : 127,
+                      static_cast<long long>(cols));
         return Status(StatusCode::kInvalidArgument, "tensor '" + name + "' " + text);
       }
     return Status::Ok();
@@ -226,20 +231,21 @@ class Builder {
   // where it is used (InPlace, or packing).
   // `gemv_columns`: the row length the kernel multiplies (an LSTM half's
   // joined row); 0: the tensor's own.
-  // `bf16`: bf16 is accepted too (a format 3 conv weight).
+  // `conv`: bf16 and int16 per row are accepted too (a format 3 conv weight).
   Status WeightTensor(const std::string& name, std::vector<int64_t> dims, const TensorView** out,
-                      int64_t gemv_columns = 0, bool bf16 = false) {
+                      int64_t gemv_columns = 0, bool conv = false) {
     const TensorView* t = nullptr;
     HYDRA_RETURN_IF_ERROR(Lookup(name, dims, &t));
-    if (t->dtype == DType::kI8 && t->quant_axis == 0) {
+    const bool i16 = conv && t->dtype == DType::kI16;
+    if ((t->dtype == DType::kI8 || i16) && t->quant_axis == 0) {
       HYDRA_RETURN_IF_ERROR(
           CheckScales(name, *t, gemv_columns ? gemv_columns : t->numel() / t->dims[0]));
     } else if (t->dtype != DType::kF32 && t->dtype != DType::kF16 &&
-               !(bf16 && t->dtype == DType::kBf16)) {
+               !(conv && t->dtype == DType::kBf16)) {
       return Status(StatusCode::kUnsupported,
                     "tensor '" + name + "' is " + DTypeName(t->dtype) +
                         "; weight matrices must be f32, f16 or int8 per row (conv weights also "
-                        "bf16)");
+                        "bf16 or int16 per row)");
     }
     *out = t;
     return Status::Ok();
@@ -350,6 +356,9 @@ class Builder {
       return fast && options_.kernels->conv_f16 ? ConvKernel::kFp16 : ConvKernel::kReferenceF16;
     if (dtype == DType::kBf16)
       return fast && options_.kernels->conv_bf16 ? ConvKernel::kBf16 : ConvKernel::kReferenceBf16;
+    if (dtype == DType::kI16)
+      return fast && options_.kernels->conv_int16 ? ConvKernel::kInt16
+                                                  : ConvKernel::kReferenceInt16;
     if (!fast) return ConvKernel::kReferenceF32;
     return fast::WinogradSuits(s) ? ConvKernel::kWinogradF32 : ConvKernel::kDirectF32;
   }
@@ -364,6 +373,7 @@ class Builder {
       if (op.hweight) op.hweight = static_cast<const uint16_t*>(d);
       if (op.bweight) op.bweight = static_cast<const uint16_t*>(d);
       if (op.qweight) op.qweight = static_cast<const int8_t*>(d);
+      if (op.i16weight) op.i16weight = static_cast<const int16_t*>(d);
     };
     const void* src = w.data;
     const size_t values = static_cast<size_t>(s.out_channels) * s.patch();
@@ -372,6 +382,7 @@ class Builder {
       case ConvKernel::kReferenceF16:
       case ConvKernel::kReferenceInt8:
       case ConvKernel::kReferenceBf16:
+      case ConvKernel::kReferenceInt16:
         if (w.copy)
           program_->weight_bytes += DTypeSize(w.dtype()) * values;
         else
@@ -403,11 +414,12 @@ class Builder {
             set);
         return Status::Ok();
       case ConvKernel::kBf16:
+      case ConvKernel::kInt16:
         AddPack(
-            sizeof(uint16_t) * PackedConvBf16Values(s), {w},
+            sizeof(uint16_t) * PackedConvRowPairValues(s), {w},
             [=](uint8_t* d) {
-              PackConvBf16Pairs(s, static_cast<const uint16_t*>(src),
-                                reinterpret_cast<uint16_t*>(d));
+              PackConvRowPairs(s, static_cast<const uint16_t*>(src),
+                               reinterpret_cast<uint16_t*>(d));
             },
             set);
         return Status::Ok();
@@ -443,9 +455,24 @@ class Builder {
     return Status::Ok();
   }
 
-  Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out) {
+  // `pixel_scale`: the input is a camera's exact pixels times it (the stem of
+  // cameras without a resize), which int16 weights need; 0 where it is not.
+  Status Conv(const std::string& name, ConvShape s, Slot in, Slot residual, bool relu, Slot* out,
+              float pixel_scale = 0.f) {
     Canonical w;
     HYDRA_RETURN_IF_ERROR(ConvWeights(name + kWeightSuffix, s, &w));
+    if (w.dtype() == DType::kI16) {
+      if (pixel_scale <= 0.f)
+        return Status(StatusCode::kUnsupported,
+                      "conv '" + name +
+                          "' has int16 weights, which need a camera's exact pixels as the input: "
+                          "only the stem of cameras without a resize takes them");
+      if (s.patch() > kInt16MaxDepth)
+        return Status(StatusCode::kUnsupported, "conv '" + name + "' has int16 weights and depth " +
+                                                    std::to_string(s.patch()) +
+                                                    " (k * k * Cin); its sums fit int32 up to " +
+                                                    std::to_string(kInt16MaxDepth));
+    }
     if (w.dtype() != DType::kI8 &&
         (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
       return Status(StatusCode::kUnsupported,
@@ -462,7 +489,10 @@ class Builder {
     op.hweight = w.dtype() == DType::kF16 ? static_cast<const uint16_t*>(w.data) : nullptr;
     op.bweight = w.dtype() == DType::kBf16 ? static_cast<const uint16_t*>(w.data) : nullptr;
     op.qweight = w.dtype() == DType::kI8 ? static_cast<const int8_t*>(w.data) : nullptr;
-    op.scale = w.dtype() == DType::kI8 ? w.scales() : nullptr;
+    op.i16weight = w.dtype() == DType::kI16 ? static_cast<const int16_t*>(w.data) : nullptr;
+    const bool scaled = w.dtype() == DType::kI8 || w.dtype() == DType::kI16;
+    op.scale = scaled ? w.scales() : nullptr;
+    op.pixel_scale = w.dtype() == DType::kI16 ? pixel_scale : 0.f;
     HYDRA_RETURN_IF_ERROR(Weight(name + kBiasSuffix, {s.out_channels}, &op.bias));
     *out = NewBuffer(static_cast<size_t>(s.out_channels) * s.out_columns());
     op.relu = relu;
@@ -475,6 +505,9 @@ class Builder {
       op.scratch = NewBuffer(FloatsFor(static_cast<size_t>(s.int8_channels()) * s.in_pixels()));
     if (op.hweight || op.bweight)
       op.scratch = NewBuffer(FloatsFor(sizeof(uint16_t) * s.in_channels * s.in_pixels()));
+    if (op.i16weight)
+      op.scratch = NewBuffer(
+          FloatsFor(sizeof(int16_t) * (s.in_channels * s.in_pixels() + kInt16InputSlack)));
     if (op.kernel == ConvKernel::kWinogradF32)
       op.scratch = NewBuffer(fast::WinogradScratchFloats(s) * options_.workers);
     Emit(op);
@@ -496,7 +529,7 @@ class Builder {
     const Slot image = PreprocessBatch(cams, &names);
     stage_ = Stage("encoder:" + names);
     FeatureMap map;
-    HYDRA_RETURN_IF_ERROR(Stem(trunk, nb, image, config_.cameras[cams[0]], &map));
+    HYDRA_RETURN_IF_ERROR(Stem(trunk, cams, image, &map));
     HYDRA_RETURN_IF_ERROR(ResidualStages(trunk, nb, &map));
     return Keypoints(trunk, cams, x_offset, map);
   }
@@ -521,9 +554,11 @@ class Builder {
     return image;
   }
 
-  // The stem over the crops of camera `c0`'s size: 7x7/2 conv + ReLU, then
-  // 3x3/2 max pooling.
-  Status Stem(int trunk, int nb, Slot image, const CameraConfig& c0, FeatureMap* out) {
+  // The stem over the crops of cameras `cams` (one size): 7x7/2 conv + ReLU,
+  // then 3x3/2 max pooling.
+  Status Stem(int trunk, const std::vector<int>& cams, Slot image, FeatureMap* out) {
+    const int nb = static_cast<int>(cams.size());
+    const CameraConfig& c0 = config_.cameras[cams[0]];
     Slot cur;
     const ConvShape s = ConvShape{}
                             .InChannels(3)
@@ -533,8 +568,11 @@ class Builder {
                             .Stride(2)
                             .Pad(3)
                             .Batch(nb);
-    HYDRA_RETURN_IF_ERROR(
-        Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur));
+    // Without a resize the crops are whole pixels times image_scale.
+    bool pixels = true;
+    for (int c : cams) pixels = pixels && config_.cameras[c].resize_height == 0;
+    HYDRA_RETURN_IF_ERROR(Conv(TensorName(kStem, {{"trunk", trunk}}), s, image, Slot{}, true, &cur,
+                               pixels ? config_.image_scale : 0.f));
     const int h = s.out_height(), w = s.out_width();
     const int ph = (h + 2 - 3) / 2 + 1, pw = (w + 2 - 3) / 2 + 1;
     const Slot pooled = NewBuffer(size_t{64} * nb * ph * pw);
@@ -958,6 +996,10 @@ const char* ConvKernelName(ConvKernel kernel) {
       return "conv bf16 reference";
     case ConvKernel::kBf16:
       return "conv bf16";
+    case ConvKernel::kReferenceInt16:
+      return "conv int16 reference";
+    case ConvKernel::kInt16:
+      return "conv int16 pixels";
   }
   return "?";
 }

@@ -95,8 +95,8 @@ TEST(Bfdot, KernelMatchesTheStepOnEdgeValues) {
           Bf(scales[o % 4] * (((o / 4) >> (c / 2)) & 1 ? -1.f : 1.f) * (c % 2 ? 0.5f : 1.f));
   std::vector<float> want(pixels.size() * kConvBlock), got(want.size(), 0.f);
   ref::Conv2dBf16(s, in.data(), w.data(), ConvEpilogue{}, want.data(), Bf16Dot::kBfdot);
-  std::vector<uint16_t> packed(PackedConvBf16Values(s));
-  PackConvBf16Pairs(s, w.data(), packed.data());
+  std::vector<uint16_t> packed(PackedConvRowPairValues(s));
+  PackConvRowPairs(s, w.data(), packed.data());
   kernels.conv_bf16(s, in.data(), packed.data(), ConvEpilogue{}, 0, s.out_columns(), 0, 1,
                     got.data());
   for (size_t i = 0; i < want.size(); ++i)

@@ -331,11 +331,11 @@ class ConvBf16Test : public ::testing::TestWithParam<ConvCase> {
     ref::Conv2dBf16(GetParam().shape, in_b.data(), w_b.data(), d.e, out.data(), dot);
     return out;
   }
-  // The table's conv_bf16 on PackConvBf16Pairs weights must give `want` bitwise.
+  // The table's conv_bf16 on PackConvRowPairs weights must give `want` bitwise.
   void ExpectNativeBitwise(const KernelTable& kernels, const std::vector<float>& want) const {
     const ConvShape& s = GetParam().shape;
-    std::vector<uint16_t> packed(PackedConvBf16Values(s));
-    PackConvBf16Pairs(s, w_b.data(), packed.data());
+    std::vector<uint16_t> packed(PackedConvRowPairValues(s));
+    PackConvRowPairs(s, w_b.data(), packed.data());
     ExpectHalfConvBitwise(kernels.conv_bf16, s, in_b, packed, d.e, want);
   }
   ConvData d{GetParam()};
@@ -416,8 +416,8 @@ TEST(Bf16, PairPackingHoldsEveryRowValueOnce) {
   const ConvShape s{3, 5, 5, 32, 7, 2, 3};  // rows of 21 values: 11 pairs, the last half zero
   std::vector<uint16_t> w(size_t(s.out_channels) * s.patch());
   for (size_t i = 0; i < w.size(); ++i) w[i] = static_cast<uint16_t>(i + 1);
-  std::vector<uint16_t> packed(PackedConvBf16Values(s), 0xFFFF);
-  PackConvBf16Pairs(s, w.data(), packed.data());
+  std::vector<uint16_t> packed(PackedConvRowPairValues(s), 0xFFFF);
+  PackConvRowPairs(s, w.data(), packed.data());
   ASSERT_EQ(packed.size(), size_t(2) * 7 * 11 * 32);
   // Block 1, row ky 2, pair 4 (values 8, 9: tap 2 channels 2 and tap 3 channel 0), channel 17.
   const size_t at = ((size_t(1) * 7 + 2) * 11 + 4) * 32 + 1 * 2;

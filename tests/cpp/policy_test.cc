@@ -206,7 +206,8 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, PolicyFixtures,
                                            "low_dim_normalized", "small_two_camera_f16",
                                            "small_gmm_f16", "small_two_camera_int8",
                                            "small_gmm_int8", "small_two_camera_bf16",
-                                           "small_gmm_bf16", "small_two_camera_mixed",
+                                           "small_gmm_bf16", "small_two_camera_int16",
+                                           "small_gmm_int16", "small_two_camera_mixed",
                                            "small_gmm_mixed"));
 
 TEST(PolicyInput, WrongImageSizeIsRejectedByName) {

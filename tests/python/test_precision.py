@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 import torch
 
-from exporter.blob_format import BF16, bf16_to_f32, read_blob, to_bf16
+from exporter.blob_format import (BF16, Tensor, bf16_to_f32, read_blob, read_blob_tensors, to_bf16,
+                                  write_blob)
 from exporter.export import export_policy, main
 from exporter.fold import policy_tensors
-from exporter.quantize import (GROUPS, KIND_OPTIONS, fast_options, resolve_precision,
-                                tensor_group)
+from exporter.quantize import (GROUPS, KIND_OPTIONS, check_precision, fast_options,
+                               group_options, quantize_per_row, resolve_precision,
+                               tensor_group)
 from hydra_cli import HYDRA_RT as HYDRA_RT_PATH
 from hydra_cli import hydra_rt, needs_hydra_rt
 from models.config import ModelConfig
@@ -51,7 +53,9 @@ def test_presets_and_spec_overrides():
 
 @pytest.mark.parametrize("spec,message", [
     ("layer9=int8", "unknown group 'layer9'"),
-    ("stem=fp8", "stem (conv) takes f32 / f16 / bf16 / int8 / int7, not 'fp8'"),
+    ("stem=fp8", "stem (conv) takes f32 / f16 / int16 / bf16 / int8 / int7, not 'fp8'"),
+    ("layer1=int16", "int16 is for stem only (its input is the camera's pixels), not layer1"),
+    ("conv=int16", "int16 is for stem only (its input is the camera's pixels), not layer1"),
     ("lstm=bf16", "lstm (linear) takes f32 / f16 / int8, not 'bf16'"),
     ("feature=f16", "this policy has no 'feature' group"),
     ("lstm", "lstm (linear) takes f32 / f16 / int8, not ''")])
@@ -61,6 +65,21 @@ def test_bad_spec_is_one_line_naming_the_problem(spec, message):
         resolve_precision(tensors, "f32", spec)
 
 
+def test_int16_is_offered_for_the_stem_of_cameras_that_do_not_resize():
+    cfg = ModelConfig.preset("authors_84")
+    tensors = policy_tensors(random_policy(cfg))
+    config = cfg.to_dict()
+    assert group_options("stem", "avx512bf16", config) == ("f32", "int16", "bf16", "int8")
+    assert group_options("layer1", "avx512bf16", config) == ("f32", "bf16", "int8")
+    precision = resolve_precision(tensors, "int8", "stem=int16")
+    assert precision["stem"] == "int16" and precision["layer1"] == "int8"
+    check_precision(config, precision)
+    config["cameras"][0]["resize"] = {"height": 84, "width": 84, "interpolation": "linear"}
+    assert group_options("stem", "avx512bf16", config) == ("f32", "bf16", "int8")
+    with pytest.raises(ValueError, match="stem=int16 needs each camera's own pixels"):
+        check_precision(config, precision)
+
+
 def test_options_table_is_the_one_place():
     assert set(GROUPS.values()) == set(KIND_OPTIONS)
     assert all(opts[0] == "f32" for opts in KIND_OPTIONS.values())
@@ -68,14 +87,16 @@ def test_options_table_is_the_one_place():
 
 def test_conv_options_are_offered_only_where_they_beat_f32():
     # f16 convs need FP16 arithmetic, bf16 convs AVX512_BF16 or aarch64 BF16;
-    # int8 convs an int8 dot product (or AVX-512); int7 convs are for AVX2 without one.
+    # int8 convs an int8 dot product (or AVX-512); int7 convs are for AVX2
+    # without one; int16 (the stem) is VPMADDWD / VPDPWSSD, x86 from AVX2.
     assert fast_options("conv", "fp16") == ("f32", "f16", "int8")
     assert fast_options("conv", "armv86") == ("f32", "f16", "bf16", "int8")
-    assert fast_options("conv", "avx512bf16") == ("f32", "bf16", "int8")
-    for cpu in ("avxvnni", "avx512vnni", "dotprod"):
-        assert fast_options("conv", cpu) == ("f32", "int8")
-    assert fast_options("conv", "avx2") == ("f32", "int7")  # 7-bit weights: VPMADDUBSW
-    assert fast_options("conv", "avx512") == ("f32", "int8", "int7")
+    assert fast_options("conv", "avx512bf16") == ("f32", "int16", "bf16", "int8")
+    for cpu in ("avxvnni", "avx512vnni"):
+        assert fast_options("conv", cpu) == ("f32", "int16", "int8")
+    assert fast_options("conv", "dotprod") == ("f32", "int8")
+    assert fast_options("conv", "avx2") == ("f32", "int16", "int7")  # 7-bit: VPMADDUBSW
+    assert fast_options("conv", "avx512") == ("f32", "int16", "int8", "int7")
     assert fast_options("conv", "baseline") == ("f32",)
     for cpu in ("avx2", "avx512vnni", "avx512bf16", "dotprod", "baseline", "fp16", "armv86"):
         assert fast_options("linear", cpu) == KIND_OPTIONS["linear"]
@@ -158,6 +179,54 @@ def test_bf16_convs_end_to_end_match_the_float_policy(tmp_path):
         assert r.returncode == 0, r.stdout + r.stderr
         assert "(the documented bound of the blob's loosest precision, bf16-compute convs;" \
             in r.stdout and "4/4 ticks agree" in r.stdout
+
+
+@needs_hydra_rt
+def test_int16_stem_reads_the_pixels_and_keeps_f32_accuracy(tmp_path):
+    """stem=int16: int16 weights, each row reaching 32767; the int16 conv of
+    the frame's pixels (fast where the CPU has AVX2, the reference elsewhere
+    and with --reference-kernels) within check's 1e-3 of the float policy."""
+    blob, ref = tmp_path / "m.hblob", tmp_path / "m.href"
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
+    export_policy(random_policy(cfg, seed=5), blob, ref, ticks=4, seed=6, precision="stem=int16")
+    config, tensors, _ = read_blob_tensors(blob)
+    w = next(t for t in tensors if t.name == "encoder1.trunk.conv1.weight")
+    peak = np.abs(w.array.astype(np.int32)).reshape(w.array.shape[0], -1).max(axis=1)
+    assert w.array.dtype == np.int16 and set(peak.tolist()) == {32767}
+    assert w.scales is not None and w.scales.shape == (w.array.shape[0],)
+    assert next(t for t in tensors if t.name == "encoder1.trunk.layer1.0.conv1.weight"
+                ).array.dtype == np.float32
+    r = hydra_rt("inspect", blob)
+    assert r.returncode == 0 and "conv int16 " in r.stdout, r.stdout + r.stderr
+    for kernels in ([], ["--reference-kernels"]):
+        r = hydra_rt("check", blob, ref, *kernels)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert "loosest precision, int16 stem;" in r.stdout and "4/4 ticks agree" in r.stdout
+
+
+@needs_hydra_rt
+def test_runtime_refuses_int16_off_a_pixel_stem(tmp_path):
+    """The loader names the conv: int16 weights on a layer conv (the exporter
+    refuses to write them; a hand-made blob is refused at load) or on the stem
+    of a camera that resizes its frames."""
+    cfg = ModelConfig.from_json(open(os.path.join(REPO, "tests/fixtures/small_gmm.json")).read())
+    src = tmp_path / "m.hblob"
+    export_policy(random_policy(cfg, seed=5), src, precision="stem=int16")
+    config, tensors, _ = read_blob_tensors(src)
+    layer = "encoder1.trunk.layer1.0.conv1.weight"
+    moved = [t if t.name != layer else Tensor(t.name, *quantize_per_row(t.array, qmax=32767))
+             for t in tensors]
+    write_blob(tmp_path / "layer.hblob", config, moved)
+    r = hydra_rt("inspect", tmp_path / "layer.hblob")
+    assert r.returncode != 0
+    assert f"conv '{layer[:-len('.weight')]}' has int16 weights, which need a camera's exact " \
+        "pixels" in r.stderr, r.stderr
+    camera = config["cameras"][0]
+    camera["resize"] = {"height": camera["height"], "width": camera["width"],
+                        "interpolation": "linear"}
+    write_blob(tmp_path / "resized.hblob", config, tensors)
+    r = hydra_rt("inspect", tmp_path / "resized.hblob")
+    assert r.returncode != 0 and "conv1' has int16 weights" in r.stderr, r.stderr
 
 
 @needs_hydra_rt

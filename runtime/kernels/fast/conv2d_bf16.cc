@@ -57,7 +57,7 @@ struct Bf16Conv : Bf16ConvOperands {
 
   template <int R, int NB>
   HYDRA_BF16_TARGET void Tile(int p0, int block) const {
-    const int k = s.kernel, row = k * s.in_channels, pairs = Bf16RowPairs(s);
+    const int k = s.kernel, row = k * s.in_channels, pairs = ConvRowPairs(s);
     const TileWindows<uint16_t, R> windows(s, in, p0);
     const uint16_t* w[NB];
     for (int v = 0; v < NB; ++v)

@@ -7,7 +7,7 @@
 // whose lane step is BfdotPair's). Fewer than 4 pairs left, and an odd row's
 // last value with a zero, are broadcast one pair at a time. Windows, border
 // rows and the walk over tiles are conv_window.h's and direct_tiles.h's, as in
-// the x86 bf16 conv, on the same PackConvBf16Pairs weights. The functions carry
+// the x86 bf16 conv, on the same PackConvRowPairs weights. The functions carry
 // the BF16 target themselves; the kernel table holds them only at armv86.
 #include "kernels/conv2d_bf16.h"
 
@@ -82,7 +82,7 @@ struct BfdotConv : Bf16ConvOperands {
   template <int R, int NB>
   HYDRA_BFDOT_TARGET void Tile(int p0, int block) const {
     static_assert(NB == 1, "one block per tile");
-    const int k = s.kernel, row = k * s.in_channels, pairs = Bf16RowPairs(s);
+    const int k = s.kernel, row = k * s.in_channels, pairs = ConvRowPairs(s);
     const TileWindows<uint16_t, R> windows(s, in, p0);
     const uint16_t* w = weight + static_cast<size_t>(block) * k * pairs * kPairValues;
     float32x4_t acc[R][kVectors];

@@ -3,6 +3,7 @@
 // channel-major product, transposed into the NHWC output.
 #include <algorithm>
 
+#include "kernels/conv2d_int16.h"
 #include "kernels/fast/gemm_u8s8.h"
 #include "kernels/quantize.h"
 
@@ -81,6 +82,19 @@ void InitConvInt8(CpuLevel level, KernelTable* t) {
     t->conv_int8_direct7 = fast::Conv2dInt8DirectRange7Bit;
     t->conv_int8_direct7_isa = "avx2";
   }
+  t->conv_int16_isa = "reference";
+  if (HasAvx512Vnni(level)) {
+    t->conv_int16 = fast::Conv2dInt16Range;
+    t->conv_int16_isa = "avx512vnni";
+  } else if (HasAvx512(level)) {
+    t->conv_int16 = fast::Conv2dInt16RangeAvx512;
+    t->conv_int16_isa = "avx512";
+  } else if (HasAvx2(level)) {
+    t->conv_int16 = fast::Conv2dInt16RangeAvx2;
+    t->conv_int16_isa = "avx2";
+  }
+#else
+  t->conv_int16_isa = "reference";
 #endif
 #if defined(__aarch64__)
   if (HasDotprod(level)) {

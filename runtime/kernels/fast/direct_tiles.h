@@ -18,8 +18,9 @@
 namespace hydra::fast {
 
 // The operands of one direct conv range, the base of each ISA's conv type:
-// bf16 (the input and weights bf16 bits) and int8 (the pixel-major uint8
-// input, its scale and the weights' per channel; `s` counts the padded channels).
+// bf16 (the input and weights bf16 bits) and the integer convs (the
+// quantized input, its scale and the weights' per channel): int8 (the
+// pixel-major uint8 input; `s` counts the padded channels) and int16.
 struct Bf16ConvOperands {
   const ConvShape& s;
   const uint16_t* in;
@@ -27,15 +28,17 @@ struct Bf16ConvOperands {
   const ConvEpilogue& e;
   float* out;
 };
-struct Int8ConvOperands {
+template <typename In, typename Weight>
+struct IntConvOperands {
   const ConvShape& s;
-  const uint8_t* in;
-  const int8_t* weight;
+  const In* in;
+  const Weight* weight;
   const float* w_scale;
   float x_scale;
   const ConvEpilogue& e;
   float* out;
 };
+using Int8ConvOperands = IntConvOperands<uint8_t, int8_t>;
 
 // The default wide tile: 6 pixels x 4 blocks (24 zmm accumulators, 4 weight
 // vectors and a broadcast).

@@ -31,12 +31,12 @@ template void PackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
 template void UnpackConvBlocked(const ConvShape&, const float*, float*);
 template void UnpackConvBlocked(const ConvShape&, const uint16_t*, uint16_t*);
 
-size_t PackedConvBf16Values(const ConvShape& s) {
-  return static_cast<size_t>(s.out_channels) * s.kernel * Bf16RowPairs(s) * 2;
+size_t PackedConvRowPairValues(const ConvShape& s) {
+  return static_cast<size_t>(s.out_channels) * s.kernel * ConvRowPairs(s) * 2;
 }
 
-void PackConvBf16Pairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
-  const int pairs = Bf16RowPairs(s), row = s.kernel * s.in_channels;
+void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
+  const int pairs = ConvRowPairs(s), row = s.kernel * s.in_channels;
   for (int o = 0; o < s.out_channels; ++o)
     for (int ky = 0; ky < s.kernel; ++ky)
       for (int v = 0; v < 2 * pairs; ++v) {

@@ -27,14 +27,15 @@ void PackConvBlocked(const ConvShape& s, const T* oihw, T* blocked);
 template <class T>
 void UnpackConvBlocked(const ConvShape& s, const T* blocked, T* oihw);
 
-// The bf16 conv's layout (kernels/conv2d_bf16.h), blocked by kConvBlock
-// output channels, each kernel row's k * Cin values in pairs:
-// [Cout / 16][k][Bf16RowPairs(s)][16][2] bf16, pair j of row ky holding row
+// The bf16 and int16 convs' layout (kernels/conv2d_bf16.h, conv2d_int16.h),
+// blocked by kConvBlock output channels, each kernel row's k * Cin values in
+// pairs: [Cout / 16][k][ConvRowPairs(s)][16][2] 16-bit values (bf16 or int16
+// bits), pair j of row ky holding row
 // values 2j and 2j + 1 (value v is tap kx = v / Cin, channel v % Cin; zero past
 // the row), so one 64-byte vector is the pair's weights for 16 channels.
-inline int Bf16RowPairs(const ConvShape& s) { return (s.kernel * s.in_channels + 1) / 2; }
-size_t PackedConvBf16Values(const ConvShape& s);
-void PackConvBf16Pairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed);
+inline int ConvRowPairs(const ConvShape& s) { return (s.kernel * s.in_channels + 1) / 2; }
+size_t PackedConvRowPairValues(const ConvShape& s);
+void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed);
 
 // The int8 conv GEMM's layout: [Cout][k][k][int8_channels()], input channel
 // fastest, zero weights in the padding channels; s.out_channels *
@@ -42,7 +43,7 @@ void PackConvBf16Pairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packe
 size_t PackedConvInt8Bytes(const ConvShape& s);
 void PackConvInt8(const ConvShape& s, const int8_t* oihw, int8_t* packed);
 void UnpackConvInt8(const ConvShape& s, const int8_t* packed, int8_t* oihw);
-// The direct int8 conv's layout, as PackConvBf16Pairs with quads: per 16
+// The direct int8 conv's layout, as PackConvRowPairs with quads: per 16
 // output channels and kernel row, the row's k * int8_channels() depth bytes
 // (kx, then channel; padding zero) in quads, each quad 16 channels x 4 bytes;
 // PackedConvInt8Bytes(s) bytes (Cout a multiple of 16).

@@ -20,7 +20,7 @@ template <float (*kPair)(float, const uint16_t*, const uint16_t*)>
 void Conv2dBf16With(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                     const ConvEpilogue& e, float* out) {
   const int oh = s.out_height(), ow = s.out_width(), k = s.kernel, cin = s.in_channels;
-  const int row = k * cin, pairs = Bf16RowPairs(s);
+  const int row = k * cin, pairs = ConvRowPairs(s);
   uint16_t x[fast::kDirectConvMaxRow + 1], w[fast::kDirectConvMaxRow + 1];
   x[row] = w[row] = 0;  // the odd row's appended zero pair element
   for (int b = 0; b < s.batch; ++b) {
