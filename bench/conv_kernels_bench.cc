@@ -15,6 +15,8 @@
 #endif
 
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -62,9 +64,20 @@ Data MakeData(const ConvShape& s) {
   return d;
 }
 
-// The table the runtime would use on this CPU (weights here are random, so
-// their layout does not matter).
-const KernelTable& Kernels() { return KernelsFor(DetectedCpuLevel()); }
+// The table the runtime would use on this CPU, capped by HYDRA_CPU as the
+// runtime's (weights here are random, so their layout does not matter).
+const KernelTable& Kernels() {
+  static const CpuLevel level = [] {
+    CpuLevel l = CpuLevel::kBaseline;
+    const Status s = ResolveCpuLevel(std::getenv("HYDRA_CPU"), &l);
+    if (!s.ok()) {
+      std::fprintf(stderr, "%s\n", s.message().c_str());
+      std::exit(2);
+    }
+    return l;
+  }();
+  return KernelsFor(level);
+}
 
 double Macs(const ConvShape& s) { return double(s.out_channels) * s.patch() * s.out_columns(); }
 
