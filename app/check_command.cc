@@ -78,8 +78,8 @@ void AddCheckCommand(CLI::App* app, int* exit_code) {
       ->required();
   cmd->add_option("--atol", args->atol,
                   "max abs error per output (default: the documented bound of the blob's "
-                  "loosest weight precision: int8 5e-2, f16 convs (half compute) 2e-2, f16 "
-                  "Linear/LSTM 1e-3, f32 1e-4)")
+                  "loosest weight precision: int8 5e-2, bf16 convs 4e-2, f16 convs (half "
+                  "compute) 2e-2, f16 Linear/LSTM or the int16 stem 1e-3, f32 1e-4)")
       ->check(FiniteNumber(0.0));
   cmd->add_flag("--reference-kernels", args->options.reference_kernels,
                 "run the plain-loop reference kernels instead of the fast ones");
