@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "conv_ranges.h"
 #include "cpu_levels.h"
 #include "kernels/conv2d_int16.h"
 #include "kernels/packing/weight_packing.h"
@@ -20,12 +21,6 @@ namespace hydra {
 namespace {
 
 constexpr float kPixelScale = 1.f / 255.f;
-
-std::vector<uint32_t> Bits(const std::vector<float>& v) {
-  std::vector<uint32_t> b(v.size());
-  std::memcpy(b.data(), v.data(), sizeof(float) * v.size());
-  return b;
-}
 
 struct Int16Case {
   ConvShape shape;
@@ -83,21 +78,15 @@ TEST_P(ConvInt16Test, FastMatchesReferenceBitwise) {
   const auto* wp = reinterpret_cast<const int16_t*>(packed.data());
   std::vector<int16_t> in_q(d.in.size() + kInt16InputSlack, 0);
   QuantizeU8(d.in.size(), d.in.data(), kPixelScale, in_q.data());
-  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
   for (const bool with_bias : {true, false}) {
+    SCOPED_TRACE(with_bias ? "bias" : "no bias");
     ConvEpilogue e = d.e;
     if (!with_bias) e.bias = nullptr;
-    std::vector<float> want(size_t(s.out_channels) * pixels), got(want.size(), NAN),
-        pieces(want.size(), NAN);
+    std::vector<float> want(size_t(s.out_channels) * s.out_columns());
     ref::Conv2dInt16(s, in_q.data(), d.w.data(), d.w_scale.data(), kPixelScale, e, want.data());
-    kernels.conv_int16(s, in_q.data(), wp, d.w_scale.data(), kPixelScale, e, 0, pixels, 0, blocks,
-                       got.data());
-    EXPECT_EQ(Bits(got), Bits(want)) << "bias " << with_bias;
-    for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
-      for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-        kernels.conv_int16(s, in_q.data(), wp, d.w_scale.data(), kPixelScale, e, p0, p1, b0, b1,
-                           pieces.data());
-    EXPECT_EQ(Bits(pieces), Bits(want)) << "bias " << with_bias;
+    ExpectRangesBitwise(s, want, [&](int p0, int p1, int b0, int b1, float* out) {
+      kernels.conv_int16(s, in_q.data(), wp, d.w_scale.data(), kPixelScale, e, p0, p1, b0, b1, out);
+    });
   }
 }
 

@@ -10,11 +10,11 @@
 #include <cstring>
 #include <functional>
 
+#include "app/reference_inputs.h"
 #include "blob_bytes.h"
 #include "fixture_path.h"
 #include "hydra/policy.h"
 #include "hydra/scene.h"
-#include "app/reference_inputs.h"
 
 namespace hydra {
 namespace {

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <vector>
 
+#include "conv_ranges.h"
 #include "cpu_levels.h"
 #include "kernels/bfloat16.h"
 #include "kernels/conv2d.h"
@@ -199,12 +200,6 @@ std::vector<uint16_t> Halves(const std::vector<float>& v) {
   return h;
 }
 
-std::vector<uint32_t> Bits(const std::vector<float>& v) {
-  std::vector<uint32_t> b(v.size());
-  std::memcpy(b.data(), v.data(), sizeof(float) * v.size());
-  return b;
-}
-
 // A conv case's seeded input, weights, bias and residual, and its epilogue.
 struct ConvData {
   explicit ConvData(const ConvCase& c) {
@@ -251,15 +246,9 @@ void ExpectHalfConvBitwise(ConvF16RangeFn conv, const ConvShape& s, const std::v
                            const std::vector<uint16_t>& packed, const ConvEpilogue& e,
                            const std::vector<float>& want) {
   ASSERT_NE(conv, nullptr);
-  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
-  std::vector<float> got(want.size(), NAN);
-  conv(s, in.data(), packed.data(), e, 0, pixels, 0, blocks, got.data());
-  EXPECT_EQ(Bits(got), Bits(want));
-  std::vector<float> pieces(want.size(), NAN);
-  for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
-    for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-      conv(s, in.data(), packed.data(), e, p0, p1, b0, b1, pieces.data());
-  EXPECT_EQ(Bits(pieces), Bits(want));
+  ExpectRangesBitwise(s, want, [&](int p0, int p1, int b0, int b1, float* out) {
+    conv(s, in.data(), packed.data(), e, p0, p1, b0, b1, out);
+  });
 }
 
 class ConvF16Test : public ::testing::TestWithParam<ConvCase> {
@@ -591,21 +580,15 @@ void ExpectDirectInt8MatchesReference(const KernelTable& kernels, ConvInt8RangeF
   const float x_scale = U8Scale(d.in.size(), d.in.data());
   std::vector<uint8_t> in_q(size_t(s.int8_channels()) * s.in_pixels());
   fast::QuantizeToPixelMajor(kernels, s, d.in.data(), x_scale, 0, s.in_pixels(), in_q.data());
-  const int pixels = s.out_columns(), blocks = s.out_channels / kConvBlock;
   for (const bool with_bias : {true, false}) {
+    SCOPED_TRACE(with_bias ? "bias" : "no bias");
     ConvEpilogue e = d.e;
     if (!with_bias) e.bias = nullptr;
-    std::vector<float> want(size_t(s.out_channels) * pixels), got(want.size(), NAN),
-        pieces(want.size(), NAN);
+    std::vector<float> want(size_t(s.out_channels) * s.out_columns());
     ref::Conv2dInt8(s, d.in.data(), w.data(), w_scale.data(), e, want.data());
-    conv(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, 0, pixels, 0, blocks,
-         got.data());
-    EXPECT_EQ(Bits(got), Bits(want)) << "bias " << with_bias;
-    for (auto [p0, p1] : {std::pair{0, pixels / 3}, {pixels / 3, pixels}})
-      for (auto [b0, b1] : {std::pair{0, blocks / 2}, {blocks / 2, blocks}})
-        conv(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, p0, p1, b0, b1,
-             pieces.data());
-    EXPECT_EQ(Bits(pieces), Bits(want)) << "bias " << with_bias;
+    ExpectRangesBitwise(s, want, [&](int p0, int p1, int b0, int b1, float* out) {
+      conv(s, in_q.data(), packed.data(), w_scale.data(), x_scale, e, p0, p1, b0, b1, out);
+    });
   }
 }
 

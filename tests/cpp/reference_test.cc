@@ -2,10 +2,10 @@
 // disagrees with their tensors or the policy: each is a named error.
 #include <gtest/gtest.h>
 
+#include "app/reference_inputs.h"
 #include "blob_bytes.h"
 #include "fixture_path.h"
 #include "hydra/policy.h"
-#include "app/reference_inputs.h"
 
 namespace hydra {
 namespace {
