@@ -35,16 +35,29 @@ size_t PackedConvRowPairValues(const ConvShape& s) {
   return static_cast<size_t>(s.out_channels) * s.kernel * ConvRowPairs(s) * 2;
 }
 
-void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
-  const int pairs = ConvRowPairs(s), row = s.kernel * s.in_channels;
+namespace {
+
+// Per 16 output channels and kernel row, the row's k * stride values (kx,
+// then `stride` channels per tap, those past Cin zero) in groups of `g`, the
+// last one zero-filled past the row, each group 16 channels x g values.
+template <typename T>
+void PackRowGroups(const ConvShape& s, int stride, int g, const T* oihw, T* packed) {
+  const int row = s.kernel * stride, groups = (row + g - 1) / g;
   for (int o = 0; o < s.out_channels; ++o)
     for (int ky = 0; ky < s.kernel; ++ky)
-      for (int v = 0; v < 2 * pairs; ++v) {
-        const size_t at = ((static_cast<size_t>(o / kConvBlock) * s.kernel + ky) * pairs + v / 2) *
-                              2 * kConvBlock +
-                          (o % kConvBlock) * 2 + v % 2;
-        packed[at] = v < row ? oihw[OihwIndex(s, o, v % s.in_channels, ky, v / s.in_channels)] : 0;
+      for (int v = 0; v < g * groups; ++v) {
+        const size_t at = ((static_cast<size_t>(o / kConvBlock) * s.kernel + ky) * groups + v / g) *
+                              g * kConvBlock +
+                          (o % kConvBlock) * g + v % g;
+        const int c = v % stride, kx = v / stride;
+        packed[at] = v < row && c < s.in_channels ? oihw[OihwIndex(s, o, c, ky, kx)] : T{0};
       }
+}
+
+}  // namespace
+
+void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
+  PackRowGroups(s, s.in_channels, 2, oihw, packed);
 }
 
 namespace {
@@ -54,22 +67,6 @@ size_t Int8Index(const ConvShape& s, int o, int i, int ky, int kx) {
 }
 
 int RowOctets(const ConvShape& s) { return (s.kernel * s.int8_channels() + 7) / 8; }
-
-// Per 16 output channels and kernel row, the row's k * int8_channels() depth
-// bytes (kx, then channel; padding zero) in groups of `g` bytes, the last one
-// zero-filled past the row, each group 16 channels x g bytes.
-void PackConvInt8Groups(const ConvShape& s, int g, const int8_t* oihw, int8_t* packed) {
-  const int c4 = s.int8_channels(), row = s.kernel * c4, groups = (row + g - 1) / g;
-  for (int o = 0; o < s.out_channels; ++o)
-    for (int ky = 0; ky < s.kernel; ++ky)
-      for (int v = 0; v < g * groups; ++v) {
-        const size_t at = ((static_cast<size_t>(o / kConvBlock) * s.kernel + ky) * groups + v / g) *
-                              g * kConvBlock +
-                          (o % kConvBlock) * g + v % g;
-        const int c = v % c4, kx = v / c4;
-        packed[at] = v < row && c < s.in_channels ? oihw[OihwIndex(s, o, c, ky, kx)] : 0;
-      }
-}
 
 }  // namespace
 
@@ -87,7 +84,8 @@ void PackConvInt8(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
 }
 
 void PackConvInt8Quads(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
-  PackConvInt8Groups(s, 4, oihw, packed);  // whole quads: int8_channels() is a multiple of 4
+  // Whole quads: int8_channels() is a multiple of 4.
+  PackRowGroups(s, s.int8_channels(), 4, oihw, packed);
 }
 
 size_t PackedConvInt8OctetBytes(const ConvShape& s) {
@@ -95,7 +93,7 @@ size_t PackedConvInt8OctetBytes(const ConvShape& s) {
 }
 
 void PackConvInt8Octets(const ConvShape& s, const int8_t* oihw, int8_t* packed) {
-  PackConvInt8Groups(s, 8, oihw, packed);
+  PackRowGroups(s, s.int8_channels(), 8, oihw, packed);
 }
 
 void UnpackConvInt8(const ConvShape& s, const int8_t* packed, int8_t* oihw) {
