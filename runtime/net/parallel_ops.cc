@@ -91,20 +91,29 @@ void ParallelConvWinograd(WorkerPool* pool, const KernelTable& k, const ConvShap
 
 namespace {
 
-// The input rounded to 16 bits by `round`, then `conv` split like ParallelConv.
-void RoundedConv(WorkerPool* pool, void (*round)(size_t, const float*, uint16_t*),
-                 ConvF16RangeFn conv, const ConvShape& s, const float* in, const uint16_t* weight,
-                 const ConvEpilogue& e, uint16_t* rounded, float* out) {
+// The conv input converted by `convert(v0, v1)` (values [v0, v1) of it),
+// then `conv(p0, p1, block0, block1)` split like ParallelConv.
+template <typename Convert, typename Conv>
+void ConvertedConv(WorkerPool* pool, const ConvShape& s, Convert convert, Conv conv) {
   ParallelFor(pool, [&](int i, int n) {
     int v0, v1;  // 64-value cuts: each worker writes its own cache lines
     SplitRange(static_cast<int>(s.in_channels * s.in_pixels()), 64, i, n, &v0, &v1);
-    round(v1 - v0, in + v0, rounded + v0);
+    convert(v0, v1);
   });
   ParallelFor(pool, [&](int i, int n) {
     int p0, p1, b0, b1;
     ConvPart(s, i, n, &p0, &p1, &b0, &b1);
-    conv(s, rounded, weight, e, p0, p1, b0, b1, out);
+    conv(p0, p1, b0, b1);
   });
+}
+
+// The input rounded to 16 bits by `round`, then `conv`.
+void RoundedConv(WorkerPool* pool, void (*round)(size_t, const float*, uint16_t*),
+                 ConvF16RangeFn conv, const ConvShape& s, const float* in, const uint16_t* weight,
+                 const ConvEpilogue& e, uint16_t* rounded, float* out) {
+  ConvertedConv(
+      pool, s, [&](int v0, int v1) { round(v1 - v0, in + v0, rounded + v0); },
+      [&](int p0, int p1, int b0, int b1) { conv(s, rounded, weight, e, p0, p1, b0, b1, out); });
 }
 
 }  // namespace
@@ -190,16 +199,12 @@ void ParallelConvInt8Direct(WorkerPool* pool, const KernelTable& k, ConvInt8Rang
 void ParallelConvInt16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                        const int16_t* weight, const float* w_scale, float x_scale,
                        const ConvEpilogue& e, int16_t* in_q, float* out) {
-  ParallelFor(pool, [&](int i, int n) {
-    int v0, v1;  // 64-value cuts: each worker writes its own cache lines
-    SplitRange(static_cast<int>(s.in_channels * s.in_pixels()), 64, i, n, &v0, &v1);
-    fast::QuantizePixels16(v1 - v0, in + v0, x_scale, in_q + v0);
-  });
-  ParallelFor(pool, [&](int i, int n) {
-    int p0, p1, b0, b1;
-    ConvPart(s, i, n, &p0, &p1, &b0, &b1);
-    k.conv_int16(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
-  });
+  ConvertedConv(
+      pool, s,
+      [&](int v0, int v1) { fast::QuantizePixels16(v1 - v0, in + v0, x_scale, in_q + v0); },
+      [&](int p0, int p1, int b0, int b1) {
+        k.conv_int16(s, in_q, weight, w_scale, x_scale, e, p0, p1, b0, b1, out);
+      });
 }
 
 void ParallelConvInt8(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
