@@ -467,11 +467,6 @@ class Builder {
                       "conv '" + name +
                           "' has int16 weights, which need a camera's exact pixels as the input: "
                           "only the stem of cameras without a resize takes them");
-      if (s.patch() > kInt16MaxDepth)
-        return Status(StatusCode::kUnsupported, "conv '" + name + "' has int16 weights and depth " +
-                                                    std::to_string(s.patch()) +
-                                                    " (k * k * Cin); its sums fit int32 up to " +
-                                                    std::to_string(kInt16MaxDepth));
     }
     if (w.dtype() != DType::kI8 &&
         (s.out_channels % kConvBlock != 0 || s.kernel * s.in_channels > fast::kDirectConvMaxRow))
@@ -560,11 +555,13 @@ class Builder {
     const int nb = static_cast<int>(cams.size());
     const CameraConfig& c0 = config_.cameras[cams[0]];
     Slot cur;
+    constexpr int kColours = 3, kKernel = 7;
+    static_assert(kColours * kKernel * kKernel <= kInt16MaxDepth, "int16 stem sums fit int32");
     const ConvShape s = ConvShape{}
-                            .InChannels(3)
+                            .InChannels(kColours)
                             .InSize(c0.crop_height, c0.crop_width)
                             .OutChannels(64)
-                            .Kernel(7)
+                            .Kernel(kKernel)
                             .Stride(2)
                             .Pad(3)
                             .Batch(nb);
