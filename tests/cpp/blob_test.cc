@@ -322,6 +322,29 @@ TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
              "LSTM 'lstm.1': int8 weight_ih and weight_hh scales differ at row 3");
 }
 
+TEST_F(BadBlob, Int16StemScalesMustBePositiveAndBounded) {
+  const Bytes int16 = ReadBytes(testing::Fixture("small_two_camera_int16.hblob"));
+  ASSERT_FALSE(int16.empty());
+  // The stem's rows are 3 * 7 * 7 columns: scales up to FLT_MAX / (32767 * 255 * 147).
+  const struct {
+    float scale;
+    const char* error;
+  } cases[] = {
+      {3e38f,
+       "tensor 'encoder0.trunk.conv1.weight' has scale 3e+38 at row 2; int16 scales must be in "
+       "(0, 2.77e+29] (FLT_MAX / (32767 * 255 * 147 columns))"},
+      {0.f, "has scale 0 at row 2"},
+      {-1.f, "has scale -1 at row 2"},
+      {std::nanf(""), "has scale nan at row 2"},
+  };
+  for (const auto& c : cases) {
+    Bytes b = int16;
+    Put<float>(b, DataAt(b, "encoder0.trunk.conv1.weight", true) + 4 * 2, c.scale);
+    Reseal(b);
+    EXPECT_HAS(PolicyError(b), c.error);
+  }
+}
+
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {
   Bytes b = good_;
   testing::EditConfig(b, "\"lstm_hidden\": 400", "\"lstm_hidden\": -40");
