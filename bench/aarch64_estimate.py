@@ -16,7 +16,7 @@ max(MACs / 2, instructions / 4, loads / 2) cycles. The tick estimate spreads
 every conv's multiply-accumulates of two 216x288 (or 84x84) cameras over 4
 cores at that rate: perfect scaling, no borders, tails or memory stalls, and
 direct convs only (the fp32 trunk's Winograd convs do fewer multiplies), so it
-is a floor on the conv time, not a forecast. BFDOT and USMMLA do not exist on
+is a floor on the conv time, not a forecast. BFMMLA and USMMLA do not exist on
 the A76 (ARMv8.2); for them the same model is applied to a hypothetical ARMv8.6
 core of the same width, said so in the output."""
 import os
@@ -34,7 +34,7 @@ KERNELS = [
     ("conv2d_direct.cc.o", ("fmla", r"\.4s"), 4, 20, "fp32 direct conv, 5 px x 4 q", True),
     ("conv2d_f16_neon.cc.o", ("fmla", r"\.8h"), 8, 128, "f16 conv, 8 px x 16 ch x 8 values", True),
     ("gemm_u8s8_dot.cc.o", ("sdot", r""), 16, 64, "int8 im2col GEMM (SDOT), 8 x 8 x 16", True),
-    ("conv2d_bf16_neon.cc.o", ("bfdot", r""), 8, 80, "bf16 conv (BFDOT), 5 px x 16 ch x 4 pairs",
+    ("conv2d_bf16_mmla.cc.o", ("bfmmla", r""), 16, 16, "bf16 conv (BFMMLA), 4 px x 16 ch x 4 values",
      False),
     ("conv2d_int8_mmla.cc.o", ("usmmla", r""), 32, 16, "int8 direct conv (USMMLA), 4 px x 16 ch",
      False),

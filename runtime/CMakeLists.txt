@@ -29,7 +29,7 @@ set(HYDRA_FAST_KERNELS
   kernels/fast/conv2d_winograd.cc
   kernels/fast/conv2d_f16_neon.cc
   kernels/fast/conv2d_bf16.cc
-  kernels/fast/conv2d_bf16_neon.cc
+  kernels/fast/conv2d_bf16_mmla.cc
   kernels/fast/fma_peak.cc
   kernels/fast/linear_fast.cc
   kernels/fast/conv2d_int8.cc
@@ -60,7 +60,7 @@ set_property(SOURCE kernels/fast/conv2d_direct.cc APPEND PROPERTY COMPILE_OPTION
              "$<$<CXX_COMPILER_ID:GNU>:-fno-tree-loop-distribute-patterns>")
 # GCC's scheduling before register allocation hoists every weight load of the
 # NEON convs' unrolled steps and then spills accumulators to the stack.
-set_property(SOURCE kernels/fast/conv2d_bf16_neon.cc kernels/fast/conv2d_f16_neon.cc APPEND
+set_property(SOURCE kernels/fast/conv2d_bf16_mmla.cc kernels/fast/conv2d_f16_neon.cc APPEND
              PROPERTY COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fno-schedule-insns>")
 # The USMMLA conv's epilogue rounds the product and the sum apart, as the reference.
 set_property(SOURCE kernels/fast/conv2d_int8_mmla.cc APPEND PROPERTY COMPILE_OPTIONS

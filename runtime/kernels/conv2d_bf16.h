@@ -1,7 +1,8 @@
 // bf16 compute conv (one definition in two arithmetics; the reference
 // emulates both, each native kernel is held bitwise to its own):
-//  - the weights are bf16 (canonical OIHW for the reference, channel pairs
-//    for the native kernels, PackConvRowPairs, packed at load);
+//  - the weights are bf16 (canonical OIHW for the reference; for the native
+//    kernels row pairs, PackConvRowPairs, or for BFMMLA row quads,
+//    PackConvRowQuads, packed at load);
 //  - the input map is rounded to bf16 first (RoundToBf16, ties to even);
 //  - each output (pixel, channel) starts from +0 and, per kernel row ky in
 //    order, takes the k * Cin contiguous NHWC values of that row (padding taps
@@ -50,14 +51,14 @@ void RoundToBf16(size_t n, const float* in, uint16_t* out);
 // split gives bitwise the same output. x86-64 only.
 void Conv2dBf16Range(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
                      const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out);
-// ref::Conv2dBf16 with Bf16Dot::kBfdot, bitwise, with aarch64 BFDOT (the
-// table's conv_bf16 at the armv86 level), on the same weights: a tile of 5
-// output pixels x one 16-channel block keeps 20 fp32x4 accumulators; per 4
-// value pairs of a row, each pixel's pairs are one vector and each pair's
-// weights four (vbfdotq_laneq_f32). Ranges as in Conv2dBf16Range. aarch64 only.
-void Conv2dBf16BfdotRange(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
-                          const ConvEpilogue& e, int p0, int p1, int block0, int block1,
-                          float* out);
+// ref::Conv2dBf16 with Bf16Dot::kBfdot, bitwise, with aarch64 BFMMLA (the
+// table's conv_bf16 at the armv86 level), on PackConvRowQuads weights: a tile
+// of 4 output pixels x one 16-channel block keeps 16 2 x 2 accumulators; per
+// 4 values of a row, one pixel-pair vector per 2 pixels and one weight vector
+// per channel pair (a row's last lone pair: BFDOT). Ranges as in
+// Conv2dBf16Range. aarch64 only.
+void Conv2dBf16MmlaRange(const ConvShape& s, const uint16_t* in, const uint16_t* weight,
+                         const ConvEpilogue& e, int p0, int p1, int block0, int block1, float* out);
 }  // namespace fast
 
 }  // namespace hydra

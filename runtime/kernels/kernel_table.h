@@ -21,6 +21,8 @@ namespace hydra {
 // The direct int8 conv's weight layout (kernels/packing/weight_packing.h):
 // row quads for VPDPBUSD and VPMADDUBSW, row octets for USMMLA.
 enum class Int8DirectLayout { kQuads, kOctets };
+// The bf16 conv's: row pairs for VDPBF16PS, row quads for BFMMLA.
+enum class Bf16Layout { kRowPairs, kRowQuads };
 
 // x86-64: baseline < avx2 (AVX2 + FMA + F16C) < avx512 (F/BW/VL) < avx512vnni
 // < avx512bf16 (+ AVX512_BF16); avxvnni (AVX2 + the 256-bit AVX-VNNI of Intel
@@ -106,11 +108,13 @@ struct KernelTable {
   // f16 compute conv; nullptr where the CPU has no FP16 arithmetic (the
   // reference kernel runs instead).
   ConvF16RangeFn conv_f16 = nullptr;
-  // bf16 compute conv (VDPBF16PS at avx512bf16, BFDOT at armv86); nullptr
+  // bf16 compute conv (VDPBF16PS at avx512bf16, BFMMLA at armv86); nullptr
   // elsewhere (the reference kernel runs instead). Same signature: bf16 bits
-  // where f16 has halves. bf16_dot is its arithmetic, and the reference's.
+  // where f16 has halves. bf16_dot is its arithmetic, and the reference's;
+  // bf16_layout its weights' packing.
   ConvF16RangeFn conv_bf16 = nullptr;
   Bf16Dot bf16_dot = Bf16Dot::kVdpbf16ps;
+  Bf16Layout bf16_layout = Bf16Layout::kRowPairs;
   GemmU8S8Fn gemm_u8s8 = nullptr;
   // Direct NHWC int8 conv at avxvnni and avx512vnni and above (VPDPBUSD,
   // PackConvInt8Quads weights) and at armv86 (USMMLA, PackConvInt8Octets);

@@ -35,7 +35,7 @@ void ParallelLinearF16(WorkerPool* pool, const KernelTable& k, int n, int k_cols
 // then the conv split like ParallelConv.
 void ParallelConvF16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                      const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_half, float* out);
-// bf16 compute on PackConvRowPairs weights with the table's conv_bf16: the
+// bf16 compute on the table's bf16_layout weights with its conv_bf16: the
 // input rounded to bf16 into `in_bf16`, then split like ParallelConv.
 void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s, const float* in,
                       const uint16_t* weight, const ConvEpilogue& e, uint16_t* in_bf16, float* out);

@@ -61,10 +61,10 @@ enum class ConvKernel {
   kFp16,            // blocked halves, the table's conv_f16
   kReferenceInt8,   // canonical int8
   kGemmInt8,        // [Cout][k][k][Cin4] int8
-  kDirectInt8,      // int8 row quads (PackConvInt8Quads), the table's conv_int8_direct
+  kDirectInt8,      // int8 row quads or octets (the table's int8_direct_layout)
   kDirectInt7,      // the same for 7-bit weights, the table's conv_int8_direct7
   kReferenceBf16,   // canonical bf16
-  kBf16,            // bf16 row pairs (PackConvRowPairs), the table's conv_bf16
+  kBf16,            // bf16 row pairs or quads (the table's bf16_layout), its conv_bf16
   kReferenceInt16,  // canonical int16 (a camera's pixels in)
   kInt16,           // int16 row pairs (PackConvRowPairs), the table's conv_int16
 };

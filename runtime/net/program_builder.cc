@@ -414,15 +414,19 @@ class Builder {
             set);
         return Status::Ok();
       case ConvKernel::kBf16:
-      case ConvKernel::kInt16:
+      case ConvKernel::kInt16: {
+        const bool quads =
+            kernel == ConvKernel::kBf16 && options_.kernels->bf16_layout == Bf16Layout::kRowQuads;
         AddPack(
-            sizeof(uint16_t) * PackedConvRowPairValues(s), {w},
+            sizeof(uint16_t) * (quads ? PackedConvRowQuadValues(s) : PackedConvRowPairValues(s)),
+            {w},
             [=](uint8_t* d) {
-              PackConvRowPairs(s, static_cast<const uint16_t*>(src),
-                               reinterpret_cast<uint16_t*>(d));
+              (quads ? PackConvRowQuads : PackConvRowPairs)(s, static_cast<const uint16_t*>(src),
+                                                            reinterpret_cast<uint16_t*>(d));
             },
             set);
         return Status::Ok();
+      }
       case ConvKernel::kDirectInt8:
         if (options_.kernels->int8_direct_layout == Int8DirectLayout::kOctets) {
           AddPack(

@@ -5,8 +5,10 @@
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
+#include "bf16_packing.h"
 #include "cpu_levels.h"
 #include "kernels/bfloat16_arm.h"
 #include "kernels/conv2d_bf16.h"
@@ -67,42 +69,49 @@ TEST(Bfdot, StepOverflowsToInfinityAndGivesTheDefaultNan) {
 // A 1x1 conv over 4 channels (2 pairs): each output is BfdotPair(BfdotPair(0,
 // x01, w01), x23, w23), so the pixels below put each rounding case to the
 // kernel, against weights of 1, -1, 2^-60, 2^100 and mixed ones per channel.
+// Over 6, 5, 3, 2 or 1 channels the row ends inside BFMMLA's quad: a last
+// pair ending in a zero, or one lone pair (a BFDOT step). With 5 or 6, the
+// last pixel's lone pair flushes a tiny negative sum to -0 (one more, zero,
+// step would make it +0).
 TEST(Bfdot, KernelMatchesTheStepOnEdgeValues) {
   HYDRA_KERNELS_OR_SKIP(CpuLevel::kArmv86);
   const float tiny = std::ldexp(1.f, -63), half_ulp = std::ldexp(1.f, -24);
-  const std::vector<std::vector<float>> pixels = {{1.f, 0.f, half_ulp, 0.f},
-                                                  {-1.f, 0.f, -half_ulp, 0.f},
-                                                  {-1.f, 0.f, 1.f, 0x1p-30f},
-                                                  {1.f, 0.f, tiny, tiny},
-                                                  {0x1p-125f, 0.f, -0x1.8p-126f, 0.f},
-                                                  {0x1p127f, 0x1p127f, 0x1p127f, 0.f},
-                                                  {3.f, -3.f, 1e-3f, -7.f},
-                                                  {1.f, 1e-10f, -1.f, 1e-10f},
-                                                  {INFINITY, 0.f, 1.f, 1.f},
-                                                  {0.1f, 0.2f, 0.3f, 0.4f}};
+  const std::vector<std::vector<float>> pixels = {
+      {1.f, 0.f, half_ulp, 0.f, 0.5f, -0.25f},
+      {-1.f, 0.f, -half_ulp, 0.f, 2.f, 0.f},
+      {-1.f, 0.f, 1.f, 0x1p-30f, 0.f, 1.f},
+      {1.f, 0.f, tiny, tiny, tiny, tiny},
+      {0x1p-125f, 0.f, -0x1.8p-126f, 0.f, 0.f, 0.f},
+      {0x1p127f, 0x1p127f, 0x1p127f, 0.f, 0x1p127f, 1.f},
+      {3.f, -3.f, 1e-3f, -7.f, 5.f, -5.f},
+      {1.f, 1e-10f, -1.f, 1e-10f, 1.f, -1.f},
+      {INFINITY, 0.f, 1.f, 1.f, 0.f, 0.f},
+      {0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f},
+      {0x1p-125f, 0.f, 0.f, 0.f, -0x1.4p-125f, 0.f}};
   const float scales[] = {1.f, -1.f, 0x1p-60f, 0x1p100f};
-  const ConvShape s = ConvShape{}
-                          .InChannels(4)
-                          .InSize(1, static_cast<int>(pixels.size()))
-                          .OutChannels(kConvBlock)
-                          .Kernel(1);
-  std::vector<uint16_t> in, w(static_cast<size_t>(kConvBlock) * 4);
-  for (const auto& p : pixels)
-    for (float v : p) in.push_back(Bf(v));
-  for (int o = 0; o < kConvBlock; ++o)
-    for (int c = 0; c < 4; ++c)  // channel o: scale o % 4, the pairs' signs by o / 4's bits
-      w[o * 4 + c] =
-          Bf(scales[o % 4] * (((o / 4) >> (c / 2)) & 1 ? -1.f : 1.f) * (c % 2 ? 0.5f : 1.f));
-  std::vector<float> want(pixels.size() * kConvBlock), got(want.size(), 0.f);
-  ref::Conv2dBf16(s, in.data(), w.data(), ConvEpilogue{}, want.data(), Bf16Dot::kBfdot);
-  std::vector<uint16_t> packed(PackedConvRowPairValues(s));
-  PackConvRowPairs(s, w.data(), packed.data());
-  kernels.conv_bf16(s, in.data(), packed.data(), ConvEpilogue{}, 0, s.out_columns(), 0, 1,
-                    got.data());
-  for (size_t i = 0; i < want.size(); ++i)
-    EXPECT_EQ(BitsOf(got[i]), BitsOf(want[i]))
-        << "pixel " << i / kConvBlock << " channel " << i % kConvBlock << ": " << got[i] << " vs "
-        << want[i];
+  for (int cin = 6; cin >= 1; --cin) {
+    SCOPED_TRACE(std::to_string(cin) + " channels");
+    const ConvShape s = ConvShape{}
+                            .InChannels(cin)
+                            .InSize(1, static_cast<int>(pixels.size()))
+                            .OutChannels(kConvBlock)
+                            .Kernel(1);
+    std::vector<uint16_t> in, w(static_cast<size_t>(kConvBlock) * cin);
+    for (const auto& p : pixels)
+      for (int c = 0; c < cin; ++c) in.push_back(Bf(p[c]));
+    for (int o = 0; o < kConvBlock; ++o)
+      for (int c = 0; c < cin; ++c)  // channel o: scale o % 4, the pairs' signs by o / 4's bits
+        w[o * cin + c] =
+            Bf(scales[o % 4] * (((o / 4) >> (c / 2)) & 1 ? -1.f : 1.f) * (c % 2 ? 0.5f : 1.f));
+    std::vector<float> want(pixels.size() * kConvBlock), got(want.size(), 0.f);
+    ref::Conv2dBf16(s, in.data(), w.data(), ConvEpilogue{}, want.data(), Bf16Dot::kBfdot);
+    kernels.conv_bf16(s, in.data(), PackedBf16(kernels, s, w).data(), ConvEpilogue{}, 0,
+                      s.out_columns(), 0, 1, got.data());
+    for (size_t i = 0; i < want.size(); ++i)
+      EXPECT_EQ(BitsOf(got[i]), BitsOf(want[i]))
+          << "pixel " << i / kConvBlock << " channel " << i % kConvBlock << ": " << got[i] << " vs "
+          << want[i];
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <vector>
 
+#include "bf16_packing.h"
 #include "conv_ranges.h"
 #include "cpu_levels.h"
 #include "kernels/bfloat16.h"
@@ -84,6 +85,7 @@ TEST(KernelTable, EveryLevelFillsEveryMember) {
     EXPECT_EQ(k.conv_bf16 != nullptr, HasAvx512Bf16(level) || HasArmv86(level))
         << CpuLevelName(level);
     EXPECT_EQ(k.bf16_dot == Bf16Dot::kBfdot, HasArmv86(level)) << CpuLevelName(level);
+    EXPECT_EQ(k.bf16_layout == Bf16Layout::kRowQuads, HasArmv86(level)) << CpuLevelName(level);
     EXPECT_EQ(k.int8_direct_layout == Int8DirectLayout::kOctets, HasArmv86(level))
         << CpuLevelName(level);
   }
@@ -320,12 +322,10 @@ class ConvBf16Test : public ::testing::TestWithParam<ConvCase> {
     ref::Conv2dBf16(GetParam().shape, in_b.data(), w_b.data(), d.e, out.data(), dot);
     return out;
   }
-  // The table's conv_bf16 on PackConvRowPairs weights must give `want` bitwise.
+  // The table's conv_bf16 on its layout's weights must give `want` bitwise.
   void ExpectNativeBitwise(const KernelTable& kernels, const std::vector<float>& want) const {
     const ConvShape& s = GetParam().shape;
-    std::vector<uint16_t> packed(PackedConvRowPairValues(s));
-    PackConvRowPairs(s, w_b.data(), packed.data());
-    ExpectHalfConvBitwise(kernels.conv_bf16, s, in_b, packed, d.e, want);
+    ExpectHalfConvBitwise(kernels.conv_bf16, s, in_b, PackedBf16(kernels, s, w_b), d.e, want);
   }
   ConvData d{GetParam()};
   std::vector<uint16_t> in_b, w_b;
@@ -353,7 +353,8 @@ TEST_P(ConvBf16Test, NativeMatchesEmulationBitwise) {
   ExpectNativeBitwise(kernels, Emulated(Bf16Dot::kVdpbf16ps));
 }
 
-// BFDOT's lane steps are BfdotPair's: the same for the aarch64 kernel.
+// BFMMLA's two pair steps per output and BFDOT's lane steps are BfdotPair's,
+// in the reference's order: the same for the aarch64 kernel.
 TEST_P(ConvBf16Test, BfdotMatchesItsEmulationBitwise) {
   HYDRA_KERNELS_OR_SKIP(CpuLevel::kArmv86);
   ExpectNativeBitwise(kernels, Emulated(Bf16Dot::kBfdot));
@@ -401,20 +402,41 @@ TEST(Bf16, NarrowsToNearestEven) {
       {0x3F808000u, 0x3F818000u, 0x007FFFFFu, 0x80000001u, 0x7F7FFFFFu, 0x7FC00001u, 0xFF800000u});
 }
 
-TEST(Bf16, PairPackingHoldsEveryRowValueOnce) {
-  const ConvShape s{3, 5, 5, 32, 7, 2, 3};  // rows of 21 values: 11 pairs, the last half zero
+// Row pairs and row quads of rows of 21 values (7 taps x 3 channels).
+TEST(Bf16, RowGroupPackingHoldsEveryRowValueOnce) {
+  const ConvShape s{3, 5, 5, 32, 7, 2, 3};
   std::vector<uint16_t> w(size_t(s.out_channels) * s.patch());
-  for (size_t i = 0; i < w.size(); ++i) w[i] = static_cast<uint16_t>(i + 1);
-  std::vector<uint16_t> packed(PackedConvRowPairValues(s), 0xFFFF);
-  PackConvRowPairs(s, w.data(), packed.data());
-  ASSERT_EQ(packed.size(), size_t(2) * 7 * 11 * 32);
-  // Block 1, row ky 2, pair 4 (values 8, 9: tap 2 channels 2 and tap 3 channel 0), channel 17.
-  const size_t at = ((size_t(1) * 7 + 2) * 11 + 4) * 32 + 1 * 2;
-  EXPECT_EQ(packed[at], w[OihwIndex(s, 17, 2, 2, 2)]);
-  EXPECT_EQ(packed[at + 1], w[OihwIndex(s, 17, 0, 2, 3)]);
-  EXPECT_EQ(packed[((size_t(0) * 7 + 6) * 11 + 10) * 32 + 5 * 2 + 1], 0);  // past the row
-  EXPECT_EQ(std::count(packed.begin(), packed.end(), 0),
-            2 * 7 * 16);  // one per block row x channel
+  for (size_t i = 0; i < w.size(); ++i) w[i] = static_cast<uint16_t>(i + 1);  // distinct, not 0
+  std::vector<uint16_t> canonical(w);
+  std::sort(canonical.begin(), canonical.end());
+  struct Layout {
+    int g;
+    size_t (*values)(const ConvShape&);
+    void (*pack)(const ConvShape&, const uint16_t*, uint16_t*);
+  };
+  for (const Layout& l : {Layout{2, PackedConvRowPairValues, PackConvRowPairs},
+                          Layout{4, PackedConvRowQuadValues, PackConvRowQuads}}) {
+    SCOPED_TRACE("groups of " + std::to_string(l.g));
+    const int groups = (21 + l.g - 1) / l.g, zeros = groups * l.g - 21;  // per block row, channel
+    std::vector<uint16_t> packed(l.values(s), 0xFFFF);
+    l.pack(s, w.data(), packed.data());
+    ASSERT_EQ(packed.size(), size_t(2) * 7 * groups * kConvBlock * l.g);
+    // Value v of block b's row ky for the block's channel o.
+    auto at = [&](int b, int ky, int v, int o) {
+      return ((size_t(b) * 7 + ky) * groups + v / l.g) * kConvBlock * l.g + o * l.g + v % l.g;
+    };
+    // Block 1, row ky 2, values 8 and 9 (tap 2 channel 2, tap 3 channel 0), channel 17.
+    EXPECT_EQ(packed[at(1, 2, 8, 1)], w[OihwIndex(s, 17, 2, 2, 2)]);
+    EXPECT_EQ(packed[at(1, 2, 9, 1)], w[OihwIndex(s, 17, 0, 2, 3)]);
+    EXPECT_EQ(packed[at(0, 6, 21, 5)], 0);  // past the row
+    // Every weight once; the zeros past each row are the only others.
+    std::vector<uint16_t> sorted(packed);
+    std::sort(sorted.begin(), sorted.end());
+    const long padding = long(zeros) * 2 * 7 * kConvBlock;
+    EXPECT_EQ(std::count(sorted.begin(), sorted.end(), 0), padding);
+    EXPECT_TRUE(
+        std::equal(sorted.begin() + padding, sorted.end(), canonical.begin(), canonical.end()));
+  }
 }
 
 TEST(Int8, OctetPackingHoldsEveryRowByteOnce) {

@@ -132,9 +132,12 @@ void InitConvBf16(CpuLevel level, KernelTable* t) {
   t->conv_bf16 = HasAvx512Bf16(level) ? fast::Conv2dBf16Range : nullptr;
   t->conv_bf16_isa = HasAvx512Bf16(level) ? "avx512bf16" : "reference";
 #elif defined(__aarch64__)
-  t->conv_bf16 = HasArmv86(level) ? fast::Conv2dBf16BfdotRange : nullptr;
-  t->conv_bf16_isa = HasArmv86(level) ? "bfdot neon" : "reference";
-  if (HasArmv86(level)) t->bf16_dot = Bf16Dot::kBfdot;
+  t->conv_bf16 = HasArmv86(level) ? fast::Conv2dBf16MmlaRange : nullptr;
+  t->conv_bf16_isa = HasArmv86(level) ? "bfmmla neon" : "reference";
+  if (HasArmv86(level)) {
+    t->bf16_dot = Bf16Dot::kBfdot;
+    t->bf16_layout = Bf16Layout::kRowQuads;
+  }
 #else
   (void)level;
   t->conv_bf16 = nullptr;

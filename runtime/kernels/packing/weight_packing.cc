@@ -60,6 +60,14 @@ void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed
   PackRowGroups(s, s.in_channels, 2, oihw, packed);
 }
 
+size_t PackedConvRowQuadValues(const ConvShape& s) {
+  return static_cast<size_t>(s.out_channels) * s.kernel * ConvRowQuads(s) * 4;
+}
+
+void PackConvRowQuads(const ConvShape& s, const uint16_t* oihw, uint16_t* packed) {
+  PackRowGroups(s, s.in_channels, 4, oihw, packed);
+}
+
 namespace {
 
 size_t Int8Index(const ConvShape& s, int o, int i, int ky, int kx) {

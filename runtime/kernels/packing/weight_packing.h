@@ -36,6 +36,11 @@ void UnpackConvBlocked(const ConvShape& s, const T* blocked, T* oihw);
 inline int ConvRowPairs(const ConvShape& s) { return (s.kernel * s.in_channels + 1) / 2; }
 size_t PackedConvRowPairValues(const ConvShape& s);
 void PackConvRowPairs(const ConvShape& s, const uint16_t* oihw, uint16_t* packed);
+// The same in quads for aarch64 BFMMLA: [Cout / 16][k][ConvRowQuads(s)][16][4]
+// (zero past the row), so a 128-bit vector holds a channel pair's quad.
+inline int ConvRowQuads(const ConvShape& s) { return (s.kernel * s.in_channels + 3) / 4; }
+size_t PackedConvRowQuadValues(const ConvShape& s);
+void PackConvRowQuads(const ConvShape& s, const uint16_t* oihw, uint16_t* packed);
 
 // The int8 conv GEMM's layout: [Cout][k][k][int8_channels()], input channel
 // fastest, zero weights in the padding channels; s.out_channels *
