@@ -24,7 +24,12 @@ Search (greedy per group; exporter/accuracy.py defines "kept"):
     one group goes back one option: of the groups whose option alone cost at
     least the mix's excess (severity - 1: no smaller one can mend the mix by
     itself; all groups if none did), the one that cost the most accuracy
-    alone per unit of its work.
+    alone per unit of its work;
+ 4. once a mix passes, each group in GROUPS order (not timed, so the order is
+    the same every run) tries its next faster option that passed alone
+    again, kept while the mix passes (regain_steps): a group stepped back
+    for an earlier mix may fit once a later group stepped back too. A mix
+    measured before is not run again.
 Speed (a cost model): KIND_OPTIONS lists each kind's options slowest first,
 and a group's work is its share of fp32's tick (group_ms): one `hydra-rt
 bench` of the fp32 blob gives each stage's median (encoder, lstm, heads),
@@ -133,6 +138,20 @@ def step_back_group(choice, alone, work, mix):
     return max(able, key=lambda g: alone[g, choice[g]] / work[g] if work[g] > 0 else np.inf)
 
 
+def regain_steps(choice, passed, passes):
+    """Step 4: `choice` after each group in GROUPS order moved to its next
+    faster option in `passed` ({group: the options that passed alone,
+    slowest first}) for as long as passes(mix)."""
+    for g in [g for g in GROUPS if g in choice]:
+        options = passed[g]
+        while options.index(choice[g]) + 1 < len(options):
+            trial = {**choice, g: options[options.index(choice[g]) + 1]}
+            if not passes(trial):
+                break
+            choice = trial
+    return choice
+
+
 def split_ticks(ticks):
     """(calibration ticks, held-out ticks): the last HELD_OUT_FRACTION held out
     (none for episodes under 3 ticks)."""
@@ -184,6 +203,7 @@ class Gate:
         self.base = None  # fp32's table, once measured
         self._tmp = tempfile.TemporaryDirectory()
         self._written = {}  # file name -> the precision it holds
+        self._measured = {}  # (precision items, final) -> evaluate's result
 
     def blob(self, precision):
         """A blob of `precision`: fp32's is kept, any other overwrites the last."""
@@ -198,6 +218,12 @@ class Gate:
         """(table of the calibration ticks with the held-out ticks' table under
         "held_out", reasons it fails); a `final` mix must pass on the held-out
         ticks and on the whole episode too."""
+        key = (tuple(sorted(precision.items())), final)
+        if key not in self._measured:
+            self._measured[key] = self._evaluate(precision, final)
+        return self._measured[key]
+
+    def _evaluate(self, precision, final):
         self.candidates += 1
         blob = self.blob(precision)
         parts = [self.calibration] + self.held_out
@@ -235,11 +261,13 @@ class Gate:
                     break
                 alone[g, option] = severity(table)
                 allowed[g].append(option)
+        passed = {g: list(options) for g, options in allowed.items()}
         choice = {g: allowed[g][-1] for g in self.groups}
         while choice != self.f32:
             table, why = self.evaluate(choice)
             if not why:
-                return choice, table, []
+                choice = regain_steps(choice, passed, lambda mix: not self.evaluate(mix)[1])
+                return choice, self.evaluate(choice)[0], []
             worst = step_back_group(choice, alone, work, mix_severity(table))
             allowed[worst].pop()
             choice[worst] = allowed[worst][-1]

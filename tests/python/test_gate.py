@@ -234,3 +234,25 @@ def test_step_back_takes_a_group_that_can_mend_the_mix():
     assert gate.step_back_group(choice, alone, work, 1.12) == "layer1"
     # When no group alone reaches the excess, the most cost per ms goes back.
     assert gate.step_back_group(choice, alone, work, 2.0) == "post_lstm"
+
+
+def test_regain_retries_each_stepped_back_group_in_group_order():
+    # The step-back left layer1 and layer2 at f32 and mode at f16; here layer1
+    # in bf16 fails any mix and mode int8 fails too, the rest pass.
+    choice = {"stem": "int16", "layer1": "f32", "layer2": "f32", "layer3": "bf16", "mode": "f16"}
+    passed = {"stem": ["f32", "bf16", "int16"], "layer1": ["f32", "bf16"],
+              "layer2": ["f32", "bf16"], "layer3": ["f32", "bf16"],
+              "mode": ["f32", "f16", "int8"]}
+    tried = []
+
+    def passes(mix):
+        tried.append(dict(mix))
+        return mix["layer1"] == "f32" and mix["mode"] != "int8"
+
+    got = gate.regain_steps(choice, passed, passes)
+    assert got == {**choice, "layer2": "bf16"}
+    # In GROUPS order, one option at a time, each from the mix kept so far.
+    assert tried == [{**choice, "layer1": "bf16"}, got, {**got, "mode": "int8"}]
+    # Nothing stepped back: nothing to try.
+    assert gate.regain_steps({"layer1": "bf16"}, {"layer1": ["f32", "bf16"]}, passes) == \
+        {"layer1": "bf16"}
