@@ -104,6 +104,7 @@ KernelTable Build(CpuLevel level) {
   InitLinearF16(level, &t);
   InitLinearInt8(level, &t);
   InitSpatialSoftmax(level, &t);
+  InitMaxPool(level, &t);
   InitFmaPeak(level, &t);
   return t;
 }

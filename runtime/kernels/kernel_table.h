@@ -96,6 +96,10 @@ using LinearInt8RowsFn = void (*)(int row0, int row1, int k, const int8_t* w, co
 using SoftmaxLogitsFn = void (*)(int channels, int pixels, int keypoints, float temperature,
                                  const float* in, const float* weight, const float* bias,
                                  float* logits);
+// ref::MaxPool2d with kernel 3, stride 2, pad 1, output rows [row0, row1)
+// (over images x OH) of NHWC maps.
+using MaxPoolRowsFn = void (*)(int height, int width, int channels, int row0, int row1,
+                               const float* in, float* out);
 using FmaChainsFn = float (*)(long iterations);
 
 struct KernelTable {
@@ -133,6 +137,7 @@ struct KernelTable {
   LinearF16RowsFn linear_f16 = nullptr;
   LinearInt8RowsFn linear_int8 = nullptr;
   SoftmaxLogitsFn softmax_logits = nullptr;
+  MaxPoolRowsFn maxpool3x3s2 = nullptr;
   FmaChainsFn fma_chains = nullptr;  // the FMA peak loop (bench --peak)
   int fma_lanes = 4;                 // floats per FMA of fma_chains
   // Each member's variant, e.g. "avx512" or "portable", for inspect.
@@ -146,6 +151,7 @@ struct KernelTable {
   const char* linear_f16_isa = "";
   const char* conv_f16_isa = "";
   const char* conv_bf16_isa = "";
+  const char* maxpool_isa = "";
 };
 
 // The table of `level` (built once per level; `level` must be one the CPU runs).
@@ -161,6 +167,7 @@ void InitLinear(CpuLevel level, KernelTable* t);
 void InitLinearF16(CpuLevel level, KernelTable* t);
 void InitLinearInt8(CpuLevel level, KernelTable* t);
 void InitSpatialSoftmax(CpuLevel level, KernelTable* t);
+void InitMaxPool(CpuLevel level, KernelTable* t);
 void InitFmaPeak(CpuLevel level, KernelTable* t);
 
 }  // namespace hydra

@@ -9,12 +9,6 @@ namespace ref {
 void MaxPool2d(int images, int height, int width, int channels, int kernel, int stride, int pad,
                const float* in, float* out);
 }  // namespace ref
-
-namespace fast {
-// ref::MaxPool2d with kernel 3, stride 2, pad 1, output rows [row0, row1)
-// (over images x OH).
-void MaxPool3x3s2Rows(int height, int width, int channels, int row0, int row1, const float* in,
-                      float* out);
-}  // namespace fast
+// The vectorized 3x3 / 2 pool is the kernel table's maxpool3x3s2.
 
 }  // namespace hydra

@@ -125,8 +125,8 @@ void ConvInt16Reference(const Op& op, const StepContext& ctx) {
 
 void MaxPool(const Op& op, const StepContext& ctx) {
   const MaxPoolOp& p = Params<MaxPoolOp>(op);
-  ParallelMaxPool3x3s2(ctx.pool, p.images, p.height, p.width, p.channels, ctx.Floats(p.in),
-                       ctx.Floats(p.out));
+  ParallelMaxPool3x3s2(ctx.pool, *ctx.kernels, p.images, p.height, p.width, p.channels,
+                       ctx.Floats(p.in), ctx.Floats(p.out));
 }
 
 void MaxPoolReference(const Op& op, const StepContext& ctx) {
@@ -320,7 +320,8 @@ std::string KernelDescription(const Op& op, bool reference, const KernelTable& k
           return std::string(ConvKernelName(c)) + " (" + isa + ")";
         }
         if constexpr (std::is_same_v<P, MaxPoolOp>)
-          return reference ? "maxpool (reference)" : "maxpool 3x3/2 (portable)";
+          return reference ? "maxpool (reference)"
+                           : std::string("maxpool 3x3/2 (") + k.maxpool_isa + ")";
         if constexpr (std::is_same_v<P, SpatialSoftmaxOp>)
           return std::string("spatial softmax (") + (reference ? "reference" : k.linear_isa) + ")";
         if constexpr (std::is_same_v<P, LowDimOp>) return "low-dim copy";

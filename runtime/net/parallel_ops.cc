@@ -129,13 +129,13 @@ void ParallelConvBf16(WorkerPool* pool, const KernelTable& k, const ConvShape& s
   RoundedConv(pool, fast::RoundToBf16, k.conv_bf16, s, in, weight, e, in_bf16, out);
 }
 
-void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,
-                          const float* in, float* out) {
+void ParallelMaxPool3x3s2(WorkerPool* pool, const KernelTable& k, int images, int height, int width,
+                          int channels, const float* in, float* out) {
   const int rows = images * ((height - 1) / 2 + 1);
   ParallelFor(pool, [&](int i, int n) {
     int r0, r1;
     SplitRange(rows, 1, i, n, &r0, &r1);
-    fast::MaxPool3x3s2Rows(height, width, channels, r0, r1, in, out);
+    k.maxpool3x3s2(height, width, channels, r0, r1, in, out);
   });
 }
 

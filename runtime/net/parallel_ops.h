@@ -24,8 +24,8 @@ void ParallelConv(WorkerPool* pool, const KernelTable& k, const ConvShape& s, co
 void ParallelConvWinograd(WorkerPool* pool, const KernelTable& k, const ConvShape& s,
                           const float* in, const float* u, const ConvEpilogue& e, float* scratch,
                           float* out);
-void ParallelMaxPool3x3s2(WorkerPool* pool, int images, int height, int width, int channels,
-                          const float* in, float* out);
+void ParallelMaxPool3x3s2(WorkerPool* pool, const KernelTable& k, int images, int height, int width,
+                          int channels, const float* in, float* out);
 void ParallelLinear(WorkerPool* pool, const KernelTable& k, int n, int k_cols, const float* w,
                     const float* b, const float* x, float* y);
 void ParallelLinearF16(WorkerPool* pool, const KernelTable& k, int n, int k_cols, const uint16_t* w,

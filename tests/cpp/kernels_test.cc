@@ -79,7 +79,8 @@ TEST(KernelTable, EveryLevelFillsEveryMember) {
          {(const void*)k.conv_taps, (const void*)k.conv_rows, (const void*)k.winograd_input,
           (const void*)k.winograd_output, (const void*)k.gemm_u8s8, (const void*)k.im2col_u8,
           (const void*)k.quantize_pixels, (const void*)k.linear_f32, (const void*)k.linear_f16,
-          (const void*)k.linear_int8, (const void*)k.softmax_logits, (const void*)k.fma_chains})
+          (const void*)k.linear_int8, (const void*)k.softmax_logits, (const void*)k.maxpool3x3s2,
+          (const void*)k.fma_chains})
       EXPECT_NE(fn, nullptr) << CpuLevelName(level);
     EXPECT_EQ(k.conv_f16 != nullptr, HasFp16(level)) << CpuLevelName(level);
     EXPECT_EQ(k.conv_bf16 != nullptr, HasAvx512Bf16(level) || HasArmv86(level))
@@ -494,15 +495,22 @@ TEST(MaxPool, PadsWithMinusInfinity) {
   EXPECT_EQ(out, (std::vector<float>{-1, -1, -1, -1}));
 }
 
-TEST(MaxPool, FastMatchesReferenceOnOddSizes) {
+// Bitwise the reference, in two row ranges, with vector and tail channels;
+// NaN inputs are skipped and the first of equal zeros kept, as there.
+TEST_P(LevelTest, MaxPoolMatchesReferenceBitwise) {
+  HYDRA_KERNELS_OR_SKIP(GetParam());
   for (auto [h, w] : {std::pair{1, 1}, {2, 3}, {5, 4}, {7, 9}, {42, 42}, {13, 40}}) {
-    const int images = 2, channels = 19, oh = (h - 1) / 2 + 1, ow = (w - 1) / 2 + 1;
-    const auto in = Random(size_t(images) * h * w * channels, 21);
-    std::vector<float> want(size_t(images) * oh * ow * channels), got(want.size(), NAN);
-    ref::MaxPool2d(images, h, w, channels, 3, 2, 1, in.data(), want.data());
-    fast::MaxPool3x3s2Rows(h, w, channels, 0, 1, in.data(), got.data());
-    fast::MaxPool3x3s2Rows(h, w, channels, 1, images * oh, in.data(), got.data());
-    EXPECT_EQ(got, want) << h << "x" << w;
+    for (int channels : {3, 19, 64}) {
+      const int images = 2, oh = (h - 1) / 2 + 1, ow = (w - 1) / 2 + 1;
+      auto in = Random(size_t(images) * h * w * channels, 21);
+      for (size_t i = 0; i < in.size(); i += 7) in[i] = i % 3 == 0 ? NAN : i % 3 == 1 ? -0.f : 0.f;
+      std::vector<float> want(size_t(images) * oh * ow * channels), got(want.size(), 1.f);
+      ref::MaxPool2d(images, h, w, channels, 3, 2, 1, in.data(), want.data());
+      kernels.maxpool3x3s2(h, w, channels, 0, 1, in.data(), got.data());
+      kernels.maxpool3x3s2(h, w, channels, 1, images * oh, in.data(), got.data());
+      EXPECT_EQ(0, std::memcmp(got.data(), want.data(), sizeof(float) * got.size()))
+          << h << "x" << w << "x" << channels;
+    }
   }
 }
 

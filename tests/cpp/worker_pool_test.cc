@@ -96,7 +96,7 @@ TEST(ParallelKernels, AnyWorkerCountGivesBitwiseIdenticalResults) {
       }
       std::vector<float> pooled(size_t(s.batch) * ((s.in_height - 1) / 2 + 1) *
                                 ((s.in_width - 1) / 2 + 1) * s.in_channels);
-      ParallelMaxPool3x3s2(&pool, s.batch, s.in_height, s.in_width, s.in_channels, in.data(),
+      ParallelMaxPool3x3s2(&pool, k, s.batch, s.in_height, s.in_width, s.in_channels, in.data(),
                            pooled.data());
       pool_outs.push_back(pooled);
       std::vector<float> y(11);  // 11 x 53 of w, x from `in`, bias from `bias`
