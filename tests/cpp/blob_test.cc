@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <random>
 
 #include "blob/blob_format.h"
@@ -80,6 +81,21 @@ class BadBlob : public ::testing::Test {
     const Status s = Policy::Load(WriteTemp(b), {}, &p);
     EXPECT_FALSE(s.ok());
     return s.message();
+  }
+  // Each scale written at row 2 of `tensor`'s scales is refused with its error.
+  struct ScaleCase {
+    float scale;
+    const char* error;
+  };
+  void ExpectRowScalesRefused(const Bytes& blob, const char* tensor,
+                              std::initializer_list<ScaleCase> cases) {
+    for (const ScaleCase& c : cases) {
+      Bytes b = blob;
+      Put<float>(b, DataAt(b, tensor, true) + 4 * 2, c.scale);
+      Reseal(b);
+      const std::string error = PolicyError(b);
+      EXPECT_NE(error.find(c.error), std::string::npos) << error;
+    }
   }
   Bytes good_;
 };
@@ -292,25 +308,16 @@ TEST_F(BadBlob, Int8ScalesMustBePositiveAndBounded) {
   ASSERT_FALSE(int8.empty());
   // lstm.0.weight_ih joins weight_hh in rows of 109: scales up to
   // FLT_MAX / (127 * 255 * 109) = 9.64e31.
-  const struct {
-    float scale;
-    const char* error;
-  } cases[] = {
-      {3e38f,
-       "tensor 'lstm.0.weight_ih' has scale 3e+38 at row 2; int8 scales must be in (0, "
-       "9.64e+31] (FLT_MAX / (127 * 255 * 109 columns))"},
-      {1e32f, "has scale 1e+32 at row 2"},
-      {0.f, "has scale 0 at row 2"},
-      {-1.f, "has scale -1 at row 2"},
-      {std::nanf(""), "has scale nan at row 2"},
-      {INFINITY, "has scale inf at row 2"},
-  };
-  for (const auto& c : cases) {
-    Bytes b = int8;
-    Put<float>(b, DataAt(b, "lstm.0.weight_ih", true) + 4 * 2, c.scale);
-    Reseal(b);
-    EXPECT_HAS(PolicyError(b), c.error);
-  }
+  ExpectRowScalesRefused(
+      int8, "lstm.0.weight_ih",
+      {{3e38f,
+        "tensor 'lstm.0.weight_ih' has scale 3e+38 at row 2; int8 scales must be in (0, "
+        "9.64e+31] (FLT_MAX / (127 * 255 * 109 columns))"},
+       {1e32f, "has scale 1e+32 at row 2"},
+       {0.f, "has scale 0 at row 2"},
+       {-1.f, "has scale -1 at row 2"},
+       {std::nanf(""), "has scale nan at row 2"},
+       {INFINITY, "has scale inf at row 2"}});
   Bytes conv = int8;  // a conv's columns are channels * kernel * kernel: 3 * 7 * 7
   Put<float>(conv, DataAt(conv, "encoder0.trunk.conv1.weight", true), 3e38f);
   Reseal(conv);
@@ -326,23 +333,14 @@ TEST_F(BadBlob, Int16StemScalesMustBePositiveAndBounded) {
   const Bytes int16 = ReadBytes(testing::Fixture("small_two_camera_int16.hblob"));
   ASSERT_FALSE(int16.empty());
   // The stem's rows are 3 * 7 * 7 columns: scales up to FLT_MAX / (32767 * 255 * 147).
-  const struct {
-    float scale;
-    const char* error;
-  } cases[] = {
-      {3e38f,
-       "tensor 'encoder0.trunk.conv1.weight' has scale 3e+38 at row 2; int16 scales must be in "
-       "(0, 2.77e+29] (FLT_MAX / (32767 * 255 * 147 columns))"},
-      {0.f, "has scale 0 at row 2"},
-      {-1.f, "has scale -1 at row 2"},
-      {std::nanf(""), "has scale nan at row 2"},
-  };
-  for (const auto& c : cases) {
-    Bytes b = int16;
-    Put<float>(b, DataAt(b, "encoder0.trunk.conv1.weight", true) + 4 * 2, c.scale);
-    Reseal(b);
-    EXPECT_HAS(PolicyError(b), c.error);
-  }
+  ExpectRowScalesRefused(
+      int16, "encoder0.trunk.conv1.weight",
+      {{3e38f,
+        "tensor 'encoder0.trunk.conv1.weight' has scale 3e+38 at row 2; int16 scales must be in "
+        "(0, 2.77e+29] (FLT_MAX / (32767 * 255 * 147 columns))"},
+       {0.f, "has scale 0 at row 2"},
+       {-1.f, "has scale -1 at row 2"},
+       {std::nanf(""), "has scale nan at row 2"}});
 }
 
 TEST_F(BadBlob, BadConfigJsonNamesTheField) {
